@@ -1,0 +1,125 @@
+"""Swing-foot trajectories between lift-off and touch-down.
+
+The horizontal position and the yaw follow a minimum-jerk (quintic) profile
+s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = (t - t_lift) / (t_touch - t_lift);
+the height adds a bump h * 64 tau^3 (1 - tau)^3 on top of the same profile, which peaks
+at 1 for tau = 1/2. Both have zero velocity and acceleration at lift-off and touch-down.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import WholeBodyError
+
+
+def _wrap(angle: float) -> float:
+    """Wrap an angle [rad] to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class SwingTrajectory:
+    """Swing-foot position and yaw between a lift-off and a touch-down pose.
+
+    Args:
+        t_lift: Lift-off time [s].
+        p_lift: Sole position at lift-off (3,) [m], world frame.
+        yaw_lift: Sole yaw at lift-off [rad].
+        t_touch: Touch-down time [s], > t_lift.
+        p_touch: Sole position at touch-down (3,) [m], world frame.
+        yaw_touch: Sole yaw at touch-down [rad]; the shorter way round is taken.
+        height: Apex height [m] above the straight line joining both heights, reached at
+            mid-swing; >= 0.
+
+    Raises:
+        WholeBodyError: If t_touch <= t_lift, height < 0, or a position is not 3-D and finite.
+    """
+
+    def __init__(
+        self,
+        t_lift: float,
+        p_lift: npt.ArrayLike,
+        yaw_lift: float,
+        t_touch: float,
+        p_touch: npt.ArrayLike,
+        yaw_touch: float,
+        height: float = 0.05,
+    ) -> None:
+        p0 = np.asarray(p_lift, dtype=float)
+        p1 = np.asarray(p_touch, dtype=float)
+        for name, p in (("p_lift", p0), ("p_touch", p1)):
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise WholeBodyError(f"{name} must be a finite 3-vector [m], got {p!r}")
+        if not (math.isfinite(t_lift) and math.isfinite(t_touch)) or t_touch <= t_lift:
+            raise WholeBodyError(
+                f"touch-down time must be later than lift-off time, got t_lift={t_lift}, "
+                f"t_touch={t_touch}"
+            )
+        if not math.isfinite(height) or height < 0.0:
+            raise WholeBodyError(f"swing height must be >= 0 [m], got {height}")
+        self.t_lift = float(t_lift)
+        self.t_touch = float(t_touch)
+        self.p_lift = p0
+        self.p_touch = p1
+        self.yaw_lift = float(yaw_lift)
+        self.yaw_touch = float(yaw_touch)
+        self.height = float(height)
+        self._dp = p1 - p0
+        self._dyaw = _wrap(self.yaw_touch - self.yaw_lift)
+        self._inv_duration = 1.0 / (self.t_touch - self.t_lift)
+
+    @property
+    def duration(self) -> float:
+        """Swing duration [s]."""
+        return self.t_touch - self.t_lift
+
+    def _phase(self, t: npt.ArrayLike) -> np.ndarray:
+        return np.clip((np.asarray(t, dtype=float) - self.t_lift) * self._inv_duration, 0.0, 1.0)
+
+    def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
+        """Sole position and yaw at time t (clamped to [t_lift, t_touch]).
+
+        Args:
+            t: Time [s], scalar or array of shape (n,).
+
+        Returns:
+            (position, yaw): position (3,) [m] and yaw [rad] for a scalar t;
+            (n, 3) and (n,) for an array.
+        """
+        tau = self._phase(t)
+        tau3 = tau * tau * tau
+        s = tau3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+        one_minus = 1.0 - tau
+        bump = 64.0 * tau3 * one_minus * one_minus * one_minus
+        if tau.ndim == 0:
+            p = self.p_lift + float(s) * self._dp
+            p[2] += self.height * float(bump)
+            return p, self.yaw_lift + float(s) * self._dyaw
+        p = self.p_lift + s[:, None] * self._dp
+        p[:, 2] += self.height * bump
+        return p, self.yaw_lift + s * self._dyaw
+
+    def velocity(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
+        """Sole linear velocity [m/s] and yaw rate [rad/s] at time t (zero outside the swing).
+
+        Args:
+            t: Time [s], scalar or array of shape (n,).
+
+        Returns:
+            (velocity, yaw_rate), shaped like :meth:`sample`'s output.
+        """
+        t_arr = np.asarray(t, dtype=float)
+        tau = self._phase(t_arr)
+        inside = (t_arr > self.t_lift) & (t_arr < self.t_touch)
+        ds = 30.0 * tau * tau * (1.0 - tau) ** 2 * self._inv_duration * inside
+        dbump = 192.0 * tau * tau * (1.0 - tau) ** 2 * (1.0 - 2.0 * tau) * self._inv_duration * inside
+        if tau.ndim == 0:
+            v = float(ds) * self._dp
+            v[2] += self.height * float(dbump)
+            return v, float(ds) * self._dyaw
+        v = ds[:, None] * self._dp
+        v[:, 2] += self.height * dbump
+        return v, ds * self._dyaw
