@@ -1,0 +1,432 @@
+"""State estimation from what a real robot measures.
+
+- Measured ZMP from the two sole force/torque sensors.
+- External wrench at the CoM from the wrist force/torque sensors, with the paper's
+  quasi-static transformation (section IV-A).
+- CoM position and velocity from the controller's own model, given joint encoders and a
+  floating-base estimate from a *named* base estimator (``ground_truth`` is privileged).
+
+MuJoCo's force/torque sensors report the wrench that the parent body exerts on the
+sensor site's body (the child side), about the site, in the site frame. Quasi-statically
+the wrench the environment exerts on what lies beyond the sensor is then
+w_env = -w_sensor - w_gravity(beyond the sensor).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .errors import WholeBodyError, unknown_name
+from .model import RobotModel
+
+# Pure functions ------------------------------------------------------------------------------
+
+
+def transport_wrench(
+    force: npt.ArrayLike, torque: npt.ArrayLike, p_from: npt.ArrayLike, p_to: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Move the reference point of a wrench (same world-aligned frame).
+
+    Args:
+        force: Force f (3,) [N].
+        torque: Torque n (3,) [N m] about p_from.
+        p_from: Current reference point (3,) [m].
+        p_to: New reference point (3,) [m].
+
+    Returns:
+        (f, n + (p_from - p_to) x f): the same wrench about p_to.
+    """
+    f = np.asarray(force, dtype=float)
+    r = np.asarray(p_from, dtype=float) - np.asarray(p_to, dtype=float)
+    return f.copy(), np.asarray(torque, dtype=float) + np.cross(r, f)
+
+
+def cop_on_ground(force: np.ndarray, torque_origin: np.ndarray) -> np.ndarray:
+    """CoP on the plane z = 0 of a wrench given about the world origin.
+
+    p^x = -n^y / f^z, p^y = n^x / f^z.
+
+    Args:
+        force: World force (3,) [N], f^z != 0.
+        torque_origin: World torque (3,) [N m] about the world origin.
+
+    Returns:
+        CoP (2,) [m].
+    """
+    return np.array([-torque_origin[1] / force[2], torque_origin[0] / force[2]])
+
+
+@dataclass(frozen=True)
+class ZmpEstimate:
+    """Measured ZMP and per-foot CoPs on the ground plane z = 0.
+
+    Attributes:
+        zmp: Combined ZMP (2,) [m]; NaN when `valid` is False.
+        valid: True when the total normal force exceeds the contact threshold.
+        left_cop: Left-foot CoP (2,) [m]; NaN without left contact.
+        right_cop: Right-foot CoP (2,) [m]; NaN without right contact.
+        left_contact: Left normal force above the threshold.
+        right_contact: Right normal force above the threshold.
+        normal_force: Total normal force f^z [N].
+    """
+
+    zmp: np.ndarray
+    valid: bool
+    left_cop: np.ndarray
+    right_cop: np.ndarray
+    left_contact: bool
+    right_contact: bool
+    normal_force: float
+
+
+_NAN2 = np.array([np.nan, np.nan])
+
+
+def zmp_from_foot_wrenches(
+    left_force: np.ndarray,
+    left_torque_origin: np.ndarray,
+    right_force: np.ndarray,
+    right_torque_origin: np.ndarray,
+    min_normal_force: float = 5.0,
+) -> ZmpEstimate:
+    """Combined ZMP of two ground-reaction wrenches (world frame, about the world origin).
+
+    Args:
+        left_force: Ground reaction force on the left foot (3,) [N].
+        left_torque_origin: Its torque about the world origin (3,) [N m].
+        right_force: Same for the right foot (3,) [N].
+        right_torque_origin: (3,) [N m].
+        min_normal_force: Contact threshold on f^z [N].
+
+    Returns:
+        The estimate; NaN fields and False flags where there is no contact.
+    """
+    lc = bool(left_force[2] > min_normal_force)
+    rc = bool(right_force[2] > min_normal_force)
+    f = left_force + right_force
+    n = left_torque_origin + right_torque_origin
+    valid = bool(f[2] > min_normal_force)
+    return ZmpEstimate(
+        zmp=cop_on_ground(f, n) if valid else _NAN2.copy(),
+        valid=valid,
+        left_cop=cop_on_ground(left_force, left_torque_origin) if lc else _NAN2.copy(),
+        right_cop=cop_on_ground(right_force, right_torque_origin) if rc else _NAN2.copy(),
+        left_contact=lc,
+        right_contact=rc,
+        normal_force=float(f[2]),
+    )
+
+
+# Sensors on the controller's model ---------------------------------------------------------
+
+
+class WrenchSensor:
+    """A force/torque sensor pair at a site, read on the controller's model.
+
+    Converts a reading into the wrench that the environment exerts on the subtree beyond
+    the sensor (quasi-static: the subtree's weight from the controller's model is removed,
+    its accelerations are neglected).
+
+    Args:
+        model: Controller-side model.
+        force_sensor: Name of the 3-D force sensor.
+        torque_sensor: Name of the 3-D torque sensor at the same site.
+        compensate_weight: Remove the weight of the subtree beyond the sensor.
+
+    Raises:
+        WholeBodyError: On unknown names or sensors at different sites.
+    """
+
+    def __init__(
+        self, model: RobotModel, force_sensor: str, torque_sensor: str, compensate_weight: bool = True
+    ) -> None:
+        m = model.mj_model
+        self.model = model
+        self._f = model.sensor_slice(force_sensor, 3)
+        self._n = model.sensor_slice(torque_sensor, 3)
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, s) for s in (force_sensor, torque_sensor)]
+        sites = [int(m.sensor_objid[i]) for i in ids]
+        if any(m.sensor_objtype[i] != mujoco.mjtObj.mjOBJ_SITE for i in ids) or sites[0] != sites[1]:
+            raise WholeBodyError(f"sensors {force_sensor!r} and {torque_sensor!r} must share one site")
+        self.site = sites[0]
+        self.body = int(m.site_bodyid[self.site])
+        self.compensate_weight = compensate_weight
+
+    def environment_wrench(self, sensordata: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World-aligned wrench the environment applies beyond the sensor.
+
+        Call :meth:`RobotModel.update` with the estimated configuration first.
+
+        Args:
+            sensordata: The robot's sensor vector (MuJoCo `sensordata` layout).
+
+        Returns:
+            (force (3,) [N], torque (3,) [N m] about the site, site position (3,) [m]).
+        """
+        d = self.model.mj_data
+        rot = d.site_xmat[self.site].reshape(3, 3)
+        p = d.site_xpos[self.site].copy()
+        f = -(rot @ sensordata[self._f])
+        n = -(rot @ sensordata[self._n])
+        if self.compensate_weight:
+            mass = self.model.mj_model.body_subtreemass[self.body]
+            weight = mass * self.model.gravity
+            f -= weight
+            n -= np.cross(d.subtree_com[self.body] - p, weight)
+        return f, n, p
+
+
+class ZmpEstimator:
+    """Measured ZMP from the sole force/torque sensors.
+
+    Args:
+        model: Controller-side model (updated with the estimated configuration before use).
+        left: (force sensor, torque sensor) names at the left sole.
+        right: Same at the right sole.
+        compensate_foot_weight: Remove the weight of what lies below each sensor.
+        min_normal_force: Contact threshold on f^z [N].
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        left: tuple[str, str] = ("left_sole_force", "left_sole_torque"),
+        right: tuple[str, str] = ("right_sole_force", "right_sole_torque"),
+        compensate_foot_weight: bool = True,
+        min_normal_force: float = 5.0,
+    ) -> None:
+        self.left = WrenchSensor(model, *left, compensate_weight=compensate_foot_weight)
+        self.right = WrenchSensor(model, *right, compensate_weight=compensate_foot_weight)
+        self.min_normal_force = min_normal_force
+
+    def estimate(self, sensordata: np.ndarray) -> ZmpEstimate:
+        """ZMP on z = 0 from the current sensor vector."""
+        fl, nl, pl = self.left.environment_wrench(sensordata)
+        fr, nr, pr = self.right.environment_wrench(sensordata)
+        zero = np.zeros(3)
+        _, nl0 = transport_wrench(fl, nl, pl, zero)
+        _, nr0 = transport_wrench(fr, nr, pr, zero)
+        return zmp_from_foot_wrenches(fl, nl0, fr, nr0, self.min_normal_force)
+
+
+@dataclass(frozen=True)
+class ComWrench:
+    """External wrench at the CoM in a world-aligned frame (paper, eq. 6 and IV-A).
+
+    Attributes:
+        force: f (3,) [N].
+        torque: n (3,) [N m] about the CoM.
+        com: The CoM point c (3,) [m] it is expressed at.
+    """
+
+    force: np.ndarray
+    torque: np.ndarray
+    com: np.ndarray
+
+    def as_wpg_vector(self) -> np.ndarray:
+        """The WPG's horizontal wrench vector f_k = [n^y, f^x, n^x, f^y] of eq. (8)."""
+        return np.array([self.torque[1], self.force[0], self.torque[0], self.force[1]])
+
+
+class HandWrenchEstimator:
+    """External wrench at the CoM from the wrist force/torque sensors (quasi-static).
+
+    For each hand, the environment's wrench on the hand (sensor reading, sign flipped,
+    hand weight removed) is transported from the sensor site to the CoM:
+    [f, n + (p_sensor - c) x f], and the hands are summed.
+
+    Args:
+        model: Controller-side model.
+        sensors: (force, torque) sensor names per hand.
+        compensate_hand_weight: Remove the weight of each hand (mass and CoM of the
+            subtree beyond the sensor, from the controller's model).
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        sensors: tuple[tuple[str, str], ...] = (
+            ("left_wrist_force", "left_wrist_torque"),
+            ("right_wrist_force", "right_wrist_torque"),
+        ),
+        compensate_hand_weight: bool = True,
+    ) -> None:
+        self.model = model
+        self.sensors = [WrenchSensor(model, f, n, compensate_hand_weight) for f, n in sensors]
+
+    def estimate(self, sensordata: np.ndarray, com: np.ndarray | None = None) -> ComWrench:
+        """Sum of the hands' external wrenches about the CoM.
+
+        Args:
+            sensordata: The robot's sensor vector.
+            com: CoM point (3,) [m]; default: the controller model's CoM after its last update.
+
+        Returns:
+            The wrench at the CoM.
+        """
+        c = self.model.mj_data.subtree_com[1].copy() if com is None else np.asarray(com, dtype=float)
+        f_tot = np.zeros(3)
+        n_tot = np.zeros(3)
+        for s in self.sensors:
+            f, n, p = s.environment_wrench(sensordata)
+            f_c, n_c = transport_wrench(f, n, p, c)
+            f_tot += f_c
+            n_tot += n_c
+        return ComWrench(force=f_tot, torque=n_tot, com=c)
+
+
+# Base estimators -------------------------------------------------------------------------------
+
+
+class GroundTruthBase:
+    """Base pose and velocity read from the simulator's state: PRIVILEGED information.
+
+    An explicit, named choice (``ground_truth``): no real robot has this.
+
+    Args:
+        sim_data: The simulator's MjData; only its root free joint (qpos[0:7], qvel[0:6]) is read.
+    """
+
+    name = "ground_truth"
+
+    def __init__(self, sim_data: mujoco.MjData) -> None:
+        self._data = sim_data
+
+    def estimate(self, joint_qpos: np.ndarray, **_: object) -> tuple[np.ndarray, np.ndarray]:
+        """Root qpos (7,) [m, quat wxyz] and qvel (6,) (MuJoCo conventions)."""
+        return self._data.qpos[0:7].copy(), self._data.qvel[0:6].copy()
+
+
+class KinematicBase:
+    """Base pose from the stance sole and the IMU orientation (no privileged data).
+
+    The stance sole is assumed flat at its planned pose (position, yaw); the root
+    orientation comes from the IMU orientation sensor; the root position follows from
+    the leg kinematics of the controller's model. The root velocity is a low-pass
+    filtered finite difference.
+
+    Args:
+        model: Controller-side model (its data is used as scratch).
+        imu_site: Site of the IMU orientation sensor.
+        sole_sites: Site names per side, {"left": ..., "right": ...}.
+        velocity_filter: First-order filter coefficient in (0, 1] on the finite difference
+            (1 = no filtering).
+    """
+
+    name = "kinematic"
+
+    def __init__(
+        self,
+        model: RobotModel,
+        imu_site: str = "imu",
+        sole_sites: dict[str, str] | None = None,
+        velocity_filter: float = 0.3,
+    ) -> None:
+        if not 0.0 < velocity_filter <= 1.0:
+            raise WholeBodyError(f"velocity_filter must be in (0, 1], got {velocity_filter}")
+        self.model = model
+        self.imu_site = model.site_id(imu_site)
+        sole_sites = sole_sites or {"left": "left_sole", "right": "right_sole"}
+        self.sole_sites = {k: model.site_id(v) for k, v in sole_sites.items()}
+        self.velocity_filter = velocity_filter
+        self._prev: tuple[float, np.ndarray] | None = None
+        self._vel = np.zeros(6)
+
+    def estimate(
+        self,
+        joint_qpos: np.ndarray,
+        *,
+        imu_quat: np.ndarray,
+        stance: str,
+        stance_position: np.ndarray,
+        stance_yaw: float,
+        t: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Root qpos (7,) and qvel (6,) in MuJoCo conventions.
+
+        Args:
+            joint_qpos: Joint positions (nq - 7,) [rad] in qpos order.
+            imu_quat: World orientation of the IMU site, quaternion wxyz.
+            stance: "left" or "right".
+            stance_position: Planned stance-sole position (3,) [m].
+            stance_yaw: Planned stance-sole yaw [rad].
+            t: Time [s] (for the velocity).
+        """
+        if stance not in self.sole_sites:
+            raise unknown_name("stance side", stance, self.sole_sites)
+        m = self.model
+        q = np.zeros(m.mj_model.nq)
+        q[3] = 1.0
+        q[7:] = joint_qpos
+        m.update(q)  # root at the identity: site poses relative to the root
+        d = m.mj_data
+        r_imu_root = d.site_xmat[self.imu_site].reshape(3, 3)
+        r_world_imu = np.empty(9)
+        mujoco.mju_quat2Mat(r_world_imu, np.asarray(imu_quat, dtype=float))
+        r_root = r_world_imu.reshape(3, 3) @ r_imu_root.T
+        # Orientation from the IMU; position from the stance sole's planned position.
+        sole = self.sole_sites[stance]
+        p_sole_root = d.site_xpos[sole].copy()
+        p_root = np.asarray(stance_position, dtype=float) - r_root @ p_sole_root
+        del stance_yaw  # orientation comes from the IMU; yaw kept for interface symmetry
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, r_root.ravel())
+        qpos = np.concatenate([p_root, quat])
+        if self._prev is not None and t > self._prev[0]:
+            t0, q0 = self._prev
+            raw = np.empty(6)
+            raw[0:3] = (p_root - q0[0:3]) / (t - t0)
+            dq = np.empty(3)
+            mujoco.mju_subQuat(dq, quat, q0[3:7])
+            raw[3:6] = dq / (t - t0)
+            self._vel += self.velocity_filter * (raw - self._vel)
+        self._prev = (t, qpos.copy())
+        return qpos, self._vel.copy()
+
+
+BASE_ESTIMATORS = {"ground_truth": GroundTruthBase, "kinematic": KinematicBase}
+
+
+def make_base_estimator(name: str, **kwargs: object) -> GroundTruthBase | KinematicBase:
+    """Build a base estimator by name (``ground_truth`` or ``kinematic``)."""
+    if name not in BASE_ESTIMATORS:
+        raise unknown_name("base estimator", name, BASE_ESTIMATORS)
+    return BASE_ESTIMATORS[name](**kwargs)  # type: ignore[arg-type]
+
+
+# CoM state --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ComState:
+    """CoM position c (3,) [m] and velocity c' (3,) [m/s] in the world frame."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+
+
+class ComEstimator:
+    """CoM state from the controller's Pinocchio model: c(q) and c' = J_c(q) v.
+
+    Args:
+        model: Controller-side model.
+    """
+
+    def __init__(self, model: RobotModel) -> None:
+        self.model = model
+
+    def estimate(self, qpos: np.ndarray, qvel: np.ndarray) -> ComState:
+        """CoM state from a full MuJoCo-layout qpos (nq,) and qvel (nv,).
+
+        The root part comes from a base estimator, the joints from the encoders.
+        """
+        pm, pd = self.model.pin_model, self.model.pin_data
+        q = RobotModel.pin_q(qpos)
+        v = RobotModel.pin_v(qpos, qvel)
+        c = pin.centerOfMass(pm, pd, q, v, False)
+        return ComState(position=np.array(c), velocity=np.array(pd.vcom[0]))
