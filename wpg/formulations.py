@@ -1,0 +1,87 @@
+"""WPG formulations: lists of cost terms and constraints plus the variables they own.
+
+- ``standard`` (eq. 20): velocity tracking, jerk, ZMP centring; ZMP support and footstep box; its
+  model contains the predicted external wrench.
+- ``baseline``: the same QP with a model that ignores the wrench (Herdt et al. 2010), the wrench
+  being an unknown disturbance; the reference for comparisons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import ConfigError
+from .terms import ComVelocityTracking, Constraint, JerkRegularisation, StepBox, Term, ZmpCentring, ZmpSupport
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights (the paper's alpha, beta, gamma, delta; wpg03's defaults).
+
+    Attributes:
+        velocity: alpha, CoM velocity / impedance / trajectory tracking.
+        jerk: beta, CoM jerk.
+        zmp: gamma, ZMP centring.
+        wrench: delta, wrench magnitude (leader).
+        velocity_window: samples over which the tracked CoM velocity is averaged (1 = eq. 16 as
+            written; the default, two steps, averages out the lateral sway).
+    """
+
+    velocity: float = 1.0
+    jerk: float = 1e-6
+    zmp: float = 50.0
+    wrench: float = 0.01
+    velocity_window: int = 16
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"weights.{name} must be a finite value >= 0, got {value!r}")
+        if self.jerk <= 0.0:
+            raise ConfigError("weights.jerk must be > 0: it keeps the QP strictly convex")
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """A WPG variant.
+
+    Attributes:
+        name: its name.
+        objectives: cost terms.
+        constraints: constraints.
+        sees_wrench: False when the model ignores the external wrench (baseline).
+        wrench_variable: True when the wrench is a decision variable (leader, eq. 27).
+    """
+
+    name: str
+    objectives: tuple[Term, ...]
+    constraints: tuple[Constraint, ...]
+    sees_wrench: bool = True
+    wrench_variable: bool = False
+
+
+def _standard(weights: Weights, name: str, sees_wrench: bool) -> Formulation:
+    return Formulation(
+        name=name,
+        objectives=(
+            ComVelocityTracking(weights.velocity, weights.velocity_window),
+            JerkRegularisation(weights.jerk),
+            ZmpCentring(weights.zmp),
+        ),
+        constraints=(ZmpSupport(), StepBox()),
+        sees_wrench=sees_wrench,
+    )
+
+
+FORMULATIONS = {
+    "standard": lambda w: _standard(w, "standard", sees_wrench=True),
+    "baseline": lambda w: _standard(w, "baseline", sees_wrench=False),
+}
+
+
+def make_formulation(name: str, weights: Weights | None = None) -> Formulation:
+    """Build a formulation by name; the valid names are the keys of FORMULATIONS."""
+    if name not in FORMULATIONS:
+        raise ConfigError(f"unknown formulation {name!r}; valid: {sorted(FORMULATIONS)}")
+    return FORMULATIONS[name](weights or Weights())

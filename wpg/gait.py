@@ -1,0 +1,201 @@
+"""Step timing, footprints and the support of each preview sample (eq. 10-13, 19).
+
+Timeline from the start of the walk (t = 0): an initial double support ``first_ds``, then steps
+``j = 0, 1, ..``: single support ``[s_j, s_j + single_support)`` with ``s_j = first_ds + j P``
+(``P = single_support + double_support``), during which the swing foot of step j travels, then a
+transitional double support until ``s_j + P``. Step j lands at ``L_j = s_j + single_support``. After
+``steps`` steps (if set), the robot stays in a final double support.
+
+A preview sample ``k`` (time ``t_k``) takes the support of the interval ``(t_{k-1}, t_k]``: the last
+single-support sample of a step still lies on the old foot, the transitional double-support sample
+already lies on the landing foot, so the ZMP crosses between the feet while both are on the ground.
+
+ZMP regions (all rotated rectangles, 2 two-sided rows each in the QP):
+- single support: the support sole shrunk by the security margins;
+- transitional double support: the landing sole (linear in its free position);
+- initial / final double support with both feet known: the largest rectangle centred between the
+  feet, in their mean-yaw frame, that lies inside their convex hull (see :func:`double_support_box`);
+  in the final double support while the last step is still free: the landing sole.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+
+SIDES = ("left", "right")
+
+INITIAL_DS, SINGLE, DOUBLE, FINAL_DS = "initial_ds", "single", "double", "final_ds"
+
+
+def other(side: str) -> str:
+    """The other foot."""
+    return "right" if side == "left" else "left"
+
+
+def rotation(yaw: float) -> np.ndarray:
+    """2-D rotation matrix of ``yaw`` [rad]."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def is_multiple(value: float, period: float) -> bool:
+    """True when ``value`` is a whole multiple of ``period`` (to 1e-9 relative)."""
+    q = value / period
+    return abs(q - round(q)) < 1e-9 * max(1.0, abs(q))
+
+
+@dataclass(frozen=True)
+class GaitTiming:
+    """Step timing [s]; every duration must be a whole multiple of the WPG period.
+
+    Attributes:
+        first_ds: initial double support [s].
+        single_support: single support of each step [s].
+        double_support: transitional double support between steps [s].
+        first_swing: the foot that swings first, "left" or "right".
+        steps: number of steps before the final double support; None walks on.
+    """
+
+    first_ds: float = 0.3
+    single_support: float = 0.7
+    double_support: float = 0.1
+    first_swing: str = "right"
+    steps: int | None = None
+
+    def __post_init__(self):
+        if self.first_swing not in SIDES:
+            raise ConfigError(f"first_swing must be one of {list(SIDES)}, got {self.first_swing!r}")
+        for name in ("first_ds", "single_support", "double_support"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"gait.{name} must be a finite duration > 0 [s], got {value!r}")
+        if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):
+            raise ConfigError(f"gait.steps must be a non-negative integer or null, got {self.steps!r}")
+
+    def check_period(self, period: float) -> None:
+        """Refuse durations that are not whole multiples of the WPG period ``period`` [s]."""
+        for name in ("first_ds", "single_support", "double_support"):
+            value = getattr(self, name)
+            if not is_multiple(value, period):
+                raise ConfigError(
+                    f"gait.{name} = {value:g} s must be a whole multiple of the WPG period {period:g} s"
+                )
+
+    @property
+    def step_period(self) -> float:
+        """Duration of one step, single plus double support [s]."""
+        return self.single_support + self.double_support
+
+    def liftoff_time(self, j: int) -> float:
+        """Start of the single support of step j [s]."""
+        return self.first_ds + j * self.step_period
+
+    def landing_time(self, j: int) -> float:
+        """Touch-down of step j [s]."""
+        return self.liftoff_time(j) + self.single_support
+
+    def swing_side(self, j: int) -> str:
+        """The foot that moves in step j."""
+        return self.first_swing if j % 2 == 0 else other(self.first_swing)
+
+    def phase(self, t: float) -> tuple[str, int]:
+        """Phase at time t [s] (intervals closed on the left) and its step index.
+
+        Returns:
+            (kind, j): INITIAL_DS with j = -1; SINGLE with the swinging step j; DOUBLE with the step
+            j that just landed; FINAL_DS with the last step index (-1 if no step).
+        """
+        if t < self.first_ds:
+            return INITIAL_DS, -1
+        j = int(math.floor((t - self.first_ds) / self.step_period + 1e-9))
+        if self.steps is not None and j >= self.steps:
+            return FINAL_DS, self.steps - 1
+        in_step = t - self.liftoff_time(j)
+        return (SINGLE, j) if in_step < self.single_support - 1e-9 else (DOUBLE, j)
+
+
+@dataclass(frozen=True)
+class FootGeometry:
+    """Sole, ZMP security margins and footstep bounds (eq. 13, 19).
+
+    Attributes:
+        sole_half_length: half-length of the sole along its x axis [m].
+        sole_half_width: half-width of the sole [m].
+        margin_x, margin_y: ZMP security margins inside the sole [m].
+        step_x_max: largest |dx| of a step relative to the previous support foot, in its frame [m].
+        lateral_min, lateral_max: lateral distance between consecutive feet, in the previous
+            support foot's frame [m]; lateral_min > 0 keeps the feet from crossing.
+        step_yaw_max: largest yaw change between consecutive feet [rad].
+    """
+
+    sole_half_length: float = 0.112
+    sole_half_width: float = 0.065
+    margin_x: float = 0.02
+    margin_y: float = 0.02
+    step_x_max: float = 0.2
+    lateral_min: float = 0.17
+    lateral_max: float = 0.30
+    step_yaw_max: float = 0.4
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"feet.{name} must be a finite value >= 0, got {value!r}")
+        if self.margin_x >= self.sole_half_length or self.margin_y >= self.sole_half_width:
+            raise ConfigError("feet margins must be smaller than the sole half-size")
+        if not 0.0 < self.lateral_min < self.lateral_max:
+            raise ConfigError(
+                f"feet.lateral_min must be in (0, lateral_max = {self.lateral_max:g}), got {self.lateral_min:g}"
+            )
+
+    @property
+    def zmp_half_size(self) -> np.ndarray:
+        """Half-size of the ZMP rectangle on one sole, after margins [m]."""
+        return np.array([self.sole_half_length - self.margin_x, self.sole_half_width - self.margin_y])
+
+    def step_box(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of a ``side`` foot relative to the previous (other) foot, in its frame (eq. 19)."""
+        sign = 1.0 if side == "left" else -1.0
+        lat = sorted((sign * self.lateral_min, sign * self.lateral_max))
+        return np.array([-self.step_x_max, lat[0]]), np.array([self.step_x_max, lat[1]])
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """A foot on the ground: side, sole centre [m] (x, y) and yaw [rad]."""
+
+    side: str
+    position: np.ndarray
+    yaw: float = 0.0
+
+
+def double_support_box(
+    a: Footprint, b: Footprint, geometry: FootGeometry
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """Rectangle centred between two feet that lies inside the hull of their ZMP rectangles.
+
+    In the mean-yaw frame, with ``d`` the offset between the sole centres and ``h`` the sole ZMP
+    half-size shrunk by ``max(h) |yaw difference| / 2`` (which keeps each rotated sole's rectangle
+    conservative), the rectangle of half-size ``(h_x - |d_x|/2, h_y + |d_y|/2)`` has its four corners
+    in one of the two shrunk soles, hence lies in their hull.
+
+    When the feet are too far apart along x for such a rectangle (``|d_x| > 1.5 h_x``), the ZMP is
+    held on ``b``'s rectangle instead.
+
+    Returns:
+        centre (2,) [m], yaw [rad], half-size (2,) [m].
+    """
+    dyaw = math.remainder(b.yaw - a.yaw, math.tau)
+    yaw = a.yaw + dyaw / 2.0
+    h = geometry.zmp_half_size
+    h = h - np.max(h) * abs(dyaw) / 2.0
+    d = rotation(yaw).T @ (b.position - a.position)
+    if abs(d[0]) > 1.5 * h[0]:
+        return b.position, b.yaw, geometry.zmp_half_size
+    half = np.array([h[0] - abs(d[0]) / 2.0, h[1] + abs(d[1]) / 2.0])
+    return (a.position + b.position) / 2.0, yaw, half

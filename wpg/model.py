@@ -1,0 +1,144 @@
+"""The linear inverted pendulum with an external wrench (section II, eq. 6 and 8).
+
+State per horizontal axis: ``[c, c', c'']`` (position [m], velocity [m/s], acceleration [m/s^2]);
+the two axes stacked as an array of shape (2, 3) (x row, y row), whose row-major flattening is the
+paper's ``c_hat = [c^x, c'^x, c''^x, c^y, c'^y, c''^y]``. Input: the CoM **jerk** ``u = [c'''^x,
+c'''^y]`` [m/s^3] (the paper's ``u_k = c''`` is a typo: A and B are a triple integrator).
+
+External wrench: ``w = [f^x, f^y, f^z, n^x, n^y, n^z]`` ([N], [N m]), in a world-aligned frame at
+the CoM. The paper's reduced vector is ``f_k = [n^y, f^x, n^x, f^y]`` (eq. 8).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ModelError, require_finite, require_positive
+
+
+def triple_integrator(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of one axis ``[c, c', c'']`` under constant jerk over ``dt`` [s] (eq. 8).
+
+    Returns:
+        A (3, 3) and B (3,) such that ``x(t + dt) = A x(t) + B u``.
+    """
+    A = np.array([[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    B = np.array([dt**3 / 6.0, dt * dt / 2.0, dt])
+    return A, B
+
+
+def reduced_wrench(wrench: np.ndarray) -> np.ndarray:
+    """Map ``[f^x, f^y, f^z, n^x, n^y, n^z]`` (..., 6) to the paper's ``f_k = [n^y, f^x, n^x, f^y]``."""
+    w = np.asarray(wrench, dtype=float)
+    return w[..., [4, 0, 3, 1]]
+
+
+@dataclass(frozen=True)
+class LipmModel:
+    """Point-mass model of the robot with an external wrench at the CoM.
+
+    Attributes:
+        mass: robot mass m [kg].
+        com_height: nominal CoM height above the ground c^z [m] (flat ground at z = 0).
+        gravity: g^z [m/s^2], orthogonal to the ground.
+    """
+
+    mass: float = 39.0
+    com_height: float = 0.72
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        require_positive("mass", self.mass)
+        require_positive("com_height", self.com_height)
+        require_positive("gravity", self.gravity)
+
+    @property
+    def weight(self) -> float:
+        """m g^z [N]."""
+        return self.mass * self.gravity
+
+    def support_force(self, f_z) -> np.ndarray:
+        """Vertical force the feet carry, ``m g^z - f^z`` [N]; f^z >= m g^z is refused (eq. 4)."""
+        f_z = np.asarray(f_z, dtype=float)
+        require_finite("f^z", f_z)
+        load = self.weight - f_z
+        if np.any(load <= 0.0):
+            worst = float(np.max(f_z))
+            raise ModelError(
+                f"external vertical force f^z = {worst:.6g} N must stay below m g = {self.weight:.6g} N "
+                f"(mass {self.mass:g} kg): the feet would leave the ground"
+            )
+        return load
+
+    def zmp_height(self, f_z=0.0, com_height=None) -> np.ndarray:
+        """Effective pendulum height ``m c^z / (m g^z - f^z)`` [m], the c'' coefficient of D_k (eq. 8)."""
+        c_z = self.com_height if com_height is None else np.asarray(com_height, dtype=float)
+        require_positive("com_height", np.min(c_z))
+        return self.mass * c_z / self.support_force(f_z)
+
+    def zmp_offset(self, wrench, com_height=None) -> np.ndarray:
+        """ZMP shift caused by the external wrench, ``G_k f_k`` of eq. (8) [m].
+
+        Args:
+            wrench: (..., 6) ``[f^x, f^y, f^z, n^x, n^y, n^z]`` at the CoM.
+            com_height: c^z [m], scalar or (...,); the model's by default.
+
+        Returns:
+            (..., 2): ``[(n^y + c^z f^x), (-n^x + c^z f^y)] / (m g^z - f^z)`` (eq. 6).
+        """
+        w = np.asarray(wrench, dtype=float)
+        require_finite("wrench", w)
+        c_z = self.com_height if com_height is None else np.asarray(com_height, dtype=float)
+        load = self.support_force(w[..., 2])
+        return (
+            np.stack([w[..., 4] + c_z * w[..., 0], -w[..., 3] + c_z * w[..., 1]], axis=-1) / load[..., None]
+        )
+
+    def zmp(self, state, wrench=None, com_height=None) -> np.ndarray:
+        """ZMP of a CoM state under an external wrench, eq. (6) [m].
+
+        Args:
+            state: (..., 2, 3) per-axis ``[c, c', c'']``.
+            wrench: (..., 6) external wrench at the CoM; None means no wrench (eq. 7).
+            com_height: c^z [m]; the model's by default.
+
+        Returns:
+            (..., 2) ZMP ``[z^x, z^y]`` on the ground.
+        """
+        s = np.asarray(state, dtype=float)
+        require_finite("state", s)
+        f_z = 0.0 if wrench is None else np.asarray(wrench, dtype=float)[..., 2]
+        h = self.zmp_height(f_z, com_height)
+        z = s[..., 0] - np.asarray(h)[..., None] * s[..., 2]
+        if wrench is not None:
+            z = z + self.zmp_offset(wrench, com_height)
+        return z
+
+    def D(self, f_z=0.0, com_height=None) -> np.ndarray:
+        """Output matrix D_k (2, 6) of eq. (8) acting on ``c_hat``."""
+        h = float(self.zmp_height(f_z, com_height))
+        return np.array([[1.0, 0.0, -h, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0, 0.0, -h]])
+
+    def G(self, f_z=0.0, com_height=None) -> np.ndarray:
+        """Wrench matrix G_k (2, 4) of eq. (8) acting on ``f_k = [n^y, f^x, n^x, f^y]``."""
+        c_z = self.com_height if com_height is None else float(com_height)
+        load = float(self.support_force(f_z))
+        return np.array([[1.0, c_z, 0.0, 0.0], [0.0, 0.0, -1.0, c_z]]) / load
+
+
+def discrete_matrices(period: float) -> tuple[np.ndarray, np.ndarray]:
+    """A (6, 6) and B (6, 2) of eq. (8) for the stacked state ``c_hat``, sampling period T [s]."""
+    require_positive("period", period)
+    A3, B3 = triple_integrator(period)
+    return np.kron(np.eye(2), A3), np.kron(np.eye(2), B3[:, None])
+
+
+def check_state(state) -> np.ndarray:
+    """Validate a per-axis CoM state and return it as a (2, 3) float array."""
+    s = np.asarray(state, dtype=float)
+    if s.shape != (2, 3):
+        raise ModelError(f"CoM state must have shape (2, 3) = [[x, x', x''], [y, y', y'']], got {s.shape}")
+    require_finite("CoM state", s)
+    return s

@@ -1,0 +1,123 @@
+"""The result of one WPG tick, sampled at any time inside its horizon."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import WpgError
+from .gait import Footprint, GaitTiming
+from .model import LipmModel, triple_integrator
+from .solver import QpSolution
+
+
+@dataclass(frozen=True)
+class PlannedStep:
+    """A step of the plan: the ``side`` foot leaves ``start`` at ``liftoff_time`` [s] and lands on
+    ``target`` at ``landing_time`` [s]."""
+
+    index: int
+    side: str
+    liftoff_time: float
+    landing_time: float
+    start: Footprint
+    target: Footprint
+
+
+@dataclass
+class Plan:
+    """CoM jerks, footsteps and the wrench of one tick.
+
+    Attributes:
+        t0: tick time [s]; the plan covers ``[t0, t0 + N T]``.
+        period: sampling period T [s].
+        state0: (2, 3) CoM state at t0.
+        jerk: (N, 2) CoM jerk of each interval [m/s^3]; ``jerk[0]`` is the control to apply now.
+        wrench: (N, 6) external wrench the plan assumes on each interval (predicted, or chosen by
+            the leader) [N, N m].
+        zmp_height: (N,) ``m c^z / (m g - f^z)`` of each interval [m].
+        zmp_offset: (N, 2) ZMP shift from the wrench of each interval [m].
+        feet: the footprints on the ground at t0 (a swinging foot: where it lifted off).
+        steps: the step in the air at t0 (if any), then the free steps of the horizon.
+        timing: the gait timing.
+    """
+
+    t0: float
+    period: float
+    state0: np.ndarray
+    jerk: np.ndarray
+    wrench: np.ndarray
+    zmp_height: np.ndarray
+    zmp_offset: np.ndarray
+    feet: dict[str, Footprint]
+    steps: tuple[PlannedStep, ...]
+    timing: GaitTiming
+    model: LipmModel
+    formulation: str = ""
+    solution: QpSolution | None = None
+    build_us: float = 0.0
+    solve_us: float = 0.0
+    _states: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        A, B = triple_integrator(self.period)
+        states = np.empty((len(self.jerk) + 1, 2, 3))
+        states[0] = self.state0
+        for k, u in enumerate(self.jerk):
+            states[k + 1] = states[k] @ A.T + u[:, None] * B
+        self._states = states
+
+    @property
+    def horizon_end(self) -> float:
+        """End of the horizon [s]."""
+        return self.t0 + len(self.jerk) * self.period
+
+    @property
+    def sample_states(self) -> np.ndarray:
+        """(N + 1, 2, 3) CoM states at t0, t0 + T, .., t0 + N T."""
+        return self._states
+
+    def _interval(self, t: float) -> tuple[int, float]:
+        if not self.t0 - 1e-9 <= t <= self.horizon_end + 1e-9:
+            raise WpgError(
+                f"plan of t0 = {self.t0:.3f} s covers [{self.t0:.3f}, {self.horizon_end:.3f}] s, not t = {t:.3f} s"
+            )
+        k = min(max(int(math.floor((t - self.t0) / self.period + 1e-9)), 0), len(self.jerk) - 1)
+        return k, t - self.t0 - k * self.period
+
+    def com_state(self, t: float) -> np.ndarray:
+        """(2, 3) CoM ``[[x, x', x''], [y, y', y'']]`` at time t [s]."""
+        k, tau = self._interval(t)
+        A, B = triple_integrator(tau)
+        return self._states[k] @ A.T + self.jerk[k][:, None] * B
+
+    def zmp(self, t: float) -> np.ndarray:
+        """Planned ZMP (2,) at time t [s] (eq. 6 with the interval's wrench)."""
+        k, _ = self._interval(t - 1e-12 if t > self.t0 else t)
+        s = self.com_state(t)
+        return s[:, 0] - self.zmp_height[k] * s[:, 2] + self.zmp_offset[k]
+
+    @property
+    def zmp_samples(self) -> np.ndarray:
+        """(N, 2) planned ZMP at the samples t0 + T .. t0 + N T."""
+        s = self._states[1:]
+        return s[:, :, 0] - self.zmp_height[:, None] * s[:, :, 2] + self.zmp_offset
+
+    def foot(self, side: str, t: float) -> tuple[str, Footprint | PlannedStep]:
+        """Where the ``side`` foot is at time t [s]: ("stance", Footprint) or ("swing", PlannedStep)."""
+        current = self.feet[side]
+        for step in self.steps:
+            if step.side != side:
+                continue
+            if t < step.liftoff_time:
+                break
+            if t < step.landing_time:
+                return "swing", step
+            current = step.target
+        return "stance", current
+
+    def next_step(self, t: float) -> PlannedStep | None:
+        """The first step that lands after t [s], if the horizon holds one."""
+        return next((s for s in self.steps if s.landing_time > t), None)

@@ -1,0 +1,100 @@
+"""Prediction of the external wrench over the preview horizon (section IV-A).
+
+Every predictor maps the wrench measured at the tick (at the CoM, world-aligned,
+``[f^x, f^y, f^z, n^x, n^y, n^z]`` [N, N m]) to its values at the sample times. The paper holds it
+constant; the reference implementation also extrapolates linearly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .errors import ConfigError, ModelError, require_finite
+
+
+def _measured(wrench) -> np.ndarray:
+    w = np.asarray(wrench, dtype=float).reshape(-1)
+    if w.shape != (6,):
+        raise ModelError(
+            f"measured wrench must have 6 components [fx, fy, fz, nx, ny, nz], got shape {w.shape}"
+        )
+    require_finite("measured wrench", w)
+    return w
+
+
+class WrenchPredictor:
+    """Interface: ``predict(t0, wrench, times) -> (N, 6)`` for absolute sample times ``times`` [s]."""
+
+    name = "abstract"
+
+    def predict(self, t0: float, wrench, times: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        """Forget any history (new episode)."""
+
+
+class NoWrench(WrenchPredictor):
+    """The wrench is ignored (Herdt 2010: the baseline treats it as an unknown disturbance)."""
+
+    name = "none"
+
+    def predict(self, t0, wrench, times):
+        return np.zeros((len(times), 6))
+
+
+class ConstantWrench(WrenchPredictor):
+    """The measured wrench is held over the horizon (the paper)."""
+
+    name = "constant"
+
+    def predict(self, t0, wrench, times):
+        return np.tile(_measured(wrench), (len(times), 1))
+
+
+class LinearWrench(WrenchPredictor):
+    """Current value plus its slope since the previous tick times the look-ahead."""
+
+    name = "linear"
+
+    def __init__(self):
+        self._last: tuple[float, np.ndarray] | None = None
+
+    def reset(self):
+        self._last = None
+
+    def predict(self, t0, wrench, times):
+        w = _measured(wrench)
+        slope = np.zeros(6)
+        if self._last is not None and t0 > self._last[0]:
+            slope = (w - self._last[1]) / (t0 - self._last[0])
+        self._last = (t0, w)
+        return w + (np.asarray(times, dtype=float) - t0)[:, None] * slope
+
+
+class KnownWrench(WrenchPredictor):
+    """A wrench known in advance (a scheduled push), sampled at the sample times.
+
+    Args:
+        wrench_at: t [s] -> (6,) wrench at the CoM.
+    """
+
+    name = "known"
+
+    def __init__(self, wrench_at: Callable[[float], np.ndarray]):
+        self._wrench_at = wrench_at
+
+    def predict(self, t0, wrench, times):
+        return np.array([self._wrench_at(float(t)) for t in times], dtype=float)
+
+
+PREDICTORS = {cls.name: cls for cls in (NoWrench, ConstantWrench, LinearWrench)}
+
+
+def make_predictor(name: str) -> WrenchPredictor:
+    """Build a predictor by name: 'none', 'constant' or 'linear' ('known' needs a schedule)."""
+    if name not in PREDICTORS:
+        raise ConfigError(f"unknown wrench prediction {name!r}; valid: {sorted(PREDICTORS)}")
+    return PREDICTORS[name]()

@@ -1,0 +1,186 @@
+"""QP backends behind one interface, and the check of every answer.
+
+Problem form: ``min 1/2 x^T H x + g^T x  s.t.  lower <= C x <= upper``. Lagrangian convention:
+``H x + g + C^T y = 0`` with ``y_i >= 0`` where the upper bound is active and ``y_i <= 0`` where the
+lower one is. The Herdt weights make H ill-conditioned (eigenvalues from beta = 1e-6 to ~1e2): a
+solver that stops at loose tolerances returns a first jerk that is wrong by m/s^3 while reporting
+success, so every answer is verified (primal feasibility, stationarity, complementarity) against
+tight tolerances, and a failure raises :class:`wpg.errors.QpError` keeping the problem.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError, QpError
+
+
+@dataclass
+class QpProblem:
+    """A dense QP (see the module docstring for the convention)."""
+
+    H: np.ndarray
+    g: np.ndarray
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(variables, constraint rows)."""
+        return self.H.shape[0], self.C.shape[0]
+
+    def residuals(self, x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+        """Primal violation, stationarity and complementarity residuals (infinity norms)."""
+        Cx = self.C @ x
+        primal = float(max(np.max(self.lower - Cx, initial=0.0), np.max(Cx - self.upper, initial=0.0)))
+        dual = float(np.max(np.abs(self.H @ x + self.g + self.C.T @ y), initial=0.0))
+        up = np.maximum(y, 0.0)
+        lo = np.maximum(-y, 0.0)
+        with np.errstate(invalid="ignore"):
+            gap_u = np.where(up > 0.0, up * (self.upper - Cx), 0.0)
+            gap_l = np.where(lo > 0.0, lo * (Cx - self.lower), 0.0)
+        comp = float(np.max(np.abs(np.concatenate([gap_u, gap_l])), initial=0.0))
+        return primal, dual, comp if np.isfinite(comp) else np.inf
+
+
+@dataclass
+class QpSolution:
+    """A verified answer."""
+
+    x: np.ndarray
+    y: np.ndarray
+    iterations: int
+    solver: str
+    primal_residual: float
+    dual_residual: float
+    solve_time_us: float
+
+
+class QpBackend:
+    """Interface: ``solve(problem, warm_start) -> (x, y, iterations)``; raise QpError on failure."""
+
+    name = "abstract"
+
+    def solve(self, problem: QpProblem, warm_start: tuple[np.ndarray, np.ndarray] | None):  # pragma: no cover
+        raise NotImplementedError
+
+
+class ProxsuiteBackend(QpBackend):
+    """proxsuite's dense proxQP, one solver object per problem size, warm-started from the last answer."""
+
+    name = "proxsuite"
+
+    def __init__(self, eps_abs: float = 1e-10, max_iter: int = 2000):
+        from proxsuite import proxqp
+
+        self._proxqp = proxqp
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._solvers: dict[tuple[int, int], object] = {}
+
+    def _solver(self, n: int, m: int):
+        """The solver object of this size, and whether it still needs init()."""
+        qp = self._solvers.get((n, m))
+        if qp is not None:
+            return qp, False
+        qp = self._proxqp.dense.QP(n, 0, m)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.max_iter
+        # Set before init(): changing it between init() and the first solve() crashed (PARAMETERS.md).
+        qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START
+        self._solvers[(n, m)] = qp
+        return qp, True
+
+    def solve(self, problem, warm_start):
+        n, m = problem.size
+        qp, fresh = self._solver(n, m)
+        if fresh:
+            qp.init(problem.H, problem.g, None, None, problem.C, problem.lower, problem.upper)
+        else:
+            qp.update(problem.H, problem.g, None, None, problem.C, problem.lower, problem.upper)
+        if warm_start is not None and warm_start[0].shape == (n,) and warm_start[1].shape == (m,):
+            qp.solve(warm_start[0], None, warm_start[1])
+        else:
+            qp.solve(np.zeros(n), None, np.zeros(m))
+        status = qp.results.info.status
+        if status != self._proxqp.QPSolverOutput.PROXQP_SOLVED:
+            raise QpError(f"proxsuite: {str(status).split('.')[-1]}", problem)
+        return qp.results.x.copy(), qp.results.z.copy(), int(qp.results.info.iter)
+
+
+class DaqpBackend(QpBackend):
+    """DAQP's dual active-set solver (stateless; warm-started from the last active set)."""
+
+    name = "daqp"
+
+    def __init__(self, primal_tol: float = 1e-10):
+        import daqp
+
+        self._daqp = daqp
+        self.primal_tol = primal_tol
+
+    def solve(self, problem, warm_start):
+        lower = np.where(np.isfinite(problem.lower), problem.lower, -1e30)
+        upper = np.where(np.isfinite(problem.upper), problem.upper, 1e30)
+        m = problem.size[1]
+        sense = np.zeros(m, dtype=np.int32)
+        if warm_start is not None and warm_start[1].shape == (m,):
+            sense[warm_start[1] != 0.0] = 1  # start from the previous active set
+        x, _, flag, info = self._daqp.solve(
+            problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+        )
+        if flag != 1:
+            raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
+        return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
+
+
+BACKENDS = {cls.name: cls for cls in (ProxsuiteBackend, DaqpBackend)}
+
+
+class QpSolver:
+    """A backend plus the verification of its answers.
+
+    Args:
+        backend: a backend name ('proxsuite', 'daqp') or instance.
+        primal_tol: largest accepted constraint violation [m for ZMP rows].
+        dual_tol: largest accepted stationarity residual, relative to ``max(1, |g|_inf)``.
+    """
+
+    def __init__(
+        self, backend: str | QpBackend = "proxsuite", primal_tol: float = 1e-8, dual_tol: float = 1e-8
+    ):
+        if isinstance(backend, str):
+            if backend not in BACKENDS:
+                raise ConfigError(f"unknown QP solver {backend!r}; valid: {sorted(BACKENDS)}")
+            backend = BACKENDS[backend]()
+        self.backend = backend
+        self.primal_tol = primal_tol
+        self.dual_tol = dual_tol
+
+    @property
+    def name(self) -> str:
+        return self.backend.name
+
+    def solve(self, problem: QpProblem, warm_start=None) -> QpSolution:
+        """Solve and verify; raises QpError (with the problem) if the answer is not trusted."""
+        start = time.perf_counter()
+        x, y, iterations = self.backend.solve(problem, warm_start)
+        elapsed = (time.perf_counter() - start) * 1e6
+        primal, dual, comp = problem.residuals(x, y)
+        scale = max(1.0, float(np.max(np.abs(problem.g), initial=0.0)))
+        if not np.all(np.isfinite(x)):
+            raise QpError(f"{self.name}: non-finite answer", problem)
+        if primal > self.primal_tol:
+            raise QpError(f"{self.name}: constraint violation {primal:.3g} > {self.primal_tol:.3g}", problem)
+        if dual > self.dual_tol * scale or comp > self.dual_tol * scale:
+            raise QpError(
+                f"{self.name}: KKT residuals (stationarity {dual:.3g}, complementarity {comp:.3g}) "
+                f"> {self.dual_tol * scale:.3g}",
+                problem,
+            )
+        return QpSolution(x, y, iterations, self.name, primal, dual, elapsed)
