@@ -65,29 +65,29 @@
       <site name="imu" size="0.01"/>
       <body name="left_hip_yaw_link" pos="0 0.0875 -0.07">
         <inertial pos="0 0 0.03" mass="0.5" diaginertia="0.000416667 0.000416667 0.000533333"/>
-        <joint name="left_hip_yaw" class="hip" axis="0 0 1" range="-0.7854 0.7854"/>
+        <joint name="left_hip_yaw" class="hip" axis="0 0 1" range="-0.78539816 0.78539816"/>
         <geom class="visual" type="cylinder" size="0.04 0.03" pos="0 0 0.03"/>
         <body name="left_hip_roll_link">
           <inertial pos="0 0 0" mass="0.6" diaginertia="0.00064 0.000725 0.000725"/>
-          <joint name="left_hip_roll" class="hip" axis="1 0 0" range="-0.43633 0.43633"/>
+          <joint name="left_hip_roll" class="hip" axis="1 0 0" range="-0.43633231 0.43633231"/>
           <geom class="visual" type="box" size="0.045 0.04 0.04"/>
           <body name="left_thigh_link">
             <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.0402978 0.0402978 0.00583333"/>
-            <joint name="left_hip_pitch" class="hip" axis="0 1 0" range="-1.3439 0.41888"/>
+            <joint name="left_hip_pitch" class="hip" axis="0 1 0" range="-1.34390352 0.41887902"/>
             <geom class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 -0.358"/>
             <geom class="collision" type="capsule" size="0.05" fromto="0 0 -0.06 0 0 -0.298"/>
             <body name="left_shank_link" pos="0 0 -0.358">
               <inertial pos="0 0 -0.15" mass="2" diaginertia="0.0204468 0.0204468 0.00213333"/>
-              <joint name="left_knee" class="knee" axis="0 1 0" range="0.01222 2.17643"/>
+              <joint name="left_knee" class="knee" axis="0 1 0" range="0.0122173 2.17642558"/>
               <geom class="visual" type="capsule" size="0.045" fromto="0 0 0 0 0 -0.341"/>
               <geom class="collision" type="capsule" size="0.045" fromto="0 0 0 0 0 -0.251"/>
               <body name="left_ankle_pitch_link" pos="0 0 -0.341">
                 <inertial pos="0 0 0" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-                <joint name="left_ankle_pitch" class="ankle" axis="0 1 0" range="-0.9896 0.26704"/>
+                <joint name="left_ankle_pitch" class="ankle" axis="0 1 0" range="-0.98960169 0.26703538"/>
                 <geom class="visual" type="box" size="0.03 0.03 0.03"/>
                 <body name="left_foot">
                   <inertial pos="0.01 0 -0.06" mass="1" diaginertia="0.00140833 0.00354167 0.00453333"/>
-                  <joint name="left_ankle_roll" class="ankle" axis="1 0 0" range="-0.59341 0.59341"/>
+                  <joint name="left_ankle_roll" class="ankle" axis="1 0 0" range="-0.59341195 0.59341195"/>
                   <geom class="visual" type="box" size="0.03 0.035 0.03" pos="0 0 -0.03"/>
                   <geom class="visual" type="box" size="0.112 0.065 0.0215" pos="0 0 -0.0495"/>
                   <body name="left_sole_link" pos="0 0 -0.093">
@@ -104,29 +104,29 @@
       </body>
       <body name="right_hip_yaw_link" pos="0 -0.0875 -0.07">
         <inertial pos="0 0 0.03" mass="0.5" diaginertia="0.000416667 0.000416667 0.000533333"/>
-        <joint name="right_hip_yaw" class="hip" axis="0 0 1" range="-0.7854 0.7854"/>
+        <joint name="right_hip_yaw" class="hip" axis="0 0 1" range="-0.78539816 0.78539816"/>
         <geom class="visual" type="cylinder" size="0.04 0.03" pos="0 0 0.03"/>
         <body name="right_hip_roll_link">
           <inertial pos="0 0 0" mass="0.6" diaginertia="0.00064 0.000725 0.000725"/>
-          <joint name="right_hip_roll" class="hip" axis="1 0 0" range="-0.43633 0.43633"/>
+          <joint name="right_hip_roll" class="hip" axis="1 0 0" range="-0.43633231 0.43633231"/>
           <geom class="visual" type="box" size="0.045 0.04 0.04"/>
           <body name="right_thigh_link">
             <inertial pos="0 0 -0.15" mass="3.5" diaginertia="0.0402978 0.0402978 0.00583333"/>
-            <joint name="right_hip_pitch" class="hip" axis="0 1 0" range="-1.3439 0.41888"/>
+            <joint name="right_hip_pitch" class="hip" axis="0 1 0" range="-1.34390352 0.41887902"/>
             <geom class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 -0.358"/>
             <geom class="collision" type="capsule" size="0.05" fromto="0 0 -0.06 0 0 -0.298"/>
             <body name="right_shank_link" pos="0 0 -0.358">
               <inertial pos="0 0 -0.15" mass="2" diaginertia="0.0204468 0.0204468 0.00213333"/>
-              <joint name="right_knee" class="knee" axis="0 1 0" range="0.01222 2.17643"/>
+              <joint name="right_knee" class="knee" axis="0 1 0" range="0.0122173 2.17642558"/>
               <geom class="visual" type="capsule" size="0.045" fromto="0 0 0 0 0 -0.341"/>
               <geom class="collision" type="capsule" size="0.045" fromto="0 0 0 0 0 -0.251"/>
               <body name="right_ankle_pitch_link" pos="0 0 -0.341">
                 <inertial pos="0 0 0" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-                <joint name="right_ankle_pitch" class="ankle" axis="0 1 0" range="-0.9896 0.26704"/>
+                <joint name="right_ankle_pitch" class="ankle" axis="0 1 0" range="-0.98960169 0.26703538"/>
                 <geom class="visual" type="box" size="0.03 0.03 0.03"/>
                 <body name="right_foot">
                   <inertial pos="0.01 0 -0.06" mass="1" diaginertia="0.00140833 0.00354167 0.00453333"/>
-                  <joint name="right_ankle_roll" class="ankle" axis="1 0 0" range="-0.59341 0.59341"/>
+                  <joint name="right_ankle_roll" class="ankle" axis="1 0 0" range="-0.59341195 0.59341195"/>
                   <geom class="visual" type="box" size="0.03 0.035 0.03" pos="0 0 -0.03"/>
                   <geom class="visual" type="box" size="0.112 0.065 0.0215" pos="0 0 -0.0495"/>
                   <body name="right_sole_link" pos="0 0 -0.093">
@@ -143,51 +143,51 @@
       </body>
       <body name="chest_pitch_link" pos="0 0 0.1">
         <inertial pos="0 0 0" mass="0.5" diaginertia="0.00075 0.000416667 0.000866667"/>
-        <joint name="chest_pitch" class="chest" axis="0 1 0" range="-0.20944 0.5236"/>
+        <joint name="chest_pitch" class="chest" axis="0 1 0" range="-0.20943951 0.52359878"/>
         <geom class="visual" type="cylinder" size="0.05 0.04" quat="0.7071068 0.7071068 0 0"/>
         <body name="torso_link">
           <inertial pos="0 0 0.15" mass="8.68" diaginertia="0.1302 0.0940333 0.0940333"/>
-          <joint name="chest_yaw" class="chest" axis="0 0 1" range="-0.61087 0.61087"/>
+          <joint name="chest_yaw" class="chest" axis="0 0 1" range="-0.61086524 0.61086524"/>
           <geom class="visual" type="box" size="0.1 0.15 0.15" pos="0 0 0.16"/>
           <geom class="collision" type="box" size="0.1 0.15 0.15" pos="0 0 0.16"/>
           <site name="torso" pos="0 0 0.15" size="0.01"/>
           <body name="neck_yaw_link" pos="0 0 0.36">
             <inertial pos="0 0 0" mass="0.2" diaginertia="8.33333e-05 8.33333e-05 8.33333e-05"/>
-            <joint name="neck_yaw" class="neck" axis="0 0 1" range="-1.0472 1.0472"/>
+            <joint name="neck_yaw" class="neck" axis="0 0 1" range="-1.04719755 1.04719755"/>
             <geom class="visual" type="capsule" size="0.025" fromto="0 0 -0.06 0 0 0"/>
             <body name="head_link">
               <inertial pos="0 0 0.088" mass="1.3" diaginertia="0.00628333 0.00628333 0.00554667"/>
-              <joint name="neck_pitch" class="neck" axis="0 1 0" range="-0.34907 0.69813"/>
+              <joint name="neck_pitch" class="neck" axis="0 1 0" range="-0.34906585 0.6981317"/>
               <geom name="head" class="visual" type="sphere" size="0.1" pos="0 0 0.088"/>
               <geom class="collision" type="sphere" size="0.1" pos="0 0 0.088"/>
             </body>
           </body>
           <body name="left_shoulder_pitch_link" pos="0 0.17 0.29">
             <inertial pos="0 0 0" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-            <joint name="left_shoulder_pitch" class="shoulder" axis="0 1 0" range="-3.14159 1.0472"/>
+            <joint name="left_shoulder_pitch" class="shoulder" axis="0 1 0" range="-3.14159265 1.04719755"/>
             <geom class="visual" type="sphere" size="0.045"/>
             <body name="left_shoulder_roll_link">
               <inertial pos="0 0 -0.02" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-              <joint name="left_shoulder_roll" class="shoulder" axis="1 0 0" range="-0.17453 1.74533"/>
+              <joint name="left_shoulder_roll" class="shoulder" axis="1 0 0" range="-0.17453293 1.74532925"/>
               <body name="left_upper_arm_link">
                 <inertial pos="0 0 -0.12" mass="1.1" diaginertia="0.00779066 0.00779066 0.000898333"/>
-                <joint name="left_shoulder_yaw" class="shoulder" axis="0 0 1" range="-1.5708 1.5708"/>
+                <joint name="left_shoulder_yaw" class="shoulder" axis="0 0 1" range="-1.57079633 1.57079633"/>
                 <geom class="visual" type="capsule" size="0.035" fromto="0 0 -0.02 0 0 -0.283"/>
                 <body name="left_forearm_link" pos="0 0 -0.283">
                   <inertial pos="0 0 -0.1" mass="0.7" diaginertia="0.0034041 0.0034041 0.00042"/>
-                  <joint name="left_elbow" class="elbow" axis="0 1 0" range="-2.26893 0"/>
+                  <joint name="left_elbow" class="elbow" axis="0 1 0" range="-2.26892803 0"/>
                   <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0 0 -0.234"/>
                   <geom class="collision" type="capsule" size="0.03" fromto="0 0 -0.04 0 0 -0.204"/>
                   <body name="left_wrist_yaw_link" pos="0 0 -0.234">
                     <inertial pos="0 0 0" mass="0.2" diaginertia="6.83333e-05 6.83333e-05 8.33333e-05"/>
-                    <joint name="left_wrist_yaw" class="wrist" axis="0 0 1" range="-1.5708 1.5708"/>
+                    <joint name="left_wrist_yaw" class="wrist" axis="0 0 1" range="-1.57079633 1.57079633"/>
                     <geom class="visual" type="sphere" size="0.028"/>
                     <body name="left_wrist_pitch_link">
                       <inertial pos="0 0 0" mass="0.15" diaginertia="4e-05 4e-05 4e-05"/>
-                      <joint name="left_wrist_pitch" class="wrist" axis="0 1 0" range="-1.0472 1.0472"/>
+                      <joint name="left_wrist_pitch" class="wrist" axis="0 1 0" range="-1.04719755 1.04719755"/>
                       <body name="left_wrist_roll_link">
                         <inertial pos="0 0 -0.01" mass="0.15" diaginertia="3.125e-05 3.125e-05 4e-05"/>
-                        <joint name="left_wrist_roll" class="wrist" axis="1 0 0" range="-1.0472 1.0472"/>
+                        <joint name="left_wrist_roll" class="wrist" axis="1 0 0" range="-1.04719755 1.04719755"/>
                         <body name="left_hand_link" pos="0 0 -0.03">
                           <!-- Hand below all wrist joints: the wrist F/T site is its origin (the flange). -->
                           <inertial pos="0 0 -0.05" mass="0.3" diaginertia="0.00041 0.00029 0.0002"/>
@@ -197,7 +197,7 @@
                           <site name="left_hand" pos="0.03 0 -0.07" size="0.012"/>
                           <body name="left_finger_link" pos="0.02 0 -0.02">
                             <inertial pos="0.01 0 -0.04" mass="0.05" diaginertia="4.16667e-05 2.83333e-05 1.66667e-05"/>
-                            <joint name="left_finger" class="finger" axis="0 -1 0" range="0 1.0472"/>
+                            <joint name="left_finger" class="finger" axis="0 -1 0" range="0 1.04719755"/>
                             <geom class="visual" type="box" size="0.01 0.03 0.04" pos="0.01 0 -0.04"/>
                           </body>
                         </body>
@@ -210,30 +210,30 @@
           </body>
           <body name="right_shoulder_pitch_link" pos="0 -0.17 0.29">
             <inertial pos="0 0 0" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-            <joint name="right_shoulder_pitch" class="shoulder" axis="0 1 0" range="-3.14159 1.0472"/>
+            <joint name="right_shoulder_pitch" class="shoulder" axis="0 1 0" range="-3.14159265 1.04719755"/>
             <geom class="visual" type="sphere" size="0.045"/>
             <body name="right_shoulder_roll_link">
               <inertial pos="0 0 -0.02" mass="0.3" diaginertia="0.00018 0.00018 0.00018"/>
-              <joint name="right_shoulder_roll" class="shoulder" axis="1 0 0" range="-1.74533 0.17453"/>
+              <joint name="right_shoulder_roll" class="shoulder" axis="1 0 0" range="-1.74532925 0.17453293"/>
               <body name="right_upper_arm_link">
                 <inertial pos="0 0 -0.12" mass="1.1" diaginertia="0.00779066 0.00779066 0.000898333"/>
-                <joint name="right_shoulder_yaw" class="shoulder" axis="0 0 1" range="-1.5708 1.5708"/>
+                <joint name="right_shoulder_yaw" class="shoulder" axis="0 0 1" range="-1.57079633 1.57079633"/>
                 <geom class="visual" type="capsule" size="0.035" fromto="0 0 -0.02 0 0 -0.283"/>
                 <body name="right_forearm_link" pos="0 0 -0.283">
                   <inertial pos="0 0 -0.1" mass="0.7" diaginertia="0.0034041 0.0034041 0.00042"/>
-                  <joint name="right_elbow" class="elbow" axis="0 1 0" range="-2.26893 0"/>
+                  <joint name="right_elbow" class="elbow" axis="0 1 0" range="-2.26892803 0"/>
                   <geom class="visual" type="capsule" size="0.03" fromto="0 0 0 0 0 -0.234"/>
                   <geom class="collision" type="capsule" size="0.03" fromto="0 0 -0.04 0 0 -0.204"/>
                   <body name="right_wrist_yaw_link" pos="0 0 -0.234">
                     <inertial pos="0 0 0" mass="0.2" diaginertia="6.83333e-05 6.83333e-05 8.33333e-05"/>
-                    <joint name="right_wrist_yaw" class="wrist" axis="0 0 1" range="-1.5708 1.5708"/>
+                    <joint name="right_wrist_yaw" class="wrist" axis="0 0 1" range="-1.57079633 1.57079633"/>
                     <geom class="visual" type="sphere" size="0.028"/>
                     <body name="right_wrist_pitch_link">
                       <inertial pos="0 0 0" mass="0.15" diaginertia="4e-05 4e-05 4e-05"/>
-                      <joint name="right_wrist_pitch" class="wrist" axis="0 1 0" range="-1.0472 1.0472"/>
+                      <joint name="right_wrist_pitch" class="wrist" axis="0 1 0" range="-1.04719755 1.04719755"/>
                       <body name="right_wrist_roll_link">
                         <inertial pos="0 0 -0.01" mass="0.15" diaginertia="3.125e-05 3.125e-05 4e-05"/>
-                        <joint name="right_wrist_roll" class="wrist" axis="1 0 0" range="-1.0472 1.0472"/>
+                        <joint name="right_wrist_roll" class="wrist" axis="1 0 0" range="-1.04719755 1.04719755"/>
                         <body name="right_hand_link" pos="0 0 -0.03">
                           <!-- Hand below all wrist joints: the wrist F/T site is its origin (the flange). -->
                           <inertial pos="0 0 -0.05" mass="0.3" diaginertia="0.00041 0.00029 0.0002"/>
@@ -243,7 +243,7 @@
                           <site name="right_hand" pos="0.03 0 -0.07" size="0.012"/>
                           <body name="right_finger_link" pos="0.02 0 -0.02">
                             <inertial pos="0.01 0 -0.04" mass="0.05" diaginertia="4.16667e-05 2.83333e-05 1.66667e-05"/>
-                            <joint name="right_finger" class="finger" axis="0 1 0" range="0 1.0472"/>
+                            <joint name="right_finger" class="finger" axis="0 1 0" range="0 1.04719755"/>
                             <geom class="visual" type="box" size="0.01 0.03 0.04" pos="0.01 0 -0.04"/>
                           </body>
                         </body>

@@ -1,0 +1,14 @@
+"""Root error type of the sim package."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class SimError(ValueError):
+    """Bad input to the simulation side (unknown name, bad value); the message names the valid options."""
+
+
+def unknown_name(kind: str, name: object, valid: Iterable[str]) -> SimError:
+    """Error for an unknown name: ``unknown <kind> 'name'; valid <kind>s: a, b, c``."""
+    return SimError(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(valid)}")
