@@ -1,0 +1,107 @@
+"""Whole-body IK: convergence of CoM, sole and hand targets, lean envelope points."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wholebody.errors import WholeBodyError
+from wholebody.ik import IKWeights, WholeBodyIK
+
+SCENE = Path(__file__).resolve().parents[1] / "models" / "hrp4like" / "scene.xml"
+pytestmark = pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+
+LEAN = IKWeights(pelvis_orientation=(0.0, 0.0, 5.0), torso_orientation=(0.0, 0.0, 5.0), posture=0.02,
+                 hand_position=3.0)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from wholebody.model import RobotModel
+
+    return RobotModel(SCENE)
+
+
+def ramp_com(ik, targets, goal, ramp=150, hold=400):
+    c0 = targets.com.copy()
+    for k in range(ramp):
+        targets.com = c0 + (goal - c0) * (k + 1) / ramp
+        ik.step(targets, 0.005)
+    ik.solve(targets, iterations=hold)
+
+
+def test_com_shift_5cm_sideways_3cm_forward(robot):
+    ik = WholeBodyIK(robot)
+    t = ik.current_targets()
+    t.com = t.com + np.array([0.03, 0.05, 0.0])
+    q_out = ik.solve(t, iterations=100)
+    assert q_out <= 100
+    assert np.linalg.norm(ik.com() - t.com) < 1e-3
+    for side, target in (("left_sole", t.left_sole), ("right_sole", t.right_sole)):
+        assert np.linalg.norm(ik.site_position(side) - target.position) < 1e-3
+        np.testing.assert_allclose(ik.site_rotation(side), np.eye(3), atol=1e-3)
+    assert ik.joint_targets().shape == (robot.mj_model.nu,)
+
+
+def test_sole_lifted_5cm_with_com_over_the_other_foot(robot):
+    ik = WholeBodyIK(robot)
+    t = ik.current_targets()
+    goal = np.array([*t.right_sole.position[:2], t.com[2]])
+    ramp_com(ik, t, goal, ramp=100, hold=100)
+    t.left_sole.position = t.left_sole.position + np.array([0.0, 0.0, 0.05])
+    ik.solve(t, iterations=200)
+    assert np.linalg.norm(ik.com() - goal) < 1e-3
+    assert np.linalg.norm(ik.site_position("left_sole") - t.left_sole.position) < 1e-3
+    assert np.linalg.norm(ik.site_position("right_sole") - t.right_sole.position) < 1e-3
+    np.testing.assert_allclose(ik.site_rotation("left_sole"), np.eye(3), atol=1e-3)
+
+
+def test_hand_sent_to_a_reachable_point(robot):
+    ik = WholeBodyIK(robot)
+    t = ik.current_targets()
+    t.right_hand = ik.site_position("right_hand") + np.array([0.15, -0.05, 0.2])
+    ik.solve(t, iterations=300)
+    assert np.linalg.norm(ik.site_position("right_hand") - t.right_hand) < 1e-3
+    assert np.linalg.norm(ik.com() - t.com) < 1e-3
+
+
+@pytest.mark.parametrize("offset, hand_x", [(-0.28, -0.7), (0.24, 0.7)])
+def test_lean_at_walking_height(robot, offset, hand_x):
+    """Both soles flat and fixed, CoM at 0.72 m, CoM offset from the soles' centre
+    (Fig. 1: c^z f/(m g) for 150 N is 0.28 m behind, for 90 N m 0.24 m ahead); the arms
+    reach in the direction of the lean."""
+    ik = WholeBodyIK(robot, weights=LEAN)
+    t = ik.current_targets()
+    centre = 0.5 * (t.left_sole.position + t.right_sole.position)
+    t.left_hand = np.array([hand_x, 0.3, 0.9])
+    t.right_hand = np.array([hand_x, -0.3, 0.9])
+    goal = np.array([centre[0] + offset, centre[1], 0.72])
+    ramp_com(ik, t, goal, ramp=200, hold=500)
+    assert np.linalg.norm(ik.com() - goal) < 1e-3
+    for side, target in (("left_sole", t.left_sole), ("right_sole", t.right_sole)):
+        assert np.linalg.norm(ik.site_position(side) - target.position) < 1e-3
+        np.testing.assert_allclose(ik.site_rotation(side), np.eye(3), atol=1e-3)
+    q = ik.qpos
+    m = robot.mj_model
+    lo, hi = m.jnt_range[1:, 0], m.jnt_range[1:, 1]
+    assert np.all(q[7:] >= lo - 1e-6) and np.all(q[7:] <= hi + 1e-6)
+
+
+def test_solvers_agree_on_one_tick(robot):
+    out = {}
+    for solver in ("daqp", "mink:daqp", "mink:proxqp"):
+        ik = WholeBodyIK(robot, solver=solver)
+        t = ik.current_targets()
+        t.com = t.com + np.array([0.01, 0.02, -0.01])
+        ik.step(t, 0.005)
+        out[solver] = ik.last_dq
+    np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
+    np.testing.assert_allclose(out["daqp"], out["mink:proxqp"], atol=5e-4)  # proxqp default tolerance
+
+
+def test_bad_input(robot):
+    with pytest.raises(WholeBodyError, match="valid: daqp, mink:daqp, mink:proxqp"):
+        WholeBodyIK(robot, solver="osqp")
+    ik = WholeBodyIK(robot)
+    with pytest.raises(WholeBodyError, match="dt must be > 0"):
+        ik.step(ik.current_targets(), 0.0)
