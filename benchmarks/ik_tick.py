@@ -50,7 +50,8 @@ def run(robot: RobotModel, solver: str, ticks: int, dt: float = 0.005) -> dict:
     times = times[50:] * 1e6
     build_us, solve_us, integrate_us = (round(float(v), 1) for v in np.median(parts[50:], axis=0) * 1e6)
     return {"case": "ik", "solver": solver, "default": solver == "daqp",
-            "median_us": round(float(np.median(times)), 1), "p99_us": round(float(np.percentile(times, 99)), 1),
+            "median_us": round(float(np.median(times)), 1),
+            "p99_us": round(float(np.percentile(times, 99)), 1),
             "max_error": err, "build_us": build_us, "solve_us": solve_us, "integrate_us": integrate_us}
 
 
