@@ -293,9 +293,11 @@ class WalkingPatternGenerator:
         zmp.J[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
         zmp.J[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
 
-        heading = self.heading + command[2] * (times - t0)
+        # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking)
+        heading = self.heading + command[2] * T * np.arange(2 - self.window, N + 1)
         c, s = np.cos(heading), np.sin(heading)
-        vref = np.concatenate([c * command[0] - s * command[1], s * command[0] + c * command[1]])
+        vref_ext = np.stack([c * command[0] - s * command[1], s * command[0] + c * command[1]], axis=1)
+        vref = vref_ext[self.window - 1 :].T.reshape(-1)
 
         data = TickData(
             layout=layout,
@@ -310,7 +312,12 @@ class WalkingPatternGenerator:
             velocity_ref=vref,
             wrench=predicted,
         )
-        data.references.update(zmp_height=h, zmp_offset=offset, past_positions=self._past_positions(state))
+        data.references.update(
+            zmp_height=h,
+            zmp_offset=offset,
+            past_positions=self._past_positions(state),
+            velocity_ref_extended=vref_ext,
+        )
         return data, layout, free_index
 
     def _assemble(self, data: TickData) -> QpProblem:

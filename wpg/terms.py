@@ -144,8 +144,12 @@ class ComVelocityTracking(Term):
                     c[row] -= pos.c[axis * N + back - 1]
                 else:
                     c[row] -= past[w - 1 + back, axis]
+        # the reference averaged over the same window (it rotates when turning)
+        ref = data.references["velocity_ref_extended"]  # (N + w - 1, 2), samples 2 - w .. N
+        kernel = np.ones(w) / w
+        mean_ref = np.concatenate([np.convolve(ref[:, a], kernel, mode="valid") for a in (0, 1)])
         scale = 1.0 / (w * data.period)
-        return J * scale, data.velocity_ref - c * scale
+        return J * scale, mean_ref - c * scale
 
 
 class JerkRegularisation(Term):
