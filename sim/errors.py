@@ -9,6 +9,6 @@ class SimError(ValueError):
     """Bad input to the simulation side (unknown name, bad value); the message names the valid options."""
 
 
-def unknown_name(kind: str, name: object, valid: Iterable[str]) -> SimError:
-    """Error for an unknown name: ``unknown <kind> 'name'; valid <kind>s: a, b, c``."""
-    return SimError(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(valid)}")
+def unknown_name(kind: str, name: object, valid: Iterable[str], plural: str | None = None) -> SimError:
+    """Error for an unknown name: ``unknown <kind> 'name'; valid <plural>: a, b, c`` (plural: kind + "s")."""
+    return SimError(f"unknown {kind} {name!r}; valid {plural or kind + 's'}: {', '.join(valid)}")

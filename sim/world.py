@@ -1,0 +1,358 @@
+"""The simulated world: a MuJoCo scene, its sensors, and scheduled external wrenches.
+
+Wrenches at the whole-body CoM go through ``mj_applyFT`` at ``subtree_com`` of the root body, into
+``qfrc_applied`` (``xfrc_applied`` alone would act at one body's own CoM). Hand wrenches act at the hand site
+on the hand body; they are written into that body's ``xfrc_applied`` row with the torque moved from the site
+to the body's CoM (``n + (p_site - p_com) x f``): the same generalized force as ``mj_applyFT`` at the site,
+but visible to the wrist force/torque sensors (MuJoCo's force sensors see ``xfrc_applied`` and contacts, not
+``qfrc_applied``). The World owns those two ``xfrc_applied`` rows. Each step uses ``mj_step1`` /
+``mj_step2`` so the application points are those of the state being integrated.
+
+Timing of the readings after ``step()``: encoders (qpos/qvel) are the new state at ``time``; the IMU and the
+force/torque sensors come from the step's dynamics pass (state one timestep earlier), as MuJoCo computes them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from .assets import scene_path
+from .errors import SimError, unknown_name
+from .wrenches import POINTS, WrenchSchedule
+
+_FT_SENSORS = (
+    "left_sole_force", "left_sole_torque", "right_sole_force", "right_sole_torque",
+    "left_wrist_force", "left_wrist_torque", "right_wrist_force", "right_wrist_torque",
+)
+_IMU_SENSORS = ("imu_gyro", "imu_acc", "imu_quat")
+_HAND_SITES = {"left_hand": "left_hand", "right_hand": "right_hand"}
+_SOLE_SITES = ("left_sole", "right_sole")
+
+
+def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) or "" for i in range(count)]
+
+
+class Sensors:
+    """One reading of what a real robot measures; every field is a view into one buffer.
+
+    Attributes:
+        time: Simulation time of the reading [s].
+        q: Joint positions (nu,) [rad], actuator order (encoders).
+        dq: Joint velocities (nu,) [rad/s], actuator order.
+        gyro: Base angular velocity (3,) [rad/s], IMU (base) frame.
+        acc: Proper acceleration (3,) [m/s^2], IMU frame (+9.81 along z at rest).
+        quat: Base orientation (4,) wxyz (IMU frame in world).
+        left_sole_force, left_sole_torque, right_sole_force, right_sole_torque: Wrench exerted by the foot on
+            the sole plate (minus the ground reaction) (3,) [N], [N m], sole site frame, about the site.
+        left_wrist_force, left_wrist_torque, right_wrist_force, right_wrist_torque: Wrench exerted by the
+            wrist on the hand (3,) [N], [N m], wrist site frame, about the site.
+    """
+
+    __slots__ = ("time", "buffer", "q", "dq", "gyro", "acc", "quat", *_FT_SENSORS)
+
+    def __init__(self, nu: int) -> None:
+        self.time = 0.0
+        self.buffer = np.zeros(2 * nu + 10 + 3 * len(_FT_SENSORS))
+        """All values, contiguous: q, dq, gyro, acc, quat, then the F/T sensors in field order."""
+        b, k = self.buffer, 2 * nu
+        self.q, self.dq = b[:nu], b[nu:k]
+        self.gyro, self.acc, self.quat = b[k : k + 3], b[k + 3 : k + 6], b[k + 6 : k + 10]
+        k += 10
+        for name in _FT_SENSORS:
+            setattr(self, name, b[k : k + 3])
+            k += 3
+
+    def copy(self) -> Sensors:
+        """An independent snapshot."""
+        out = Sensors(self.q.size)
+        out.time = self.time
+        out.buffer[:] = self.buffer
+        return out
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """Privileged simulator state (for the ground-truth estimator and metrics, never the controller's own).
+
+    Attributes:
+        time: [s].
+        base_position: Base origin (3,) [m], world.
+        base_quat: Base orientation (4,) wxyz.
+        base_linear_velocity: Base origin velocity (3,) [m/s], world frame.
+        base_angular_velocity: Base angular velocity (3,) [rad/s], world frame.
+        com: Whole-body CoM (3,) [m], world.
+        com_velocity: Whole-body CoM velocity (3,) [m/s], world.
+    """
+
+    time: float
+    base_position: np.ndarray
+    base_quat: np.ndarray
+    base_linear_velocity: np.ndarray
+    base_angular_velocity: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+
+
+class World:
+    """A MuJoCo scene stepped at a fixed timestep, with scheduled wrenches applied every step.
+
+    Args:
+        robot: Robot name (a folder under models/); ignored if ``scene`` is given.
+        timestep: Physics timestep [s], > 0.
+        schedule: External wrenches to apply; None = none.
+        scene: Explicit scene path (overrides ``robot``).
+        keyframe: Keyframe to start from.
+
+    Raises:
+        SimError: unknown robot or keyframe, bad timestep, or a scene lacking the expected sites/sensors.
+    """
+
+    def __init__(
+        self,
+        robot: str = "hrp4like",
+        timestep: float = 0.001,
+        schedule: WrenchSchedule | None = None,
+        scene: str | Path | None = None,
+        keyframe: str = "stand",
+    ) -> None:
+        if not (isinstance(timestep, (int, float)) and math.isfinite(timestep) and timestep > 0.0):
+            raise SimError(f"timestep must be a finite number > 0 [s], got {timestep!r}")
+        path = Path(scene) if scene is not None else scene_path(robot)
+        self.model = mujoco.MjModel.from_xml_path(str(path))
+        self.model.opt.timestep = float(timestep)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.site_names = _names(m, mujoco.mjtObj.mjOBJ_SITE, m.nsite)
+        self.body_names = _names(m, mujoco.mjtObj.mjOBJ_BODY, m.nbody)
+        self.keyframe_names = _names(m, mujoco.mjtObj.mjOBJ_KEY, m.nkey)
+        self.sensor_names = _names(m, mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor)
+        self.joint_names = _names(m, mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu)
+        """Actuated joints in actuator order (actuator name == joint name)."""
+        if m.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE or m.jnt_bodyid[0] != 1:
+            raise SimError("the scene's first body must carry the free joint (the floating base)")
+        self.root_body = 1
+        self.mass = float(m.body_subtreemass[self.root_body])
+        """Total robot mass [kg]."""
+        jnt = m.actuator_trnid[:, 0]
+        self._qadr = m.jnt_qposadr[jnt].copy()
+        self._dadr = m.jnt_dofadr[jnt].copy()
+        # Sensor addresses, in the Sensors buffer's order after q, dq.
+        adr = []
+        for name in (*_IMU_SENSORS, *_FT_SENSORS):
+            sid = self._sensor_id(name)
+            adr.extend(range(m.sensor_adr[sid], m.sensor_adr[sid] + m.sensor_dim[sid]))
+        self._sensor_adr = np.array(adr, dtype=int)
+        # Wrench application: (point index in POINTS, body id, site id or -1 for the CoM).
+        self._hand_site = {p: self.site_id(s) for p, s in _HAND_SITES.items()}
+        self._sole_site = [self.site_id(s) for s in _SOLE_SITES]
+        ground = m.geom_bodyid == 0
+        sole_bodies = {int(m.site_bodyid[s]) for s in self._sole_site}
+        sole_geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in sole_bodies]
+        robot = ~ground
+        robot[sole_geoms] = False
+        self._ground_geom = ground
+        self._nonsole_geom = robot
+        self._wrench = np.zeros((len(POINTS), 6))
+        self._targets: list[tuple[int, int, int]] = []
+        self.schedule = WrenchSchedule()
+        self.set_schedule(schedule)
+        self._gt_fresh = False
+        self.reset(keyframe)
+
+    # ---- names ----------------------------------------------------------------------------------------
+    def site_id(self, name: str) -> int:
+        """Id of a site. Raises SimError naming the valid sites."""
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        if sid < 0:
+            raise unknown_name("site", name, self.site_names)
+        return sid
+
+    def body_id(self, name: str) -> int:
+        """Id of a body. Raises SimError naming the valid bodies."""
+        bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid < 0:
+            raise unknown_name("body", name, self.body_names, "bodies")
+        return bid
+
+    def _sensor_id(self, name: str) -> int:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        if sid < 0:
+            raise unknown_name("sensor", name, self.sensor_names)
+        return sid
+
+    # ---- state ----------------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """Physics timestep [s]."""
+        return float(self.model.opt.timestep)
+
+    def keyframe_ctrl(self, keyframe: str = "stand") -> np.ndarray:
+        """Position targets (nu,) [rad] stored with a keyframe."""
+        return self.model.key_ctrl[self._key_id(keyframe)].copy()
+
+    def _key_id(self, keyframe: str) -> int:
+        kid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+        if kid < 0:
+            raise unknown_name("keyframe", keyframe, self.keyframe_names)
+        return kid
+
+    def reset(self, keyframe: str = "stand") -> None:
+        """Reset to a keyframe (qpos, qvel, ctrl, time 0) and compute the derived quantities."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._key_id(keyframe))  # zeroes xfrc_applied
+        self.data.time = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        self._wrench[:] = 0.0
+        self._gt_fresh = True
+
+    def set_schedule(self, schedule: WrenchSchedule | None) -> None:
+        """Replace the wrench schedule (None = no wrench)."""
+        self.schedule = schedule if schedule is not None else WrenchSchedule()
+        for sid in self._hand_site.values():
+            self.data.xfrc_applied[self.model.site_bodyid[sid]] = 0.0
+        targets = []
+        for point in self.schedule.points:
+            i = POINTS.index(point)
+            if point == "com":
+                targets.append((i, self.root_body, -1))
+            else:
+                sid = self._hand_site[point]
+                targets.append((i, int(self.model.site_bodyid[sid]), sid))
+        self._targets = targets
+
+    def set_joint_targets(self, q_targets: npt.ArrayLike) -> None:
+        """Write position targets (nu,) [rad], actuator order, into ``data.ctrl``."""
+        q = np.asarray(q_targets, dtype=float)
+        if q.shape != (self.model.nu,):
+            raise SimError(f"joint targets must have shape ({self.model.nu},), got {q.shape}")
+        self.data.ctrl[:] = q
+
+    # ---- stepping -------------------------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """Advance n physics steps, applying the scheduled wrenches at each."""
+        m, d = self.model, self.data
+        for _ in range(n):
+            mujoco.mj_step1(m, d)
+            d.qfrc_applied[:] = 0.0
+            if self._targets:
+                self._wrench[:] = self.schedule.wrenches_at(d.time)
+                for i, body, site in self._targets:
+                    w = self._wrench[i]
+                    if site < 0:
+                        mujoco.mj_applyFT(m, d, w[:3], w[3:], d.subtree_com[body], body, d.qfrc_applied)
+                    else:
+                        fx, fy, fz = w[0], w[1], w[2]
+                        p, c = d.site_xpos[site], d.xipos[body]
+                        rx, ry, rz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+                        xf = d.xfrc_applied[body]
+                        xf[0], xf[1], xf[2] = fx, fy, fz
+                        xf[3] = w[3] + ry * fz - rz * fy
+                        xf[4] = w[4] + rz * fx - rx * fz
+                        xf[5] = w[5] + rx * fy - ry * fx
+            mujoco.mj_step2(m, d)
+        self._gt_fresh = False
+
+    @property
+    def applied_wrenches(self) -> np.ndarray:
+        """Wrenches (3, 6) [N, N m] applied during the last step, rows in ``wrenches.POINTS`` order, world."""
+        return self._wrench.copy()
+
+    # ---- sensors --------------------------------------------------------------------------------------
+    def read_sensors(self, out: Sensors | None = None) -> Sensors:
+        """Read encoders, IMU and force/torque sensors; fills ``out`` in place if given (no allocation)."""
+        if out is None:
+            out = Sensors(self.model.nu)
+        d, nu = self.data, self.model.nu
+        np.take(d.qpos, self._qadr, out=out.q)
+        np.take(d.qvel, self._dadr, out=out.dq)
+        np.take(d.sensordata, self._sensor_adr, out=out.buffer[2 * nu :])
+        out.time = float(d.time)
+        return out
+
+    # ---- privileged -----------------------------------------------------------------------------------
+    def _refresh(self) -> None:
+        if not self._gt_fresh:
+            m, d = self.model, self.data
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_comVel(m, d)
+            mujoco.mj_subtreeVel(m, d)
+            self._gt_fresh = True
+
+    def ground_truth(self) -> GroundTruth:
+        """Privileged base pose/velocity and CoM of the current state (recomputes the kinematics if stale)."""
+        self._refresh()
+        d = self.data
+        quat = d.qpos[3:7].copy()
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        return GroundTruth(
+            time=float(d.time),
+            base_position=d.qpos[0:3].copy(),
+            base_quat=quat,
+            base_linear_velocity=d.qvel[0:3].copy(),
+            base_angular_velocity=rot.reshape(3, 3) @ d.qvel[3:6],
+            com=d.subtree_com[self.root_body].copy(),
+            com_velocity=d.subtree_linvel[self.root_body].copy(),
+        )
+
+    def site_position(self, name: str) -> np.ndarray:
+        """Privileged world position (3,) [m] of a site in the current state."""
+        sid = self.site_id(name)
+        self._refresh()
+        return self.data.site_xpos[sid].copy()
+
+    def scheduled_wrench_at_com(self, t: float | None = None) -> np.ndarray:
+        """Privileged "known wrench": the schedule's total at time t [s] (default: now) about the current CoM.
+
+        Returns:
+            [f, n] (6,) [N, N m], world frame, torque about the whole-body CoM.
+        """
+        self._refresh()
+        d = self.data
+        positions = {p: d.site_xpos[s] for p, s in self._hand_site.items()}
+        time = d.time if t is None else t
+        return self.schedule.total_at_com(time, d.subtree_com[self.root_body], positions)
+
+    def fall_cause(self, min_base_height: float = 0.4, max_tilt: float = 1.0) -> str | None:
+        """Why the robot counts as fallen, or None.
+
+        Args:
+            min_base_height: Lowest allowed base height [m].
+            max_tilt: Largest allowed angle between the base z axis and the vertical [rad].
+
+        Returns:
+            None, or a one-line reason: base too low, trunk tilted, or a floor contact of a geom that is not
+            a sole (contacts of the last step).
+        """
+        d = self.data
+        height = d.qpos[2]
+        if height < min_base_height:
+            return f"base height {height:.3f} m < {min_base_height:.3f} m"
+        qx, qy = d.qpos[4], d.qpos[5]
+        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
+        if cos_tilt < math.cos(max_tilt):
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, cos_tilt))))
+            return f"trunk tilt {tilt:.1f} deg > {math.degrees(max_tilt):.1f} deg"
+        if d.ncon:
+            g = d.contact.geom
+            bad = (self._ground_geom[g[:, 0]] & self._nonsole_geom[g[:, 1]]) | (
+                self._ground_geom[g[:, 1]] & self._nonsole_geom[g[:, 0]]
+            )
+            if bad.any():
+                k = int(np.argmax(bad))
+                geom = int(g[k, 1] if self._nonsole_geom[g[k, 1]] else g[k, 0])
+                body = self.body_names[self.model.geom_bodyid[geom]]
+                return f"floor contact of {body} (geom {geom}), not a sole"
+        return None
