@@ -214,11 +214,14 @@ class World:
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         self._wrench[:] = 0.0
+        self._scales = []
         self._gt_fresh = True
 
     def set_schedule(self, schedule: WrenchSchedule | None) -> None:
         """Replace the wrench schedule (None = no wrench)."""
         self.schedule = schedule if schedule is not None else WrenchSchedule()
+        self._scales: list[float] = []
+        self._wrench[:] = 0.0
         for sid in self._hand_site.values():
             self.data.xfrc_applied[self.model.site_bodyid[sid]] = 0.0
         targets = []
@@ -246,7 +249,10 @@ class World:
             mujoco.mj_step1(m, d)
             d.qfrc_applied[:] = 0.0
             if self._targets:
-                self._wrench[:] = self.schedule.wrenches_at(d.time)
+                scales = self.schedule.scales(d.time)
+                if scales != self._scales:  # ramps: recompute; constant phases: keep
+                    self._scales = scales
+                    self.schedule.fill_wrenches(scales, self._wrench)
                 for i, body, site in self._targets:
                     w = self._wrench[i]
                     if site < 0:

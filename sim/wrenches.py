@@ -98,17 +98,20 @@ class WrenchEvent:
 
     def scale(self, t: float) -> float:
         """Envelope in [0, 1] at time t [s]."""
-        return float(_envelope(t, np.array([self.start]), np.array([self.ramp]),
-                               np.array([math.inf if self.end is None else self.end]))[0])
+        return _scale(t, self.start, self.ramp, math.inf if self.end is None else self.end)
 
 
-def _envelope(t: float, start: np.ndarray, ramp: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Vectorised envelope of events at time t (see the module docstring)."""
-    held = np.minimum(t, end)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rise = np.where(ramp > 0.0, (held - start) / ramp, np.where(held >= start, 1.0, 0.0))
-        fall = np.where(ramp > 0.0, 1.0 - (t - end) / ramp, np.where(t < end, 1.0, 0.0))
-    return np.clip(rise, 0.0, 1.0) * np.clip(fall, 0.0, 1.0)
+def _scale(t: float, start: float, ramp: float, end: float) -> float:
+    """Envelope in [0, 1] of one event at time t [s] (see the module docstring)."""
+    held = t if t < end else end
+    if ramp > 0.0:
+        rise = (held - start) / ramp
+        rise = 0.0 if rise < 0.0 else (1.0 if rise > 1.0 else rise)
+        if t <= end:
+            return rise
+        fall = 1.0 - (t - end) / ramp
+        return rise * (0.0 if fall < 0.0 else fall)
+    return 1.0 if (held >= start and t < end) else 0.0
 
 
 class WrenchSchedule:
@@ -133,6 +136,7 @@ class WrenchSchedule:
             self._select[POINTS.index(e.point), j] = 1.0
         self.points: tuple[str, ...] = tuple(p for p in POINTS if any(e.point == p for e in self.events))
         """Points that have at least one event, in POINTS order."""
+        self._timing = [(e.start, e.ramp, math.inf if e.end is None else e.end) for e in self.events]
 
     def __len__(self) -> int:
         return len(self.events)
@@ -140,12 +144,21 @@ class WrenchSchedule:
     def __repr__(self) -> str:
         return f"WrenchSchedule({list(self.events)!r})"
 
+    def scales(self, t: float) -> list[float]:
+        """Envelope in [0, 1] of each event at time t [s] (pure Python: cheap for a few events)."""
+        return [_scale(t, a, b, c) for a, b, c in self._timing]
+
+    def fill_wrenches(self, scales: Sequence[float], out: np.ndarray) -> np.ndarray:
+        """Write the per-point wrenches (3, 6) for the given event scales into ``out``; returns ``out``."""
+        if self.events:
+            np.matmul(self._select, np.asarray(scales)[:, None] * self._wrench, out=out)
+        else:
+            out[:] = 0.0
+        return out
+
     def wrenches_at(self, t: float) -> np.ndarray:
         """Wrench per point at time t [s]: (3, 6), rows in POINTS order, [f (N), n (N m)], world frame."""
-        if not self.events:
-            return np.zeros((len(POINTS), 6))
-        s = _envelope(t, self._start, self._ramp, self._end)
-        return self._select @ (s[:, None] * self._wrench)
+        return self.fill_wrenches(self.scales(t), np.empty((len(POINTS), 6)))
 
     def wrench_at(self, point: str, t: float) -> np.ndarray:
         """Wrench (6,) [fx, fy, fz, nx, ny, nz] [N, N m] applied at ``point`` at time t [s], world frame."""
