@@ -301,10 +301,10 @@ def test_ground_truth_and_known_wrench():
 def test_world_applies_the_ramped_wrench_each_step():
     w = World(schedule=WrenchSchedule([WrenchEvent("com", [40.0, 0, 0], start=0.1, ramp=0.2, end=0.4)]))
     applied = {}
-    for k in range(600):
+    for k in range(700):
         w.step()
         applied[k] = w.applied_wrenches[0, 0]  # applied during the step that started at k ms
     assert applied[99] == 0.0 and applied[200] == pytest.approx(20.0) and applied[350] == pytest.approx(40.0)
-    assert applied[500] == pytest.approx(20.0) and applied[599] == 0.0
+    assert applied[500] == pytest.approx(20.0) and applied[600] == 0.0 and applied[699] == 0.0
     w.reset()
     assert np.all(w.applied_wrenches == 0.0) and np.all(w.data.qfrc_applied == 0.0)
