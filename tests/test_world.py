@@ -308,3 +308,31 @@ def test_world_applies_the_ramped_wrench_each_step():
     assert applied[500] == pytest.approx(20.0) and applied[600] == 0.0 and applied[699] == 0.0
     w.reset()
     assert np.all(w.applied_wrenches == 0.0) and np.all(w.data.qfrc_applied == 0.0)
+
+
+def test_fall_detection_non_sole_contact():
+    w = World()
+    w.data.qpos[2] = 0.12  # lying on its side on the floor
+    w.data.qpos[3:7] = [math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0]
+    mujoco.mj_forward(w.model, w.data)
+    cause = w.fall_cause(min_base_height=0.0, max_tilt=math.pi)
+    assert cause is not None and cause.startswith("floor contact of ") and cause.endswith(", not a sole")
+    w.reset()
+    w.step(10)
+    assert w.data.ncon == 8  # the soles' box corners only
+    assert w.fall_cause(min_base_height=0.0, max_tilt=math.pi) is None
+
+
+def test_assets_prefer_packaged_data(tmp_path, monkeypatch):
+    import sim.assets as assets
+
+    (tmp_path / "models" / "toy").mkdir(parents=True)
+    (tmp_path / "models" / "toy" / "scene.xml").write_text("<mujoco/>")
+    monkeypatch.setattr(assets, "_PACKAGE_DATA", tmp_path)
+    assert assets.models_dir() == tmp_path / "models"
+    assert assets.available_robots() == ["toy"]
+    assert assets.scene_path("toy") == tmp_path / "models" / "toy" / "scene.xml"
+    assert assets.configs_dir() == assets._REPO_ROOT / "configs"  # not packaged here: repository fallback
+    with pytest.raises(SimError) as err:
+        assets.scene_path("hrp4like")
+    assert str(err.value) == "unknown robot 'hrp4like'; valid robots: toy"
