@@ -1,0 +1,3 @@
+# Write recording.rrd in the run folder.
+mode: file
+plots: true

@@ -1,0 +1,3 @@
+# No recording (metrics.json and plots only).
+mode: none
+plots: true

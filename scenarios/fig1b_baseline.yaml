@@ -1,0 +1,15 @@
+# Fig. 1b: a -90 N m torque about y at the CoM, ramped in from 2 s to 3 s, while walking forwards at 0.1 m/s.
+# Steady state: the CoM leads the ZMP by -n^y / (m g) = 90 / (39 * 9.81) = 0.235 m.
+name: fig1b_baseline
+duration: 20.0
+formulation: baseline
+command:
+  velocity: [0.1, 0.0, 0.0]
+wrenches:
+  - point: com
+    force: [0.0, 0.0, 0.0]
+    torque: [0.0, -90.0, 0.0]
+    start: 2.0
+    ramp: 1.0
+    end: null
+seed: 0

@@ -1,0 +1,314 @@
+"""Typed configuration of a cowalk run: the hydra schema (ConfigStore) and its validation into objects.
+
+The schema (:class:`CowalkConfig`) gives every field a type and a default, so hydra refuses unknown keys
+and wrong types, and a scenario file with only the contract's fields is complete. :func:`build_run`
+then turns the composed config into the objects the loop uses (WpgConfig, WrenchSchedule, rates),
+checking what types cannot: signs, names, rates that are whole multiples, f^z < m g.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from wpg.formulations import FORMULATIONS, Weights
+from wpg.gait import FootGeometry, GaitTiming, is_multiple
+from wpg.model import LipmModel
+from wpg.mpc import WpgConfig
+from wpg.prediction import make_predictor
+
+from .errors import SimError, unknown_name
+from .wrenches import WrenchSchedule
+
+SOLVERS = ("proxsuite", "daqp")
+PREDICTIONS = ("constant", "linear", "none")
+PLANTS = ("mujoco", "lipm")
+VIZ_MODES = ("file", "live", "none")
+
+
+# --------------------------------------------------------------------------------------------------
+# Schema (hydra ConfigStore). Field names are the YAML keys.
+@dataclass
+class RobotSection:
+    """The robot's point-mass figures used by the WPG (models/<name>/README.md)."""
+
+    name: str = "hrp4like"
+    mass: float = 39.0  # m [kg]
+    com_height: float = 0.72  # c^z [m]
+    gravity: float = 9.81  # g^z [m/s^2]
+    feet_width: float = 0.18  # lateral distance of the sole centres when standing [m]
+
+
+@dataclass
+class GaitSection:
+    first_ds: float = 0.3
+    single_support: float = 0.7
+    double_support: float = 0.1
+    first_swing: str = "right"
+    steps: int | None = None
+
+
+@dataclass
+class FeetSection:
+    sole_half_length: float = 0.112
+    sole_half_width: float = 0.065
+    margin_x: float = 0.02
+    margin_y: float = 0.02
+    step_x_max: float = 0.2
+    lateral_min: float = 0.17
+    lateral_max: float = 0.30
+    step_yaw_max: float = 0.4
+
+
+@dataclass
+class WeightsSection:
+    alpha: float = 1.0  # CoM velocity
+    beta: float = 1e-6  # CoM jerk
+    gamma: float = 50.0  # ZMP centring
+    delta: float = 0.01  # wrench (leader)
+    velocity_window: int = 16
+
+
+@dataclass
+class WpgSection:
+    period: float = 0.1  # T [s]
+    horizon: int = 16  # N
+    solver: str = "proxsuite"
+    prediction: str = "constant"
+    gait: GaitSection = field(default_factory=GaitSection)
+    feet: FeetSection = field(default_factory=FeetSection)
+    weights: WeightsSection = field(default_factory=WeightsSection)
+
+
+@dataclass
+class SimSection:
+    physics_dt: float = 0.001  # [s]
+    control_dt: float = 0.005  # [s]
+
+
+@dataclass
+class VizSection:
+    mode: str = "file"  # file | live | none
+    plots: bool = True
+    host: str = "127.0.0.1"
+    port: int = 9876
+    keep_serving: bool = False
+
+
+@dataclass
+class CommandSection:
+    velocity: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # vx, vy [m/s], yaw rate [rad/s]
+
+
+@dataclass
+class ScenarioSection:
+    """A scenario file (ARCHITECTURE.md contract); optional fields after ``seed``."""
+
+    name: str = "unnamed"
+    duration: float = 20.0  # [s]
+    formulation: str = "standard"
+    command: CommandSection = field(default_factory=CommandSection)
+    wrenches: list[Any] = field(
+        default_factory=list
+    )  # point/force/torque/start/ramp/end: sim.wrenches.WrenchEvent
+    seed: int = 0
+    description: str = ""
+
+
+@dataclass
+class CowalkConfig:
+    robot: RobotSection = field(default_factory=RobotSection)
+    wpg: WpgSection = field(default_factory=WpgSection)
+    sim: SimSection = field(default_factory=SimSection)
+    viz: VizSection = field(default_factory=VizSection)
+    plant: dict[str, Any] = field(default_factory=lambda: {"name": "mujoco"})
+    scenario: ScenarioSection = field(default_factory=ScenarioSection)
+
+
+def register_configs() -> None:
+    """Register the schema and the packaged scenarios (group ``scenario``) in hydra's ConfigStore.
+
+    The scenario files live in ``scenarios/`` (not ``configs/scenario/``) so users find them at the top of
+    the repository; each is stored under its file name. A user's ``--config-dir DIR`` adds
+    ``DIR/scenario/NAME.yaml`` through hydra's own search path.
+    """
+    from hydra.core.config_store import ConfigStore
+
+    from .assets import scenarios_dir
+
+    cs = ConfigStore.instance()
+    cs.store(name="cowalk_schema", node=CowalkConfig)
+    for path in sorted(Path(scenarios_dir()).glob("*.yaml")):
+        cs.store(group="scenario", name=path.stem, node=OmegaConf.load(path))
+    if not OmegaConf.has_resolver("cowalk_pid"):
+        OmegaConf.register_new_resolver("cowalk_pid", lambda: os.getpid())
+
+
+def schema_keys(path: str) -> list[str] | None:
+    """Valid keys under a dotted ``path`` of the schema ("" = root), or None if ``path`` is not a section."""
+    node: Any = OmegaConf.structured(CowalkConfig)
+    for part in [p for p in path.split(".") if p]:
+        if not isinstance(node, DictConfig) or part not in node:
+            return None
+        node = node[part]
+    return list(node.keys()) if isinstance(node, DictConfig) else None
+
+
+# --------------------------------------------------------------------------------------------------
+# Validation into objects.
+@dataclass(frozen=True)
+class Rates:
+    """Loop rates [s]: WPG period = k control periods, control period = j physics steps."""
+
+    physics_dt: float
+    control_dt: float
+    wpg_period: float
+
+    def __post_init__(self) -> None:
+        for name in ("physics_dt", "control_dt"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise SimError(f"sim.{name} must be a duration > 0 [s], got {value!r}")
+        if not is_multiple(self.control_dt, self.physics_dt):
+            raise SimError(
+                f"sim.control_dt = {self.control_dt:g} s must be a whole multiple of "
+                f"sim.physics_dt = {self.physics_dt:g} s"
+            )
+        if not is_multiple(self.wpg_period, self.control_dt):
+            raise SimError(
+                f"wpg.period = {self.wpg_period:g} s must be a whole multiple of "
+                f"sim.control_dt = {self.control_dt:g} s"
+            )
+
+    @property
+    def controls_per_tick(self) -> int:
+        """Control steps per WPG period."""
+        return round(self.wpg_period / self.control_dt)
+
+    @property
+    def physics_per_control(self) -> int:
+        """Physics steps per control step."""
+        return round(self.control_dt / self.physics_dt)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes:
+        name: scenario name.
+        duration: episode length [s], > 0.
+        formulation: WPG formulation name.
+        command: (vx [m/s], vy [m/s], yaw rate [rad/s]) in the heading frame.
+        wrenches: the applied wrench schedule.
+        seed: random seed.
+    """
+
+    name: str
+    duration: float
+    formulation: str
+    command: tuple[float, float, float]
+    wrenches: WrenchSchedule
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything a run needs, validated."""
+
+    scenario: Scenario
+    wpg: WpgConfig
+    rates: Rates
+    robot: RobotSection
+    plant: dict[str, Any]
+    viz: VizSection
+
+
+def _choice(kind: str, value: str, valid) -> str:
+    if value not in valid:
+        raise unknown_name(kind, value, valid)
+    return value
+
+
+def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
+    """WpgConfig from the ``wpg`` and ``robot`` sections (errors from wpg are WpgError)."""
+    _choice("solver", wpg.solver, SOLVERS)
+    _choice("prediction", wpg.prediction, PREDICTIONS)
+    make_predictor(wpg.prediction)
+    w = wpg.weights
+    return WpgConfig(
+        period=float(wpg.period),
+        horizon=int(wpg.horizon),
+        model=LipmModel(
+            mass=float(robot.mass), com_height=float(robot.com_height), gravity=float(robot.gravity)
+        ),
+        gait=GaitTiming(**OmegaConf.to_container(wpg.gait)),
+        feet=FootGeometry(**OmegaConf.to_container(wpg.feet)),
+        weights=Weights(
+            velocity=w.alpha, jerk=w.beta, zmp=w.gamma, wrench=w.delta, velocity_window=int(w.velocity_window)
+        ),
+        solver=wpg.solver,
+        prediction=wpg.prediction,
+    )
+
+
+def build_scenario(sc: Any, model: LipmModel) -> Scenario:
+    """Scenario from the ``scenario`` section; refuses f^z >= m g for any event."""
+    duration = float(sc.duration)
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise SimError(f"scenario.duration must be > 0 [s], got {sc.duration!r}")
+    _choice("formulation", sc.formulation, sorted(FORMULATIONS))
+    velocity = list(sc.command.velocity)
+    if len(velocity) != 3 or not all(math.isfinite(v) for v in velocity):
+        raise SimError(
+            f"scenario.command.velocity must be 3 finite numbers [vx, vy, yaw_rate], got {velocity}"
+        )
+    items = OmegaConf.to_container(sc.wrenches, resolve=True) if sc.wrenches is not None else []
+    schedule = WrenchSchedule(items)
+    fz = sum(max(e.force[2], 0.0) for e in schedule.events)
+    if fz >= model.weight:
+        raise SimError(
+            f"scenario wrenches: upward force f^z = {fz:g} N must stay below m g = "
+            f"{model.weight:.4g} N (mass {model.mass:g} kg): the feet would leave the ground"
+        )
+    return Scenario(
+        name=str(sc.name),
+        duration=duration,
+        formulation=sc.formulation,
+        command=(velocity[0], velocity[1], velocity[2]),
+        wrenches=schedule,
+        seed=int(sc.seed),
+    )
+
+
+def build_run(cfg: DictConfig) -> RunConfig:
+    """Validate the composed config into a :class:`RunConfig`.
+
+    Raises:
+        SimError, WpgError: a user mistake; the message is one line naming the valid choices.
+    """
+    extra = [k for k in cfg.keys() if k not in schema_keys("")]
+    if extra:
+        raise SimError(f"unknown key '{extra[0]}'; valid keys in the config: {', '.join(schema_keys(''))}")
+    _choice("plant", cfg.plant.get("name", None), PLANTS)
+    _choice("viz mode", cfg.viz.mode, VIZ_MODES)
+    wpg = build_wpg_config(cfg.wpg, cfg.robot)
+    rates = Rates(float(cfg.sim.physics_dt), float(cfg.sim.control_dt), wpg.period)
+    scenario = build_scenario(cfg.scenario, wpg.model)
+    robot = RobotSection(**OmegaConf.to_container(cfg.robot))
+    if not robot.feet_width > 0.0:
+        raise SimError(f"robot.feet_width must be > 0 [m], got {robot.feet_width}")
+    viz = VizSection(**OmegaConf.to_container(cfg.viz))
+    return RunConfig(
+        scenario=scenario,
+        wpg=wpg,
+        rates=rates,
+        robot=robot,
+        plant=OmegaConf.to_container(cfg.plant, resolve=True),
+        viz=viz,
+    )

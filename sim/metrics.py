@@ -1,0 +1,138 @@
+"""Support polygon, ZMP violation and the metrics.json of an episode (ARCHITECTURE.md contract)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .plant import Rows
+
+LAST_SECONDS = 5.0  # window of com_zmp_offset_m [s]
+
+
+def sole_corners(pose: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(4, 2) corners of a sole rectangle of half-size ``half`` [m] at pose (x, y, yaw), counter-clockwise."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half
+    return local @ np.array([[c, s], [-s, c]]) + pose[:2]
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """(k, 2) convex hull of (n, 2) points, counter-clockwise (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, np.round(points, 12)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    upper: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def support_polygon(feet: np.ndarray, contact: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(k, 2) support polygon: the hull of the soles on the ground (unshrunk); empty when none is."""
+    corners = [sole_corners(pose, half) for pose, on in zip(feet, contact, strict=True) if on]
+    return convex_hull(np.vstack(corners)) if corners else np.zeros((0, 2))
+
+
+def distance_outside(point: np.ndarray, polygon: np.ndarray) -> float:
+    """Distance [m] from ``point`` to a counter-clockwise convex ``polygon``; 0 inside; inf if empty."""
+    if len(polygon) == 0:
+        return float("inf")
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    edge = b - a
+    rel = point - a
+    outside = edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0] < 0.0
+    if not outside.any():
+        return 0.0
+    s = np.clip(np.einsum("ij,ij->i", rel, edge) / np.einsum("ij,ij->i", edge, edge), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(rel - s[:, None] * edge, axis=1)))
+
+
+def zmp_violation(rows: Rows, half: np.ndarray) -> np.ndarray:
+    """(n,) distance [m] of the measured ZMP outside the support polygon of each row."""
+    return np.array(
+        [
+            distance_outside(z, support_polygon(f, c, half))
+            for z, f, c in zip(rows.zmp_measured, rows.feet, rows.contact, strict=True)
+        ]
+    )
+
+
+def _stats(values_ms) -> dict[str, float] | None:
+    v = np.asarray(values_ms, dtype=float)
+    if v.size == 0:
+        return None
+    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
+
+
+@dataclass
+class Outcome:
+    """How an episode ended and what it cost (filled by the loop)."""
+
+    duration: float = 0.0  # simulated [s]
+    fell: bool = False
+    fall_time: float | None = None
+    fall_cause: str | None = None
+    interrupted: bool = False
+    steps: int = 0
+    qp_failures: int = 0
+    wpg_tick_ms: list[float] = field(default_factory=list)
+    wall_time: float = 0.0  # [s]
+
+
+def episode_metrics(
+    rows: Rows, outcome: Outcome, *, scenario: str, formulation: str, plant: str, model, sole_half: np.ndarray
+) -> dict:
+    """The metrics.json dictionary (contract keys, plain JSON types)."""
+    t = rows.t
+    n = len(t)
+    end = float(t[-1]) if n else 0.0
+    second_half = t >= end / 2.0 if n else np.zeros(0, dtype=bool)
+    last = t >= end - LAST_SECONDS if n else np.zeros(0, dtype=bool)
+    if n:
+        velocity = rows.com_velocity[second_half].mean(axis=0).tolist()
+        offset = (rows.com[last, :2].mean(axis=0) - rows.zmp_measured[last].mean(axis=0)).tolist()
+        violation = float(zmp_violation(rows, sole_half).max())
+    else:
+        velocity, offset, violation = [0.0, 0.0], [0.0, 0.0], 0.0
+    ik = _stats(rows.ik_ms)
+    return {
+        "scenario": scenario,
+        "formulation": formulation,
+        "plant": plant,
+        "duration_s": float(outcome.duration),
+        "fell": bool(outcome.fell),
+        "fall_time_s": None if outcome.fall_time is None else float(outcome.fall_time),
+        "fall_cause": outcome.fall_cause,
+        "interrupted": bool(outcome.interrupted),
+        "steps": int(outcome.steps),
+        "mean_com_velocity": [float(v) for v in velocity],
+        "com_zmp_offset_m": [float(v) for v in offset],
+        "max_zmp_violation_m": violation if np.isfinite(violation) else None,
+        "wpg_tick_ms": _stats(outcome.wpg_tick_ms) or {"median": 0.0, "p99": 0.0},
+        "ik_tick_ms": ik,
+        "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
+        "qp_failures": int(outcome.qp_failures),
+        "mass_kg": float(model.mass),
+        "com_height_m": float(model.com_height),
+        "gravity": float(model.gravity),
+    }
+
+
+def write_metrics(path: Path, metrics: dict) -> None:
+    """Write metrics.json (indented, stable key order)."""
+    Path(path).write_text(json.dumps(metrics, indent=2) + "\n")

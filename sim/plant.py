@@ -1,0 +1,168 @@
+"""The plant interface the loop drives (STYLE.md 9): the ideal LIPM or the MuJoCo robot, same loop code.
+
+A plant is started once, then every WPG period the loop asks it for a :class:`Measurement` (what the
+controller sees), gives it the current plan, and gets back the :class:`Rows` it logged while executing it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from wpg.gait import Footprint
+from wpg.plan import Plan
+
+from .errors import SimError
+
+SIDES = ("left", "right")
+
+
+@dataclass
+class Measurement:
+    """What the controller sees at time ``t``.
+
+    Attributes:
+        t: time [s].
+        com_state: (2, 3) CoM ``[[x, x', x''], [y, y', y'']]`` [m, m/s, m/s^2], the WPG's initial state.
+        wrench: (6,) external wrench at the CoM ``[fx, fy, fz, nx, ny, nz]`` [N, N m], world-aligned, as the
+            WPG's prediction input (a formulation that ignores the wrench discards it).
+        feet: from ``start()``, the initial footprints {"left", "right"} the WPG starts from; later, the
+            footprints measured at a touch-down since the last measurement, which the loop hands to
+            ``wpg.land`` after the tick (they take effect from the next tick).
+    """
+
+    t: float
+    com_state: np.ndarray
+    wrench: np.ndarray
+    feet: dict[str, Footprint] = field(default_factory=dict)
+
+
+@dataclass
+class Rows:
+    """Samples a plant logged over one period, at its logging rate (n rows, columns as arrays).
+
+    Attributes:
+        t: (n,) time [s].
+        com: (n, 3) CoM position [m] (measured / true).
+        com_velocity: (n, 2) horizontal CoM velocity [m/s].
+        com_planned: (n, 2) planned CoM position [m].
+        zmp_measured: (n, 2) measured (plant: true) ZMP [m].
+        zmp_planned: (n, 2) planned ZMP [m].
+        wrench: (n, 6) wrench applied at the CoM [N, N m].
+        feet: (n, 2, 3) sole poses (x [m], y [m], yaw [rad]), rows in SIDES order.
+        feet_z: (n, 2) sole heights above the ground [m].
+        contact: (n, 2) True when that sole is on the ground.
+        ik_ms: (k,) durations of the control (IK) steps of the period [ms]; empty for the ideal plant.
+        extra: optional per-plant columns, e.g. body transforms for the recording.
+    """
+
+    t: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    com_planned: np.ndarray
+    zmp_measured: np.ndarray
+    zmp_planned: np.ndarray
+    wrench: np.ndarray
+    feet: np.ndarray
+    feet_z: np.ndarray
+    contact: np.ndarray
+    ik_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @classmethod
+    def concatenate(cls, parts: list[Rows]) -> Rows:
+        """All parts end to end (an empty list gives zero rows)."""
+        if not parts:
+            return cls.empty()
+        columns: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name == "extra":
+                keys = parts[0].extra.keys()
+                columns["extra"] = {k: np.concatenate([p.extra[k] for p in parts]) for k in keys}
+            else:
+                columns[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
+        return cls(**columns)
+
+    @classmethod
+    def empty(cls) -> Rows:
+        """Zero rows."""
+        z = np.zeros
+        return cls(
+            t=z(0),
+            com=z((0, 3)),
+            com_velocity=z((0, 2)),
+            com_planned=z((0, 2)),
+            zmp_measured=z((0, 2)),
+            zmp_planned=z((0, 2)),
+            wrench=z((0, 6)),
+            feet=z((0, 2, 3)),
+            feet_z=z((0, 2)),
+            contact=z((0, 2), dtype=bool),
+        )
+
+
+class Plant:
+    """Interface of a simulated (or ideal) robot driven by the loop.
+
+    Attributes:
+        name: plant name, as in metrics.json ("lipm", "mujoco").
+    """
+
+    name = "abstract"
+
+    def start(self) -> Measurement:  # pragma: no cover - interface
+        """Reset to the initial state (t = 0) and return the first measurement."""
+        raise NotImplementedError
+
+    def measure(self, t: float) -> Measurement:  # pragma: no cover - interface
+        """What the controller sees at time t [s] (the plant's current time)."""
+        raise NotImplementedError
+
+    def run(self, plan: Plan, t0: float, t1: float) -> Rows:  # pragma: no cover - interface
+        """Execute ``plan`` over [t0, t1) [s] and return the rows logged meanwhile."""
+        raise NotImplementedError
+
+    def fall_cause(self) -> str | None:
+        """Why the robot has fallen (e.g. "base height 0.35 m < 0.45 m"), or None while it stands."""
+        return None
+
+    def log_geometry(self, recorder) -> None:
+        """Log the static geometry once (``recorder.log_bodies``); per-frame poses go in Rows.extra."""
+
+    def snapshot(self, path) -> bool:
+        """Render a still image of the robot to ``path`` (PNG); False when the plant has no renderer."""
+        return False
+
+    def close(self) -> None:
+        """Release resources (viewers, renderers)."""
+
+
+def make_plant(run, **kwargs) -> Plant:
+    """The plant named by ``run.plant["name"]``, built from the validated :class:`sim.config.RunConfig`.
+
+    ``mujoco`` is imported lazily from :mod:`sim.mujoco_plant` (class ``MujocoPlant(run, **kwargs)``).
+
+    Raises:
+        SimError: unknown plant name, or the MuJoCo plant is not available (yet).
+    """
+    name = run.plant.get("name")
+    if name == "lipm":
+        from .lipm_plant import LipmPlantAdapter
+
+        return LipmPlantAdapter(run, **kwargs)
+    if name == "mujoco":
+        try:
+            from .mujoco_plant import MujocoPlant
+        except ModuleNotFoundError as exc:
+            if exc.name != "sim.mujoco_plant":
+                raise
+            raise SimError(
+                "plant 'mujoco' is not available yet (sim/mujoco_plant.py is missing); valid plants now: lipm"
+            ) from None
+        return MujocoPlant(run, **kwargs)
+    raise SimError(f"unknown plant {name!r}; valid plants: mujoco, lipm")

@@ -1,0 +1,292 @@
+"""Rerun recording of an episode, batched: rows accumulate and go out with ``send_columns`` in chunks.
+
+Entity paths (timeline ``time``, seconds):
+- ``sim/com``, ``sim/zmp_measured``, ``sim/support_polygon``, ``sim/wrench`` (force and torque arrows at the
+  CoM): what the plant did;
+- ``wpg/com``, ``wpg/zmp_planned``: the plan sampled at the same rows; ``wpg/footsteps``: the planned steps
+  of each WPG tick;
+- ``sim/robot/<body>``: the robot's geometry (static, :meth:`Recorder.log_bodies`) moved by per-row
+  transforms (``Rows.extra["body_translation"]`` (n, b, 3) and ``["body_quaternion"]`` (n, b, 4) xyzw);
+- ``plots/<quantity>``: time series (com_x, zmp_measured_x, zmp_planned_x, ..., force_x, torque_y, ...).
+
+Sinks: ``file`` writes the .rrd; ``live`` also hosts a gRPC server bound to 127.0.0.1 (never all
+interfaces); ``none`` records nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .metrics import support_polygon
+from .plant import Rows
+
+TIME = "time"
+FORCE_SCALE = 0.002  # arrow length per newton [m/N]
+TORQUE_SCALE = 0.004  # arrow length per newton metre [m/(N m)]
+CHUNK_ROWS = 4000  # rows kept before a flush
+
+SERIES = {  # plots/<name>: (Rows attribute, column, colour)
+    "com_x": ("com", 0, (230, 120, 40)),
+    "com_y": ("com", 1, (230, 120, 40)),
+    "zmp_measured_x": ("zmp_measured", 0, (40, 160, 60)),
+    "zmp_measured_y": ("zmp_measured", 1, (40, 160, 60)),
+    "zmp_planned_x": ("zmp_planned", 0, (60, 90, 220)),
+    "zmp_planned_y": ("zmp_planned", 1, (60, 90, 220)),
+    "force_x": ("wrench", 0, (220, 40, 40)),
+    "force_y": ("wrench", 1, (40, 160, 60)),
+    "force_z": ("wrench", 2, (60, 90, 220)),
+    "torque_x": ("wrench", 3, (220, 40, 40)),
+    "torque_y": ("wrench", 4, (40, 160, 60)),
+    "torque_z": ("wrench", 5, (60, 90, 220)),
+}
+
+
+def default_blueprint() -> rrb.Blueprint:
+    """3-D view on the left; x, y and wrench time series on the right."""
+
+    def series(name: str, keys: list[str]) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(name=name, origin="/plots", contents=[f"/plots/{k}" for k in keys])
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="robot", origin="/", contents=["/sim/**", "/wpg/**"]),
+            rrb.Vertical(
+                series("x [m]", ["com_x", "zmp_measured_x", "zmp_planned_x"]),
+                series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y"]),
+                series("force [N]", ["force_x", "force_y", "force_z"]),
+                series("torque [N m]", ["torque_x", "torque_y", "torque_z"]),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+class Recorder:
+    """Batched rerun logging of one episode.
+
+    Args:
+        path: the .rrd file to write (mode ``file`` or ``live``).
+        mode: "file", "live" or "none".
+        host: address the live gRPC server binds to; must be a loopback address.
+        port: its port.
+        sole_half: (2,) sole half-size [m] (support polygon, footstep boxes).
+        com_height: CoM height drawn for the planned CoM [m].
+    """
+
+    def __init__(
+        self,
+        path: Path | None,
+        mode: str = "file",
+        *,
+        host: str = "127.0.0.1",
+        port: int = 9876,
+        sole_half=(0.112, 0.065),
+        com_height: float = 0.72,
+    ) -> None:
+        self.mode = mode
+        self.sole_half = np.asarray(sole_half, dtype=float)
+        self.com_height = float(com_height)
+        self.uri: str | None = None
+        self.bodies: tuple[str, ...] = ()
+        self._rows: list[Rows] = []
+        self._steps: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, centres (k, 2), yaws (k,))
+        self.rec: rr.RecordingStream | None = None
+        if mode == "none":
+            return
+        if host not in ("127.0.0.1", "localhost", "::1"):
+            raise ValueError(
+                f"the live viewer binds to loopback only; valid hosts: 127.0.0.1, ::1, got {host!r}"
+            )
+        self.rec = rr.RecordingStream("cowalk")
+        sinks: list = [rr.FileSink(str(path))]
+        if mode == "live":
+            server = rr.GrpcServerSink(bind_ip=host, port=port)
+            self.uri = server.uri
+            sinks.append(server)
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint())
+        for name, (_, _, colour) in SERIES.items():
+            self.rec.log(f"plots/{name}", rr.SeriesLines(colors=[colour], names=[name]), static=True)
+
+    @property
+    def enabled(self) -> bool:
+        """False for mode "none"."""
+        return self.rec is not None
+
+    # --- geometry hook ---------------------------------------------------------------------------
+    def log_bodies(self, names, shapes, colors=None) -> None:
+        """Log the robot's bodies once, as static geometry under ``sim/robot/<name>``.
+
+        Args:
+            names: body names, in the order of the per-row transforms.
+            shapes: per body ("sphere", [radius]), ("box", [hx, hy, hz]), ("capsule", [length, radius]) or
+                ("cylinder", [length, radius]) [m], in the body frame (capsule/cylinder along z).
+            colors: per body RGB (0-255).
+        """
+        self.bodies = tuple(names)
+        if not self.enabled:
+            return
+        for i, (name, (kind, size)) in enumerate(zip(names, shapes, strict=True)):
+            colour = None if colors is None else [colors[i]]
+            if kind == "sphere":
+                archetype = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=colour, fill_mode="solid")
+            elif kind == "box":
+                archetype = rr.Boxes3D(half_sizes=[size], colors=colour, fill_mode="solid")
+            elif kind == "capsule":
+                archetype = rr.Capsules3D(
+                    lengths=[size[0]],
+                    radii=[size[1]],
+                    colors=colour,
+                    translations=[[0.0, 0.0, -size[0] / 2.0]],
+                )
+            elif kind == "cylinder":
+                archetype = rr.Cylinders3D(
+                    lengths=[size[0]], radii=[size[1]], colors=colour, fill_mode="solid"
+                )
+            else:
+                raise ValueError(f"unknown body shape {kind!r}; valid shapes: sphere, box, capsule, cylinder")
+            self.rec.log(f"sim/robot/{name}", archetype, static=True)
+
+    # --- accumulation ----------------------------------------------------------------------------
+    def add_rows(self, rows: Rows) -> None:
+        """Queue the rows of one period; sent when CHUNK_ROWS accumulate or at :meth:`flush`."""
+        if not self.enabled:
+            return
+        self._rows.append(rows)
+        if sum(len(r) for r in self._rows) >= CHUNK_ROWS:
+            self.flush()
+
+    def add_plan(self, t: float, plan) -> None:
+        """Queue the planned footsteps of the tick at t [s]."""
+        if not self.enabled or plan is None:
+            return
+        centres = np.array([s.target.position for s in plan.steps]).reshape(-1, 2)
+        yaws = np.array([s.target.yaw for s in plan.steps], dtype=float)
+        self._steps.append((t, centres, yaws))
+
+    # --- sending ---------------------------------------------------------------------------------
+    def flush(self) -> None:
+        """Send everything queued, one ``send_columns`` per entity."""
+        if not self.enabled:
+            return
+        if self._rows:
+            self._send_rows(Rows.concatenate(self._rows))
+            self._rows = []
+        if self._steps:
+            self._send_steps()
+            self._steps = []
+
+    def _send_rows(self, rows: Rows) -> None:
+        n = len(rows)
+        send = self.rec.send_columns
+        index = [rr.TimeColumn(TIME, duration=rows.t)]
+        ground = np.zeros((n, 1))
+        send(
+            "sim/com",
+            indexes=index,
+            columns=rr.Points3D.columns(
+                positions=rows.com, radii=np.full(n, 0.03), colors=[(230, 120, 40)] * n
+            ),
+        )
+        send(
+            "wpg/com",
+            indexes=index,
+            columns=rr.Points3D.columns(
+                positions=np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]),
+                radii=np.full(n, 0.02),
+                colors=[(60, 90, 220)] * n,
+            ),
+        )
+        send(
+            "sim/zmp_measured",
+            indexes=index,
+            columns=rr.Points3D.columns(
+                positions=np.hstack([rows.zmp_measured, ground]),
+                radii=np.full(n, 0.015),
+                colors=[(40, 160, 60)] * n,
+            ),
+        )
+        send(
+            "wpg/zmp_planned",
+            indexes=index,
+            columns=rr.Points3D.columns(
+                positions=np.hstack([rows.zmp_planned, ground]),
+                radii=np.full(n, 0.015),
+                colors=[(60, 90, 220)] * n,
+            ),
+        )
+        strips = []
+        for feet, contact in zip(rows.feet, rows.contact, strict=True):
+            poly = support_polygon(feet, contact, self.sole_half)
+            poly = np.vstack([poly, poly[:1]]) if len(poly) else np.zeros((0, 2))
+            strips.append(np.hstack([poly, np.full((len(poly), 1), 0.002)]))
+        send(
+            "sim/support_polygon",
+            indexes=index,
+            columns=rr.LineStrips3D.columns(strips=strips).partition(np.ones(n, dtype=int)),
+        )
+        vectors = np.stack([rows.wrench[:, :3] * FORCE_SCALE, rows.wrench[:, 3:] * TORQUE_SCALE], axis=1)
+        origins = np.repeat(rows.com[:, None, :], 2, axis=1)
+        send(
+            "sim/wrench",
+            indexes=index,
+            columns=rr.Arrows3D.columns(
+                vectors=vectors.reshape(-1, 3),
+                origins=origins.reshape(-1, 3),
+                colors=[(220, 40, 40), (150, 60, 200)] * n,
+            ).partition(np.full(n, 2)),
+        )
+        for name, (attr, col, _) in SERIES.items():
+            send(
+                f"plots/{name}",
+                indexes=index,
+                columns=rr.Scalars.columns(scalars=getattr(rows, attr)[:, col]),
+            )
+        translation = rows.extra.get("body_translation")
+        quaternion = rows.extra.get("body_quaternion")
+        if translation is not None and self.bodies:
+            for b, name in enumerate(self.bodies):
+                send(
+                    f"sim/robot/{name}",
+                    indexes=index,
+                    columns=rr.Transform3D.columns(
+                        translation=translation[:, b], quaternion=quaternion[:, b]
+                    ),
+                )
+
+    def _send_steps(self) -> None:
+        times = np.array([s[0] for s in self._steps])
+        counts = np.array([len(s[1]) for s in self._steps])
+        centres = np.vstack([s[1] for s in self._steps])
+        yaws = np.concatenate([s[2] for s in self._steps])
+        k = len(yaws)
+        quats = np.zeros((k, 4))
+        quats[:, 2], quats[:, 3] = np.sin(yaws / 2.0), np.cos(yaws / 2.0)
+        self.rec.send_columns(
+            "wpg/footsteps",
+            indexes=[rr.TimeColumn(TIME, duration=times)],
+            columns=rr.Boxes3D.columns(
+                centers=np.hstack([centres, np.full((k, 1), 0.005)]),
+                half_sizes=np.tile([*self.sole_half, 0.005], (k, 1)),
+                quaternions=quats,
+                colors=[(60, 90, 220)] * k,
+            ).partition(counts),
+        )
+
+    def close(self) -> None:
+        """Flush and close the sinks (the file is complete afterwards)."""
+        if not self.enabled:
+            return
+        self.flush()
+        self.rec.flush()
+        if self.mode != "live":
+            self.rec.disconnect()
+
+    def disconnect(self) -> None:
+        """Stop serving (live mode)."""
+        if self.rec is not None:
+            self.rec.disconnect()
