@@ -37,7 +37,7 @@ def require_finite(name: str, value) -> None:
     """Raise ModelError if ``value`` holds a NaN or an infinity."""
     import numpy as np
 
-    if not np.all(np.isfinite(value)):
+    if not np.isfinite(value).all():
         raise ModelError(f"{name} must be finite, got {value!r}")
 
 

@@ -118,6 +118,22 @@ class GaitTiming:
         in_step = t - self.liftoff_time(j)
         return (SINGLE, j) if in_step < self.single_support - 1e-9 else (DOUBLE, j)
 
+    def phases(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`phase`: kind codes (index in PHASES) and step indices for times t [s]."""
+        t = np.asarray(t, dtype=float)
+        j = np.floor((t - self.first_ds) / self.step_period + 1e-9).astype(int)
+        in_step = t - (self.first_ds + j * self.step_period)
+        kind = np.where(in_step < self.single_support - 1e-9, 1, 2)
+        if self.steps is not None:
+            final = j >= self.steps
+            kind = np.where(final, 3, kind)
+            j = np.where(final, self.steps - 1, j)
+        initial = t < self.first_ds
+        return np.where(initial, 0, kind), np.where(initial, -1, j)
+
+
+PHASES = (INITIAL_DS, SINGLE, DOUBLE, FINAL_DS)
+
 
 @dataclass(frozen=True)
 class FootGeometry:

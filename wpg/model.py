@@ -64,7 +64,7 @@ class LipmModel:
         f_z = np.asarray(f_z, dtype=float)
         require_finite("f^z", f_z)
         load = self.weight - f_z
-        if np.any(load <= 0.0):
+        if (load <= 0.0).any():
             worst = float(np.max(f_z))
             raise ModelError(
                 f"external vertical force f^z = {worst:.6g} N must stay below m g = {self.weight:.6g} N "
@@ -95,6 +95,21 @@ class LipmModel:
         return (
             np.stack([w[..., 4] + c_z * w[..., 0], -w[..., 3] + c_z * w[..., 1]], axis=-1) / load[..., None]
         )
+
+    def zmp_terms(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Both wrench-dependent parts of eq. (8) for (N, 6) wrenches at the nominal CoM height.
+
+        Returns:
+            h (N,) = ``m c^z / (m g - f^z)`` [m] and the offset (N, 2) = ``G_k f_k`` [m].
+        """
+        w = np.asarray(wrench, dtype=float)
+        load = self.support_force(w[:, 2])  # validates f^z and finiteness of that column
+        require_finite("wrench", w)
+        c_z = self.com_height
+        offset = np.empty((len(w), 2))
+        offset[:, 0] = (w[:, 4] + c_z * w[:, 0]) / load
+        offset[:, 1] = (c_z * w[:, 1] - w[:, 3]) / load
+        return self.mass * c_z / load, offset
 
     def zmp(self, state, wrench=None, com_height=None) -> np.ndarray:
         """ZMP of a CoM state under an external wrench, eq. (6) [m].

@@ -17,10 +17,6 @@ import numpy as np
 from .errors import ConfigError, ModelError, require_finite, require_positive
 from .formulations import Formulation, Weights, make_formulation
 from .gait import (
-    DOUBLE,
-    FINAL_DS,
-    INITIAL_DS,
-    SINGLE,
     FootGeometry,
     Footprint,
     GaitTiming,
@@ -46,7 +42,8 @@ class WpgConfig:
         gait: step timing.
         feet: sole, margins and footstep bounds.
         weights: objective weights.
-        solver: QP backend name ('proxsuite', 'daqp').
+        solver: QP backend name: 'daqp' (default: ~45 us a solve here) or 'proxsuite' (~165 us
+            warm-started, at the tolerance that makes its answers verify).
         prediction: wrench prediction ('constant', 'linear', 'none').
     """
 
@@ -56,7 +53,7 @@ class WpgConfig:
     gait: GaitTiming = field(default_factory=GaitTiming)
     feet: FootGeometry = field(default_factory=FootGeometry)
     weights: Weights = field(default_factory=Weights)
-    solver: str = "proxsuite"
+    solver: str = "daqp"
     prediction: str = "constant"
 
     def __post_init__(self):
@@ -120,7 +117,15 @@ class WalkingPatternGenerator:
         self.failures = 0
         self._last_tick: float | None = None
         self._warm: tuple[np.ndarray, np.ndarray] | None = None
-        self._history: list[np.ndarray] = []
+        self._history: np.ndarray | None = None  # (w, 2) CoM positions of the last w ticks
+        self._jacobian_cache: dict[tuple, tuple] = {}
+        self._pattern_cache: dict[tuple, tuple] = {}
+        self._phase_cache: dict[int, tuple] = {}
+        self._step_boxes = {side: self.config.feet.step_box(side) for side in ("left", "right")}
+        self._hessian_cache: dict[tuple, np.ndarray] = {}
+        self._vref_cache: tuple = ((), None)
+        self._wrench_cache: tuple = (b"", None)
+        self._sole_half = np.tile(self.config.feet.zmp_half_size, (self.config.horizon, 1))
         self.window = max((getattr(t, "window", 1) for t in formulation.objectives), default=1)
 
     # ----------------------------------------------------------------------------------------------
@@ -188,20 +193,19 @@ class WalkingPatternGenerator:
 
     def _past_positions(self, state: np.ndarray) -> np.ndarray:
         """CoM positions (w, 2) at the last w ticks, oldest first, ending with the current one."""
-        w = self.window
-        self._history.append(state[:, 0].copy())
-        del self._history[:-w]
-        past = np.array(self._history)
-        if len(past) < w:  # before the walk: the robot stood still
-            past = np.vstack([np.tile(past[0], (w - len(past), 1)), past])
-        return past
+        if self._history is None:  # before the walk the robot stood still
+            self._history = np.tile(state[:, 0], (self.window, 1))
+        else:
+            self._history[:-1] = self._history[1:]
+            self._history[-1] = state[:, 0]
+        return self._history
 
     # ----------------------------------------------------------------------------------------------
     def _build(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray):
         cfg, timing, geometry = self.config, self.config.gait, self.config.feet
         N, T = cfg.horizon, cfg.period
         times = t0 + self.preview.times
-        rel = times - self.start_time
+        times - self.start_time
 
         # Free steps: not landed yet, landing strictly inside the horizon.
         free_index: dict[int, int] = {}
@@ -212,28 +216,22 @@ class WalkingPatternGenerator:
             free_index[j] = len(free_index)
             j += 1
         layout = Layout(N, len(free_index), self.formulation.wrench_variable)
-        n = layout.size
 
         # Foot yaw, fixed before the QP from the yaw-rate command (keeps the problem linear).
-        yaw_of: dict[int, float] = {}
-
         def known(j: int) -> Footprint:
             return self.feet[timing.swing_side(j)]
 
-        def yaw(j: int) -> float:
-            if j < self.steps_done:
-                return known(j).yaw
-            if j not in yaw_of:
-                desired = self.heading + command[2] * (self.start_time + timing.landing_time(j) - t0)
-                previous = yaw(j - 1)
-                delta = math.remainder(desired - previous, math.tau)
-                yaw_of[j] = previous + float(np.clip(delta, -geometry.step_yaw_max, geometry.step_yaw_max))
-            return yaw_of[j]
+        yaw_of = {j: known(j).yaw for j in range(self.steps_done - 2, self.steps_done)}
+        for j in free_index:
+            desired = self.heading + command[2] * (self.start_time + timing.landing_time(j) - t0)
+            delta = math.remainder(desired - yaw_of[j - 1], math.tau)
+            yaw_of[j] = yaw_of[j - 1] + min(max(delta, -geometry.step_yaw_max), geometry.step_yaw_max)
+        yaw = yaw_of.__getitem__
 
         steps: list[FreeStep] = []
-        for j, i in free_index.items():
+        for j, _i in free_index.items():
             side = timing.swing_side(j)
-            lo, hi = geometry.step_box(side)
+            lo, hi = self._step_boxes[side]
             prev = j - 1
             steps.append(
                 FreeStep(
@@ -249,83 +247,155 @@ class WalkingPatternGenerator:
             )
 
         # Support region of each sample: (centre constant, free step or -1, yaw, half-size).
-        centre = np.zeros((N, 2))
-        centre_var = np.full(N, -1)
-        region_yaw = np.zeros(N)
-        half = np.tile(geometry.zmp_half_size, (N, 1))
-
-        def on_foot(k: int, j: int) -> None:
-            if j in free_index:
-                centre_var[k] = free_index[j]
-            else:
-                centre[k] = known(j).position
-            region_yaw[k] = yaw(j)
-
-        for k in range(N):
-            kind, j = timing.phase(rel[k] - T / 2.0)
-            if kind == SINGLE:
-                on_foot(k, j - 1)
-            elif kind == DOUBLE:
-                on_foot(k, j)
-            elif kind == INITIAL_DS or (kind == FINAL_DS and j not in free_index and j - 1 not in free_index):
-                a, b = (known(-2), known(-1)) if kind == INITIAL_DS else (known(j - 1), known(j))
-                centre[k], region_yaw[k], half[k] = double_support_box(a, b, geometry)
-            else:  # final double support, last step still free: its sole
-                on_foot(k, j)
+        kinds, js = self._phases(t0)
+        foot, double = self._support_pattern(kinds, js, len(free_index))
+        feet_ext = np.zeros((2 + len(free_index), 2))  # the feet on the ground, then free steps (0)
+        feet_ext[0] = known(self.steps_done - 2).position
+        feet_ext[1] = known(self.steps_done - 1).position
+        yaws = np.array([yaw(j) for j in range(self.steps_done - 2, self.steps_done + len(free_index))])
+        centre_var = np.maximum(foot, -1)
+        centre = feet_ext[foot + 2]
+        region_yaw = yaws[foot + 2]
+        half = self._sole_half
+        if double:
+            half = half.copy()
+            for k, a, b in double:
+                box = double_support_box(known(self.steps_done + a), known(self.steps_done + b), geometry)
+                centre[k], region_yaw[k], half[k] = box
 
         # Wrench and model over the horizon.
         predicted = self.predictor.predict(t0, wrench, times)
         model = cfg.model
-        h = model.zmp_height(predicted[:, 2])
-        offset = model.zmp_offset(predicted)
-        Ox, Ou = self.preview.zmp_matrices(h)
-        pv = self.preview
-
-        def per_axis(xmat: np.ndarray, umat: np.ndarray) -> Affine:
-            J = np.zeros((2 * N, n))
-            J[:N, layout.jerk_axis(0)] = umat
-            J[N:, layout.jerk_axis(1)] = umat
-            return Affine(J, np.concatenate([xmat @ state[0], xmat @ state[1]]))
-
-        zmp = per_axis(Ox, Ou)
-        zmp.c += offset.T.reshape(-1) - centre.T.reshape(-1)
-        rows = np.flatnonzero(centre_var >= 0)
-        zmp.J[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
-        zmp.J[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
+        wkey = predicted.tobytes()
+        if self._wrench_cache[0] != wkey:
+            self._wrench_cache = (wkey, model.zmp_terms(predicted))
+        h, offset = self._wrench_cache[1]
+        key = (layout, h.tobytes(), centre_var.tobytes())
+        J_pos, J_vel, J_acc, J_zmp, free_response = self._jacobians(key, layout, h, centre_var)
+        # zero-jerk response of position, velocity, acceleration, ZMP: (4, 2N), x rows then y rows
+        c_pos, c_vel, c_acc, c_zmp = (
+            (free_response @ state.T).reshape(4, N, 2).transpose(0, 2, 1).reshape(4, 2 * N)
+        )
+        zmp = Affine(J_zmp, c_zmp + offset.T.reshape(-1) - centre.T.reshape(-1))
 
         # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking)
-        heading = self.heading + command[2] * T * np.arange(2 - self.window, N + 1)
-        c, s = np.cos(heading), np.sin(heading)
-        vref_ext = np.stack([c * command[0] - s * command[1], s * command[0] + c * command[1]], axis=1)
-        vref = vref_ext[self.window - 1 :].T.reshape(-1)
+        vkey = (self.heading, *command.tolist())
+        if self._vref_cache[0] != vkey:
+            heading = self.heading + command[2] * T * np.arange(2 - self.window, N + 1)
+            c, s = np.cos(heading), np.sin(heading)
+            vref_ext = np.stack([c * command[0] - s * command[1], s * command[0] + c * command[1]], axis=1)
+            csum = np.vstack([np.zeros((1, 2)), np.cumsum(vref_ext, axis=0)])
+            window_mean = ((csum[self.window :] - csum[: -self.window]) / self.window).T.reshape(-1)
+            self._vref_cache = (vkey, (vref_ext, vref_ext[self.window - 1 :].T.reshape(-1), window_mean))
+        vref_ext, vref, vref_window = self._vref_cache[1]
 
         data = TickData(
             layout=layout,
             period=T,
-            com_position=per_axis(pv.pos_x, pv.pos_u),
-            com_velocity=per_axis(pv.vel_x, pv.vel_u),
-            com_acceleration=per_axis(pv.acc_x, pv.acc_u),
+            com_position=Affine(J_pos, c_pos),
+            com_velocity=Affine(J_vel, c_vel),
+            com_acceleration=Affine(J_acc, c_acc),
             zmp_from_centre=zmp,
             region_yaw=region_yaw,
             region_half_size=half,
             steps=steps,
             velocity_ref=vref,
             wrench=predicted,
+            key=key,
         )
         data.references.update(
             zmp_height=h,
             zmp_offset=offset,
             past_positions=self._past_positions(state),
             velocity_ref_extended=vref_ext,
+            velocity_ref_window=vref_window,
         )
         return data, layout, free_index
 
+    def _phases(self, t0: float) -> tuple[np.ndarray, np.ndarray]:
+        """Gait phase of the interval before each sample (cached per tick index)."""
+        T, timing = self.config.period, self.config.gait
+        tick = round((t0 - self.start_time) / T)
+        first, period = round(timing.first_ds / T), round(timing.step_period / T)
+        base = 0
+        if timing.steps is None and tick >= first:  # periodic walk: same pattern every step
+            base, tick = divmod(tick - first, period)
+            tick += first
+        cached = self._phase_cache.get(tick)
+        if cached is None:
+            cached = timing.phases(T * (tick + np.arange(self.config.horizon) + 0.5))
+            self._phase_cache[tick] = cached
+        return cached[0], cached[1] + base
+
+    def _support_pattern(self, kinds: np.ndarray, js: np.ndarray, free: int):
+        """Which foot carries each sample, relative to the next step to land (cached by phase pattern).
+
+        Returns:
+            foot (N,): ``j - steps_done`` of the sole that holds the ZMP (-2, -1: the feet on the
+            ground, >= 0: a free step), and the double-support-box samples [(k, a, b)] between the
+            feet ``steps_done + a`` and ``steps_done + b`` (foot[k] is then -1, overwritten).
+        """
+        rel = js - self.steps_done
+        sig = (kinds.tobytes(), rel.tobytes(), free)
+        cached = self._pattern_cache.get(sig)
+        if cached is not None:
+            return cached
+        foot = np.empty(len(kinds), dtype=int)
+        double = []
+        for k, (kind, j) in enumerate(zip(kinds.tolist(), rel.tolist(), strict=False)):
+            if kind == 1:  # single support: the foot that landed before step j
+                foot[k] = j - 1
+            elif kind == 0:
+                foot[k] = -1
+                double.append((k, -2, -1))
+            elif kind == 3 and j < 0:  # final double support, both feet down
+                foot[k] = -1
+                double.append((k, j - 1, j))
+            else:  # transitional double support, or the final one with the last step free: landing sole
+                foot[k] = j
+        cached = (foot, tuple(double))
+        if len(self._pattern_cache) > 256:
+            self._pattern_cache.clear()
+        self._pattern_cache[sig] = cached
+        return cached
+
+    def _jacobians(self, key, layout: Layout, h: np.ndarray, centre_var: np.ndarray):
+        """CoM position / velocity / acceleration and ZMP-from-centre Jacobians, and O_x (cached)."""
+        cached = self._jacobian_cache.get(key)
+        if cached is not None:
+            return cached
+        N, n = layout.horizon, layout.size
+        Ox, Ou = self.preview.zmp_matrices(h)
+        pv = self.preview
+
+        def per_axis(umat: np.ndarray) -> np.ndarray:
+            J = np.zeros((2 * N, n))
+            J[:N, layout.jerk_axis(0)] = umat
+            J[N:, layout.jerk_axis(1)] = umat
+            return J
+
+        J_zmp = per_axis(Ou)
+        rows = np.flatnonzero(centre_var >= 0)
+        J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
+        J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
+        free_response = np.vstack([pv.pos_x, pv.vel_x, pv.acc_x, Ox])
+        cached = (per_axis(pv.pos_u), per_axis(pv.vel_u), per_axis(pv.acc_u), J_zmp, free_response)
+        for m in cached:
+            m.setflags(write=False)
+        if len(self._jacobian_cache) > 64:
+            self._jacobian_cache.clear()
+        self._jacobian_cache[key] = cached
+        return cached
+
     def _assemble(self, data: TickData) -> QpProblem:
-        n = data.layout.size
-        H = np.zeros((n, n))
-        g = np.zeros(n)
-        for term in self.formulation.objectives:
-            term.add_to(H, g, data)
+        terms = [t for t in self.formulation.objectives if t.weight != 0.0]
+        H = self._hessian_cache.get(data.key)  # H depends only on data.key
+        if H is None:
+            H = sum(t.hessian(data) for t in terms)
+            if len(self._hessian_cache) > 64:
+                self._hessian_cache.clear()
+            self._hessian_cache[data.key] = H
+        g = sum(t.gradient(data) for t in terms)
         blocks = [con.rows(data) for con in self.formulation.constraints]
         C = np.vstack([b[0] for b in blocks])
         lower = np.concatenate([b[1] for b in blocks])
@@ -335,7 +405,7 @@ class WalkingPatternGenerator:
     def _plan(self, t0, state, data: TickData, layout: Layout, free_index, solution) -> Plan:
         x = solution.x
         N = layout.horizon
-        jerk = np.stack([x[layout.jerk_axis(0)], x[layout.jerk_axis(1)]], axis=1)
+        jerk = x[layout.jerk].reshape(2, N).T
         px, py = x[layout.step_axis(0)], x[layout.step_axis(1)]
         timing = self.config.gait
         steps = []
@@ -355,6 +425,10 @@ class WalkingPatternGenerator:
             )
             last[step.side] = target
         refs = data.references
+        states = np.empty((N + 1, 2, 3))
+        states[0] = state
+        for r, expr in enumerate((data.com_position, data.com_velocity, data.com_acceleration)):
+            states[1:, :, r] = (expr.J @ x + expr.c).reshape(2, N).T
         return Plan(
             t0=t0,
             period=self.config.period,
@@ -369,4 +443,5 @@ class WalkingPatternGenerator:
             model=self.config.model,
             formulation=self.formulation.name,
             solution=solution,
+            sample_states=states,
         )

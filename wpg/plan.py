@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,25 +59,22 @@ class Plan:
     solution: QpSolution | None = None
     build_us: float = 0.0
     solve_us: float = 0.0
-    _states: np.ndarray = field(init=False, repr=False)
+    sample_states: np.ndarray | None = None  # (N + 1, 2, 3) at t0 .. t0 + N T; rolled out if None
 
     def __post_init__(self):
-        A, B = triple_integrator(self.period)
-        states = np.empty((len(self.jerk) + 1, 2, 3))
-        states[0] = self.state0
-        for k, u in enumerate(self.jerk):
-            states[k + 1] = states[k] @ A.T + u[:, None] * B
-        self._states = states
+        if self.sample_states is None:
+            A, B = triple_integrator(self.period)
+            states = np.empty((len(self.jerk) + 1, 2, 3))
+            states[0] = self.state0
+            for k, u in enumerate(self.jerk):
+                states[k + 1] = states[k] @ A.T + u[:, None] * B
+            self.sample_states = states
+        self._states = self.sample_states
 
     @property
     def horizon_end(self) -> float:
         """End of the horizon [s]."""
         return self.t0 + len(self.jerk) * self.period
-
-    @property
-    def sample_states(self) -> np.ndarray:
-        """(N + 1, 2, 3) CoM states at t0, t0 + T, .., t0 + N T."""
-        return self._states
 
     def _interval(self, t: float) -> tuple[int, float]:
         if not self.t0 - 1e-9 <= t <= self.horizon_end + 1e-9:

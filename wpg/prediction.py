@@ -51,7 +51,7 @@ class ConstantWrench(WrenchPredictor):
     name = "constant"
 
     def predict(self, t0, wrench, times):
-        return np.tile(_measured(wrench), (len(times), 1))
+        return np.broadcast_to(_measured(wrench), (len(times), 6))
 
 
 class LinearWrench(WrenchPredictor):

@@ -36,14 +36,16 @@ class QpProblem:
     def residuals(self, x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
         """Primal violation, stationarity and complementarity residuals (infinity norms)."""
         Cx = self.C @ x
-        primal = float(max(np.max(self.lower - Cx, initial=0.0), np.max(Cx - self.upper, initial=0.0)))
-        dual = float(np.max(np.abs(self.H @ x + self.g + self.C.T @ y), initial=0.0))
-        up = np.maximum(y, 0.0)
-        lo = np.maximum(-y, 0.0)
-        with np.errstate(invalid="ignore"):
-            gap_u = np.where(up > 0.0, up * (self.upper - Cx), 0.0)
-            gap_l = np.where(lo > 0.0, lo * (Cx - self.lower), 0.0)
-        comp = float(np.max(np.abs(np.concatenate([gap_u, gap_l])), initial=0.0))
+        slack_up = self.upper - Cx  # >= 0 when feasible (inf for a free side)
+        slack_lo = Cx - self.lower
+        primal = max(0.0, -float(slack_up.min(initial=0.0)), -float(slack_lo.min(initial=0.0)))
+        dual = float(np.abs(self.H @ x + self.g + self.C.T @ y).max(initial=0.0))
+        # a multiplier may only push on an active bound: y > 0 needs slack_up = 0, y < 0 slack_lo = 0
+        up, lo = y > 0.0, y < 0.0
+        comp = max(
+            float(np.abs(y[up] * slack_up[up]).max(initial=0.0)),
+            float(np.abs(y[lo] * slack_lo[lo]).max(initial=0.0)),
+        )
         return primal, dual, comp if np.isfinite(comp) else np.inf
 
 
@@ -172,8 +174,8 @@ class QpSolver:
         x, y, iterations = self.backend.solve(problem, warm_start)
         elapsed = (time.perf_counter() - start) * 1e6
         primal, dual, comp = problem.residuals(x, y)
-        scale = max(1.0, float(np.max(np.abs(problem.g), initial=0.0)))
-        if not np.all(np.isfinite(x)):
+        scale = max(1.0, float(np.abs(problem.g).max(initial=0.0)))
+        if not np.isfinite(x).all():
             raise QpError(f"{self.name}: non-finite answer", problem)
         if primal > self.primal_tol:
             raise QpError(f"{self.name}: constraint violation {primal:.3g} > {self.primal_tol:.3g}", problem)

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import ConfigError
+
 
 @dataclass(frozen=True)
 class Layout:
@@ -84,27 +86,51 @@ class TickData:
     velocity_ref: np.ndarray  # (2N,) [m/s]
     wrench: np.ndarray  # (N, 6) predicted wrench (the leader's initial guess)
     references: dict = field(default_factory=dict)  # formulation-specific references
+    key: tuple = ()  # identifies the J matrices: terms may cache what depends only on them
 
 
 class Term:
-    """A weighted least-squares objective ``weight / 2 ||J X - r||^2``."""
+    """A weighted least-squares objective ``weight / 2 ||J X - r||^2``.
+
+    ``jacobian`` depends only on ``data.key`` (cached with ``weight J^T J``); ``target`` is per tick.
+    """
 
     equation = ""
 
     def __init__(self, weight: float):
         self.weight = float(weight)
+        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
-    def residual(self, data: TickData) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - interface
+    def jacobian(self, data: TickData) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def add_to(self, H: np.ndarray, g: np.ndarray, data: TickData) -> None:
-        """Accumulate ``weight J^T J`` into H and ``-weight J^T r`` into g."""
-        if self.weight == 0.0:
-            return
-        J, r = self.residual(data)
-        WJt = self.weight * J.T
-        H += WJt @ J
-        g -= WJt @ r
+    def target(self, data: TickData) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def residual(self, data: TickData) -> tuple[np.ndarray, np.ndarray]:
+        """(J, r) of the cost ``||J X - r||^2``."""
+        return self.jacobian(data), self.target(data)
+
+    def _weighted(self, data: TickData) -> tuple[np.ndarray, np.ndarray]:
+        """(weight J^T J, weight J^T), cached under ``data.key``."""
+        cached = self._cache.get(data.key) if data.key else None
+        if cached is None:
+            J = self.jacobian(data)
+            WJt = self.weight * J.T
+            cached = (WJt @ J, WJt)
+            if data.key:
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                self._cache[data.key] = cached
+        return cached
+
+    def hessian(self, data: TickData) -> np.ndarray:
+        """``weight J^T J``."""
+        return self._weighted(data)[0]
+
+    def gradient(self, data: TickData) -> np.ndarray:
+        """``-weight J^T r``."""
+        return -(self._weighted(data)[1] @ self.target(data))
 
 
 class ComVelocityTracking(Term):
@@ -112,9 +138,10 @@ class ComVelocityTracking(Term):
 
     With ``window = 1`` each sample's velocity tracks the reference (eq. 16 as written). With
     ``window = w > 1`` the tracked quantity is the mean velocity over the last w samples,
-    ``(c_k - c_{k-w}) / (w T)``, past positions coming from the WPG's history: the sway that the
-    LIPM needs to walk (velocities from -0.15 to 0.6 m/s when walking sideways at 0.1 m/s) then
-    costs nothing, while eq. (16) prefers stepping in place to sideways walking.
+    ``(c_k - c_{k-w}) / (w T)``, past positions coming from the WPG's history, against the mean of
+    the reference over the same samples: the sway that the LIPM needs to walk (velocities from
+    -0.15 to 0.6 m/s when walking sideways at 0.1 m/s) then costs nothing, while eq. (16) prefers
+    stepping in place to sideways walking.
     """
 
     equation = "16"
@@ -122,34 +149,34 @@ class ComVelocityTracking(Term):
     def __init__(self, weight: float, window: int = 1):
         super().__init__(weight)
         if int(window) != window or window < 1:
-            from .errors import ConfigError
-
             raise ConfigError(f"velocity window must be an integer >= 1 [samples], got {window!r}")
         self.window = int(window)
+        self._difference: dict[int, np.ndarray] = {}
 
-    def residual(self, data):
+    def _window(self, N: int) -> np.ndarray:
+        """(2N, 2N) map from sample positions to ``(c_k - c_{k-w}) / w`` (future part only)."""
+        D = self._difference.get(N)
+        if D is None:
+            one = np.eye(N) - np.eye(N, k=-self.window)
+            D = np.kron(np.eye(2), one) / self.window
+            self._difference[N] = D
+        return D
+
+    def jacobian(self, data):
         if self.window == 1:
-            return data.com_velocity.J, data.velocity_ref - data.com_velocity.c
+            return data.com_velocity.J
+        return self._window(data.layout.horizon) @ data.com_position.J / data.period
+
+    def target(self, data):
+        if self.window == 1:
+            return data.velocity_ref - data.com_velocity.c
         N, w = data.layout.horizon, self.window
+        c = self._window(N) @ data.com_position.c
         past = data.references["past_positions"]  # (w, 2): c at t0 - (w-1) T .. t0
-        pos = data.com_position
-        J = pos.J.copy()
-        c = pos.c.copy()
-        for k in range(1, N + 1):
-            back = k - w  # sample index of the window start (<= 0: the past)
-            for axis in (0, 1):
-                row = axis * N + k - 1
-                if back >= 1:
-                    J[row] -= pos.J[axis * N + back - 1]
-                    c[row] -= pos.c[axis * N + back - 1]
-                else:
-                    c[row] -= past[w - 1 + back, axis]
-        # the reference averaged over the same window (it rotates when turning)
-        ref = data.references["velocity_ref_extended"]  # (N + w - 1, 2), samples 2 - w .. N
-        kernel = np.ones(w) / w
-        mean_ref = np.concatenate([np.convolve(ref[:, a], kernel, mode="valid") for a in (0, 1)])
-        scale = 1.0 / (w * data.period)
-        return J * scale, mean_ref - c * scale
+        m = min(w, N)  # the window starts in the past for k = 1 .. min(w, N)
+        c[:m] -= past[:m, 0] / w
+        c[N : N + m] -= past[:m, 1] / w
+        return data.references["velocity_ref_window"] - c / data.period
 
 
 class JerkRegularisation(Term):
@@ -157,10 +184,11 @@ class JerkRegularisation(Term):
 
     equation = "17"
 
-    def residual(self, data):
-        n = data.layout.size
-        rows = 2 * data.layout.horizon
-        return np.eye(rows, n), np.zeros(rows)
+    def jacobian(self, data):
+        return np.eye(2 * data.layout.horizon, data.layout.size)
+
+    def target(self, data):
+        return np.zeros(2 * data.layout.horizon)
 
 
 class ZmpCentring(Term):
@@ -168,8 +196,11 @@ class ZmpCentring(Term):
 
     equation = "18"
 
-    def residual(self, data):
-        return data.zmp_from_centre.J, -data.zmp_from_centre.c
+    def jacobian(self, data):
+        return data.zmp_from_centre.J
+
+    def target(self, data):
+        return -data.zmp_from_centre.c
 
 
 class Constraint:
@@ -186,12 +217,21 @@ class ZmpSupport(Constraint):
 
     equation = "13-14"
 
+    def __init__(self):
+        self._cache: dict[tuple, np.ndarray] = {}
+
     def rows(self, data):
         N = data.layout.horizon
         c, s = np.cos(data.region_yaw)[:, None], np.sin(data.region_yaw)[:, None]
-        Jx, Jy = data.zmp_from_centre.J[:N], data.zmp_from_centre.J[N:]
+        key = (data.key, data.region_yaw.tobytes())
+        C = self._cache.get(key)
+        if C is None:
+            Jx, Jy = data.zmp_from_centre.J[:N], data.zmp_from_centre.J[N:]
+            C = np.vstack([c * Jx + s * Jy, c * Jy - s * Jx])
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = C
         ex, ey = data.zmp_from_centre.c[:N], data.zmp_from_centre.c[N:]
-        C = np.vstack([c * Jx + s * Jy, c * Jy - s * Jx])
         offset = np.concatenate([c[:, 0] * ex + s[:, 0] * ey, c[:, 0] * ey - s[:, 0] * ex])
         half = np.concatenate([data.region_half_size[:, 0], data.region_half_size[:, 1]])
         return C, -half - offset, half - offset
@@ -202,26 +242,35 @@ class StepBox(Constraint):
 
     equation = "19"
 
+    def __init__(self):
+        self._cache: dict[tuple, np.ndarray] = {}
+
     def rows(self, data):
         lay = data.layout
-        n = lay.size
-        C = np.zeros((2 * len(data.steps), n))
-        lower = np.zeros(2 * len(data.steps))
-        upper = np.zeros(2 * len(data.steps))
-        sx, sy = lay.step_axis(0).start, lay.step_axis(1).start
-        for i, step in enumerate(data.steps):
-            c, s = np.cos(step.previous_yaw), np.sin(step.previous_yaw)
-            rx, ry = 2 * i, 2 * i + 1
-            # local = R(prev_yaw)^T (p - p_prev)
-            C[rx, sx + i], C[rx, sy + i] = c, s
-            C[ry, sx + i], C[ry, sy + i] = -s, c
-            if step.previous_free >= 0:
-                C[rx, sx + step.previous_free], C[rx, sy + step.previous_free] = -c, -s
-                C[ry, sx + step.previous_free], C[ry, sy + step.previous_free] = s, -c
-                shift = np.zeros(2)
-            else:
-                px, py = step.previous_position
-                shift = np.array([c * px + s * py, -s * px + c * py])
-            lower[rx : ry + 1] = step.lower + shift
-            upper[rx : ry + 1] = step.upper + shift
+        steps = data.steps
+        prev_yaw = np.array([st.previous_yaw for st in steps])
+        prev_free = tuple(st.previous_free for st in steps)
+        c, s = np.cos(prev_yaw), np.sin(prev_yaw)
+        key = (lay, prev_free, prev_yaw.tobytes())
+        C = self._cache.get(key)
+        if C is None:
+            C = np.zeros((2 * len(steps), lay.size))
+            sx, sy = lay.step_axis(0).start, lay.step_axis(1).start
+            for i, p in enumerate(prev_free):
+                # local = R(prev_yaw)^T (p_i - p_prev)
+                C[2 * i, [sx + i, sy + i]] = c[i], s[i]
+                C[2 * i + 1, [sx + i, sy + i]] = -s[i], c[i]
+                if p >= 0:
+                    C[2 * i, [sx + p, sy + p]] = -c[i], -s[i]
+                    C[2 * i + 1, [sx + p, sy + p]] = s[i], -c[i]
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = C
+        shift = np.zeros((len(steps), 2))
+        for i, st in enumerate(steps):
+            if st.previous_free < 0:
+                px, py = st.previous_position
+                shift[i] = c[i] * px + s[i] * py, -s[i] * px + c[i] * py
+        lower = (np.array([st.lower for st in steps]) + shift).reshape(-1)
+        upper = (np.array([st.upper for st in steps]) + shift).reshape(-1)
         return C, lower, upper
