@@ -312,3 +312,21 @@ def build_run(cfg: DictConfig) -> RunConfig:
         plant=OmegaConf.to_container(cfg.plant, resolve=True),
         viz=viz,
     )
+
+
+def compose_run(overrides: list[str] = (), config_dir: str | None = None) -> RunConfig:
+    """Compose and validate a run in-process (tests, benchmarks), as ``cowalk`` would with these overrides.
+
+    Args:
+        overrides: hydra overrides, e.g. ``["plant=lipm", "scenario=fig1a"]``.
+        config_dir: an extra folder holding ``scenario/NAME.yaml`` (like ``--config-dir``).
+    """
+    from hydra import compose, initialize_config_dir
+
+    from .assets import configs_dir
+
+    register_configs()
+    with initialize_config_dir(str(configs_dir()), version_base="1.3"):
+        if config_dir is not None:
+            overrides = [*overrides, f"hydra.searchpath=[file://{Path(config_dir).resolve()}]"]
+        return build_run(compose("cowalk", overrides=list(overrides)))

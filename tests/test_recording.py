@@ -1,0 +1,91 @@
+"""The rerun recording: written batched by a short episode, read back with rerun's own reader."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from sim.config import compose_run
+from sim.loop import Loop
+from sim.plant import make_plant
+from sim.recording import SERIES, Recorder
+
+ENTITIES = {
+    "/sim/com", "/sim/zmp_measured", "/sim/support_polygon", "/sim/wrench", "/wpg/com", "/wpg/zmp_planned",
+    "/wpg/footsteps", "/sim/robot/com", "/sim/robot/left_foot", "/sim/robot/right_foot",
+    *(f"/plots/{name}" for name in SERIES),
+}
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "recording.rrd"
+    run = compose_run(["plant=lipm", "scenario=fig1a", "scenario.duration=3"])
+    recorder = Recorder(path, "file", sole_half=[0.112, 0.065])
+    Loop(make_plant(run), run.wpg, run.scenario, recorder).run()
+    recorder.close()
+    return path
+
+
+def _times(path, entity: str) -> np.ndarray:
+    """Times [s] of the temporal rows of ``entity``."""
+    out = []
+    for chunk in RrdReader(path).stream():
+        if chunk.entity_path == entity and not chunk.is_static:
+            out.append(chunk.to_record_batch().column("time").cast("int64").to_numpy() * 1e-9)
+    return np.sort(np.concatenate(out)) if out else np.zeros(0)
+
+
+def test_entities_and_blueprint(recording):
+    reader = RrdReader(recording)
+    assert ENTITIES <= set(reader.store().schema().entity_paths())
+    assert len(reader.blueprints()) == 1
+
+
+def test_time_range(recording):
+    t = _times(recording, "/plots/com_x")
+    assert len(t) == 600  # 3 s at the 5 ms control period
+    assert t[0] == pytest.approx(0.0) and t[-1] == pytest.approx(2.995)
+    steps = _times(recording, "/wpg/footsteps")
+    assert len(steps) == 30 and steps[-1] == pytest.approx(2.9)  # one footstep plan per WPG tick
+
+
+def test_batched_chunks(recording):
+    # Batched: a handful of chunks per entity, not one per sample.
+    counts: dict[str, int] = {}
+    for chunk in RrdReader(recording).stream():
+        counts[chunk.entity_path] = counts.get(chunk.entity_path, 0) + 1
+    assert max(counts.values()) <= 4
+
+
+def test_none_mode_records_nothing(tmp_path):
+    recorder = Recorder(tmp_path / "x.rrd", "none")
+    recorder.log_bodies(["com"], [("sphere", [0.05])])
+    recorder.close()
+    assert not recorder.enabled and not (tmp_path / "x.rrd").exists()
+
+
+def test_live_server_refuses_non_loopback(tmp_path):
+    with pytest.raises(ValueError, match="loopback only"):
+        Recorder(tmp_path / "x.rrd", "live", host="0.0.0.0")
+
+
+def test_live_server_binds_loopback(tmp_path):
+    import socket
+
+    with socket.socket() as s:  # a free port
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    recorder = Recorder(tmp_path / "x.rrd", "live", port=port)
+    try:
+        assert recorder.uri is not None and "127.0.0.1" in recorder.uri
+        with socket.create_connection(("127.0.0.1", port), timeout=2):
+            pass
+        # Listening sockets on that port (/proc/net/tcp: local address hex, state 0A = LISTEN): loopback only.
+        listening = [line.split()[1].split(":")[0] for line in open("/proc/net/tcp").read().splitlines()[1:]
+                     if line.split()[1].endswith(f":{port:04X}") and line.split()[3] == "0A"]
+        assert listening == ["0100007F"]
+    finally:
+        recorder.close()
+        recorder.disconnect()
