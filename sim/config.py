@@ -25,7 +25,7 @@ from wpg.prediction import make_predictor
 from .errors import SimError, unknown_name
 from .wrenches import WrenchSchedule
 
-SOLVERS = ("proxsuite", "daqp")
+SOLVERS = ("daqp", "proxsuite")
 PREDICTIONS = ("constant", "linear", "none")
 PLANTS = ("mujoco", "lipm")
 VIZ_MODES = ("file", "live", "none")
@@ -78,7 +78,7 @@ class WeightsSection:
 class WpgSection:
     period: float = 0.1  # T [s]
     horizon: int = 16  # N
-    solver: str = "proxsuite"
+    solver: str = "daqp"
     prediction: str = "constant"
     gait: GaitSection = field(default_factory=GaitSection)
     feet: FeetSection = field(default_factory=FeetSection)

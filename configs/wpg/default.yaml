@@ -1,7 +1,7 @@
 # Walking pattern generator (wpg.mpc.WpgConfig); wpg03's defaults (shared/design/PARAMETERS.md).
 period: 0.1          # T [s]
 horizon: 16          # N [samples]
-solver: proxsuite    # proxsuite | daqp
+solver: daqp         # daqp | proxsuite (wpg.mpc.WpgConfig default)
 prediction: constant # constant | linear | none
 gait:
   first_ds: 0.3        # [s]
