@@ -61,7 +61,7 @@ class FeetSection:
     margin_y: float = 0.02
     step_x_max: float = 0.2
     lateral_min: float = 0.17
-    lateral_max: float = 0.30
+    lateral_max: float = 0.40
     step_yaw_max: float = 0.4
 
 

@@ -100,7 +100,8 @@ def test_joint_layout_ranges_and_actuators(model):
     assert np.degrees(model.jnt_range[model.joint("chest_pitch").id]) == pytest.approx([-12, 30], abs=1e-3)
     assert np.degrees(model.jnt_range[model.joint("chest_yaw").id]) == pytest.approx([-35, 35], abs=1e-3)
     leg_kp = model.actuator_gainprm[model.actuator("left_knee").id, 0]
-    assert 300 <= leg_kp <= 1000
+    # stiff enough to track a walk: at kp = 800 the swing foot rose 2 cm of its planned 5 (README)
+    assert leg_kp == 4000.0
     assert model.dof_armature[model.joint("left_knee").dofadr[0]] == pytest.approx(0.1)
 
 

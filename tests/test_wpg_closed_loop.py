@@ -39,6 +39,8 @@ def region(wpg, feet, t):
     """Support region of the sample ending at t, derived from the gait and the landed feet."""
     geometry = wpg.config.feet
     kind, j = wpg.config.gait.phase(t - wpg.config.period / 2)
+    if kind == INITIAL_DS and wpg.config.gait.phase(t)[0] == SINGLE:
+        kind, j = SINGLE, 0  # the sample at the first lift-off is on the stance foot
     if kind == INITIAL_DS:
         return double_support_box(feet[-2], feet[-1], geometry)
     foot = feet[j - 1] if kind == SINGLE else feet[j]

@@ -9,6 +9,7 @@ transitional double support until ``s_j + P``. Step j lands at ``L_j = s_j + sin
 A preview sample ``k`` (time ``t_k``) takes the support of the interval ``(t_{k-1}, t_k]``: the last
 single-support sample of a step still lies on the old foot, the transitional double-support sample
 already lies on the landing foot, so the ZMP crosses between the feet while both are on the ground.
+The sample at the first lift-off is the exception: it lies on the stance foot already.
 
 ZMP regions (all rotated rectangles, 2 two-sided rows each in the QP):
 - single support: the support sole shrunk by the security margins;
@@ -110,7 +111,7 @@ class GaitTiming:
             (kind, j): INITIAL_DS with j = -1; SINGLE with the swinging step j; DOUBLE with the step
             j that just landed; FINAL_DS with the last step index (-1 if no step).
         """
-        if t < self.first_ds:
+        if t < self.first_ds - 1e-9:
             return INITIAL_DS, -1
         j = int(math.floor((t - self.first_ds) / self.step_period + 1e-9))
         if self.steps is not None and j >= self.steps:
@@ -128,8 +129,18 @@ class GaitTiming:
             final = j >= self.steps
             kind = np.where(final, 3, kind)
             j = np.where(final, self.steps - 1, j)
-        initial = t < self.first_ds
+        initial = t < self.first_ds - 1e-9
         return np.where(initial, 0, kind), np.where(initial, -1, j)
+
+
+    def sample_phases(self, t: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+        """Support of the samples at times t [s]: the phase of the interval ``(t - period, t]``, except
+        that the sample at the first lift-off already lies on the stance foot (the initial double support
+        ends with the ZMP on it, not between the feet while a foot leaves the ground)."""
+        kinds, js = self.phases(np.asarray(t) - period / 2.0)
+        at_t = self.phases(t)
+        lift = (kinds == 0) & (at_t[0] == 1)
+        return np.where(lift, 1, kinds), np.where(lift, at_t[1], js)
 
 
 PHASES = (INITIAL_DS, SINGLE, DOUBLE, FINAL_DS)

@@ -323,7 +323,7 @@ class WalkingPatternGenerator:
             tick += first
         cached = self._phase_cache.get(tick)
         if cached is None:
-            cached = timing.phases(T * (tick + np.arange(self.config.horizon) + 0.5))
+            cached = timing.sample_phases(T * (tick + np.arange(1, self.config.horizon + 1)), T)
             self._phase_cache[tick] = cached
         return cached[0], cached[1] + base
 

@@ -248,6 +248,8 @@ class StepBox(Constraint):
     def rows(self, data):
         lay = data.layout
         steps = data.steps
+        if not steps:
+            return np.zeros((0, lay.size)), np.zeros(0), np.zeros(0)
         prev_yaw = np.array([st.previous_yaw for st in steps])
         prev_free = tuple(st.previous_free for st in steps)
         c, s = np.cos(prev_yaw), np.sin(prev_yaw)

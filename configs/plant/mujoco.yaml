@@ -1,2 +1,12 @@
 # The HRP-4-like robot in MuJoCo, whole-body IK at sim.control_dt (sim/mujoco_plant.py).
 name: mujoco
+estimator: ground_truth  # base pose: ground_truth (privileged, explicit) | kinematic (stance sole + IMU)
+known_wrench: true       # pushes at the CoM reach the WPG from their schedule (no sensor sees them)
+state_feedback: 0.0      # WPG state = plan + k (measured - plan) for the CoM position and velocity (0: the stabiliser closes the loop)
+swing_height: 0.05       # [m]
+stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
+  enabled: true
+  k_zmp: 2.0             # [1/s]
+  k_com: 5.0             # [1/s], > k_zmp
+  zmp_cutoff: 20.0       # [Hz]
+  max_offset: 0.05       # [m]

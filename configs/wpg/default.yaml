@@ -16,7 +16,7 @@ feet:
   margin_y: 0.02           # [m]
   step_x_max: 0.2          # [m]
   lateral_min: 0.17        # [m]
-  lateral_max: 0.30        # [m]
+  lateral_max: 0.40        # [m] (sideways at 0.1 m/s needs 0.17 + 0.16)
   step_yaw_max: 0.4        # [rad]
 weights:
   alpha: 1.0           # CoM velocity tracking

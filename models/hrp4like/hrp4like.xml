@@ -19,19 +19,19 @@
       </default>
       <default class="hip">
         <joint armature="0.1" damping="0.5"/>
-        <position kp="800" kv="20" forcerange="-150 150"/>
+        <position kp="4000" kv="80" forcerange="-150 150"/>
       </default>
       <default class="knee">
         <joint armature="0.1" damping="0.5"/>
-        <position kp="800" kv="20" forcerange="-200 200"/>
+        <position kp="4000" kv="80" forcerange="-200 200"/>
       </default>
       <default class="ankle">
         <joint armature="0.1" damping="0.5"/>
-        <position kp="800" kv="20" forcerange="-150 150"/>
+        <position kp="4000" kv="80" forcerange="-150 150"/>
       </default>
       <default class="chest">
         <joint armature="0.1" damping="0.5"/>
-        <position kp="800" kv="20" forcerange="-150 150"/>
+        <position kp="4000" kv="80" forcerange="-150 150"/>
       </default>
       <default class="neck">
         <joint armature="0.01" damping="0.1"/>

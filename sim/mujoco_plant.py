@@ -1,0 +1,281 @@
+"""``plant=mujoco``: the HRP-4-like robot in MuJoCo, driven through the whole-body IK.
+
+Rates: physics every ``sim.physics_dt`` (1 ms), control every ``sim.control_dt`` (5 ms): the plan is sampled
+(CoM, soles with swing trajectories), the whole-body IK integrates one step on the controller's own model,
+and the joint targets go to the position actuators. The WPG ticks outside, every period.
+
+What the controller sees (never the simulator's state): joint encoders, the IMU, the force/torque sensors,
+and the base pose of a named estimator (``plant.estimator``: ``ground_truth`` is an explicit, privileged
+choice; ``kinematic`` uses the stance sole and the IMU). From them:
+
+- CoM position and velocity (Pinocchio, :class:`wholebody.estimation.ComEstimator`); the WPG state takes
+  them, with the acceleration of the plan being played (see :meth:`MujocoPlant.measure`);
+- the external wrench at the CoM for the WPG: the wrist F/T sensors (quasi-static transformation, paper
+  IV-A) for hand wrenches, plus, for pushes at the CoM, the applied schedule as a known wrench
+  (``plant.known_wrench``), since no sensor sees a push at the CoM;
+- the measured ZMP, from the sole F/T sensors (logged, used by the metrics).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from wholebody.estimation import ComEstimator, HandWrenchEstimator, ZmpEstimator, make_base_estimator
+from wholebody.ik import IKTargets, SoleTarget, WholeBodyIK
+from wholebody.model import RobotModel
+from wholebody.stabilizer import ComZmpStabilizer, StabilizerGains
+from wholebody.swing import SwingTrajectory
+from wpg.gait import Footprint
+from wpg.plan import Plan
+
+from .assets import scene_path
+from .errors import SimError
+from .plant import SIDES, Measurement, Plant, Rows
+from .world import World
+
+SOLES = {"left": "left_sole", "right": "right_sole"}
+
+
+def _yaw(rotation: np.ndarray) -> float:
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+class MujocoPlant(Plant):
+    """The MuJoCo robot behind the :class:`sim.plant.Plant` interface.
+
+    Args:
+        run: the validated :class:`sim.config.RunConfig`. Options read from ``run.plant``:
+            ``estimator`` (``ground_truth`` | ``kinematic``), ``known_wrench`` (bool, default true),
+            ``swing_height`` [m], ``contact_force`` [N] (a sole is on the ground above it).
+    """
+
+    name = "mujoco"
+
+    def __init__(self, run) -> None:
+        options = dict(run.plant)
+        self.estimator_name = str(options.get("estimator", "ground_truth"))
+        self.known_wrench = bool(options.get("known_wrench", True))
+        self.swing_height = float(options.get("swing_height", 0.05))
+        self.contact_force = float(options.get("contact_force", 20.0))
+        self.state_feedback = float(options.get("state_feedback", 0.0))
+        gains = dict(options.get("stabilizer") or {})
+        enabled = bool(gains.pop("enabled", True))
+        self.stabilizer = ComZmpStabilizer(StabilizerGains(**gains)) if enabled else None
+        self.com_height = run.wpg.model.com_height
+        self.dt = run.rates.control_dt
+        self.substeps = run.rates.physics_per_control
+        self.world = World(robot=run.robot.name, timestep=run.rates.physics_dt, schedule=run.scenario.wrenches)
+        self.hand_events = any(e.point != "com" for e in run.scenario.wrenches.events)
+        self.com_events = any(e.point == "com" for e in run.scenario.wrenches.events)
+        # The controller's own model copy, its IK and estimators.
+        self.robot = RobotModel(scene_path(run.robot.name))
+        self.ik = WholeBodyIK(self.robot)
+        self.com_estimator = ComEstimator(self.robot)
+        self.zmp_estimator = ZmpEstimator(self.robot)
+        self.hand_estimator = HandWrenchEstimator(self.robot)
+        if self.estimator_name == "ground_truth":
+            self.base = make_base_estimator("ground_truth", sim_data=self.world.data)
+        else:
+            self.base = make_base_estimator(self.estimator_name, model=self.robot)
+        m = self.world.model
+        key = self.world._key_id("stand")
+        # Static sag of the position actuators at the stand pose, fed forward (see the model README).
+        self._ctrl_offset = m.key_ctrl[key] - m.key_qpos[key][self.robot.actuator_qpos_adr]
+        self._qpos = np.zeros(m.nq)
+        self._qvel = np.zeros(m.nv)
+        self._sensors = None
+        self._swings: dict[int, SwingTrajectory] = {}
+        self._sole_z = 0.0
+        self._plan: Plan | None = None
+        self._cause: str | None = None
+        self._stance = "left"
+        self._zmp_measured: np.ndarray | None = None
+
+    # ---- estimation -----------------------------------------------------------------------------------
+    def _estimate(self) -> None:
+        """Controller-side configuration (qpos, qvel) from encoders + the base estimator."""
+        s = self.world.read_sensors(self._sensors)
+        self._sensors = s
+        q, dq = self._qpos, self._qvel
+        q[self.robot.actuator_qpos_adr] = s.q
+        dq[self.robot.actuator_dof_adr] = s.dq
+        if self.estimator_name == "ground_truth":
+            root_q, root_v = self.base.estimate(q[7:])
+        else:
+            stance = self._stance_footprint()
+            root_q, root_v = self.base.estimate(
+                q[7:],
+                imu_quat=s.quat,
+                stance=stance.side,
+                stance_position=np.array([*stance.position, self._sole_z]),
+                stance_yaw=stance.yaw,
+                t=s.time,
+            )
+        q[:7], dq[:6] = root_q, root_v
+        self.robot.update(q)
+
+    def _stance_footprint(self) -> Footprint:
+        if self._plan is None:
+            return self._feet0[self._stance]
+        t = self.world.time
+        for side in (self._stance, "right" if self._stance == "left" else "left"):
+            kind, where = self._plan.foot(side, t)
+            if kind == "stance":
+                self._stance = side
+                return where
+        return self._plan.feet[self._stance]
+
+    def _sensor_vector(self) -> np.ndarray:
+        """The robot's sensor readings in the model's sensor layout (what the estimators parse)."""
+        return self.world.data.sensordata
+
+    # ---- Plant interface ------------------------------------------------------------------------------
+    def start(self) -> Measurement:
+        self.world.reset("stand")
+        self.ik.reset()
+        self._plan = None
+        self._cause = None
+        self._swings.clear()
+        if self.stabilizer is not None:
+            self.stabilizer.reset()
+        feet = {}
+        d = self.ik.configuration.data
+        for side, site in SOLES.items():
+            sid = self.robot.site_id(site)
+            feet[side] = Footprint(side, d.site_xpos[sid][:2].copy(), _yaw(d.site_xmat[sid].reshape(3, 3)))
+            self._sole_z = float(d.site_xpos[sid][2])
+        self._feet0 = feet
+        m = self.measure(0.0)
+        m.feet = feet
+        return m
+
+    def measure(self, t: float) -> Measurement:
+        """CoM state for the WPG: measured position and velocity, the playing plan's acceleration.
+
+        Re-initialising position and velocity closes the loop on what the robot does; the acceleration
+        is not measured (the joint-level signal is too noisy) and is taken from the plan, so the WPG's
+        state stays continuous in c'' and the jerk it plans stays bounded.
+        """
+        self._estimate()
+        com = self.com_estimator.estimate(self._qpos, self._qvel)
+        measured = np.array([[com.position[0], com.velocity[0], 0.0], [com.position[1], com.velocity[1], 0.0]])
+        if self._plan is None:
+            state = measured
+        else:
+            state = self._plan.com_state(t)
+            state[:, :2] += self.state_feedback * (measured[:, :2] - state[:, :2])
+        wrench = np.zeros(6)
+        if self.hand_events:
+            w = self.hand_estimator.estimate(self._sensor_vector(), com.position)
+            wrench[:3], wrench[3:] = w.force, w.torque
+        if self.known_wrench and self.com_events:
+            wrench += self._com_push(t, com.position)
+        return Measurement(t=t, com_state=state, wrench=wrench)
+
+    def _com_push(self, t: float, com: np.ndarray) -> np.ndarray:
+        """The scheduled pushes at the CoM only (the known wrench)."""
+        w = self.world.schedule.wrenches_at(t)[0]
+        return w.copy()
+
+    def _sole_target(self, plan: Plan, side: str, t: float) -> tuple[SoleTarget, bool]:
+        kind, where = plan.foot(side, t)
+        if kind == "stance":
+            return SoleTarget(np.array([*where.position, self._sole_z]), where.yaw), True
+        swing = self._swings.get(where.index)
+        if swing is None or swing.p_touch[0] != where.target.position[0] or swing.p_touch[1] != where.target.position[1]:
+            swing = SwingTrajectory(
+                where.liftoff_time,
+                np.array([*where.start.position, self._sole_z]),
+                where.start.yaw,
+                where.landing_time,
+                np.array([*where.target.position, self._sole_z]),
+                where.target.yaw,
+                height=self.swing_height,
+            )
+            self._swings = {where.index: swing, **{k: v for k, v in self._swings.items() if k > where.index - 2}}
+        position, yaw = swing.sample(t)
+        return SoleTarget(position, float(yaw)), False
+
+    def run(self, plan: Plan, t0: float, t1: float) -> Rows:
+        self._plan = plan
+        n = max(1, round((t1 - t0) / self.dt))
+        t = t0 + self.dt * np.arange(n)
+        com, vel = np.zeros((n, 3)), np.zeros((n, 2))
+        com_planned, zmp, zmp_planned = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        wrench, feet, feet_z = np.zeros((n, 6)), np.zeros((n, 2, 3)), np.zeros((n, 2))
+        contact = np.zeros((n, 2), dtype=bool)
+        ik_ms = np.zeros(n)
+        target_com = np.array([0.0, 0.0, self.com_height])
+        for i, tau in enumerate(t):
+            state = plan.com_state(tau)
+            target_com[:2] = state[:, 0]
+            if self.stabilizer is not None:
+                measured = self.com_estimator.estimate(self._qpos, self._qvel).position
+                target_com[:2] = self.stabilizer.step(
+                    self.dt, state[:, 0], state[:, 1], plan.zmp(tau), measured[:2], self._zmp_measured
+                )
+            left, _ = self._sole_target(plan, "left", tau)
+            right, _ = self._sole_target(plan, "right", tau)
+            yaw = left.yaw + 0.5 * math.remainder(right.yaw - left.yaw, math.tau)
+            start = time.perf_counter()
+            q = self.ik.step(IKTargets(target_com, left, right, torso_yaw=yaw), self.dt)
+            ik_ms[i] = (time.perf_counter() - start) * 1e3
+            self.world.set_joint_targets(q + self._ctrl_offset)
+            self.world.step(self.substeps)
+            # log (ground truth for the CoM and feet, sensors for the ZMP)
+            self._estimate()
+            est = self.zmp_estimator.estimate(self._sensor_vector())
+            self._zmp_measured = est.zmp if est.valid else None
+            gt = self.world.ground_truth()
+            com[i] = gt.com
+            vel[i] = gt.com_velocity[:2]
+            com_planned[i] = state[:, 0]
+            zmp[i] = est.zmp if est.valid else np.nan
+            zmp_planned[i] = plan.zmp(tau)
+            wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
+            d = self.world.data
+            for k, side in enumerate(SIDES):
+                sid = self.world.site_id(SOLES[side])
+                feet[i, k] = (*d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3)))
+                feet_z[i, k] = d.site_xpos[sid][2]
+            contact[i] = est.left_contact, est.right_contact
+        self._cause = self.world.fall_cause()
+        return Rows(
+            t=t,
+            com=com,
+            com_velocity=vel,
+            com_planned=com_planned,
+            zmp_measured=zmp,
+            zmp_planned=zmp_planned,
+            wrench=wrench,
+            feet=feet,
+            feet_z=feet_z,
+            contact=contact,
+            ik_ms=ik_ms,
+        )
+
+    def fall_cause(self) -> str | None:
+        return self._cause
+
+    def snapshot(self, path) -> bool:
+        try:
+            renderer = mujoco.Renderer(self.world.model, height=480, width=640)
+        except Exception:  # no OpenGL context on this machine
+            return False
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = self.world.data.subtree_com[1]
+        camera.distance, camera.azimuth, camera.elevation = 2.5, 90.0, -10.0
+        renderer.update_scene(self.world.data, camera)
+        import matplotlib.image
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        matplotlib.image.imsave(path, renderer.render())
+        renderer.close()
+        return True
+
+
+__all__ = ["MujocoPlant", "SimError"]

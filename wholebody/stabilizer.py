@@ -1,0 +1,95 @@
+"""CoM-ZMP stabiliser: the feedback a position-controlled robot needs to realise the WPG's ZMP.
+
+The WPG plans on its point-mass model; the multi-body robot, its actuators and contacts realise the
+planned CoM only approximately, and the ZMP, which depends on the CoM acceleration, even less. Following
+Choi et al. (2007, "Posture/walking control for humanoid robot based on kinematic resolution of CoM
+Jacobian with embedded motion"), the CoM reference handed to the IK is integrated from
+
+    c_ref' = c_d' - k_zmp (z_d - z_m) + k_com (c_d - c_m),
+
+with d = desired (the plan) and m = measured. With the LIPM c'' = omega^2 (c - z) and the CoM following its
+reference, the errors obey e'' + (omega^2 / k_zmp) e' + omega^2 (k_com / k_zmp - 1) e = 0: stable for
+k_com > k_zmp > 0 (defaults: k_zmp = 2 /s, k_com = 5 /s, damping ratio ~0.7 at omega = 3.7 /s).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import WholeBodyError
+
+
+@dataclass(frozen=True)
+class StabilizerGains:
+    """Gains of the CoM-ZMP stabiliser.
+
+    Attributes:
+        k_zmp: ZMP error gain [1/s], > 0.
+        k_com: CoM error gain [1/s], > k_zmp.
+        zmp_cutoff: cut-off of the first-order filter on the measured ZMP [Hz].
+        max_offset: largest distance of the CoM reference from the plan's CoM [m].
+    """
+
+    k_zmp: float = 2.0
+    k_com: float = 5.0
+    zmp_cutoff: float = 20.0
+    max_offset: float = 0.05
+
+    def __post_init__(self):
+        for name in ("k_zmp", "k_com", "zmp_cutoff", "max_offset"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise WholeBodyError(f"stabilizer.{name} must be > 0, got {value!r}")
+        if not self.k_com > self.k_zmp:
+            raise WholeBodyError(
+                f"stabilizer.k_com = {self.k_com:g} must exceed k_zmp = {self.k_zmp:g} (stability condition)"
+            )
+
+
+class ComZmpStabilizer:
+    """Integrates the CoM reference (x, y) of the IK from the plan and the measured CoM and ZMP."""
+
+    def __init__(self, gains: StabilizerGains | None = None):
+        self.gains = gains or StabilizerGains()
+        self._reference: np.ndarray | None = None
+        self._zmp: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the reference and the filter (new episode)."""
+        self._reference = None
+        self._zmp = None
+
+    @property
+    def offset(self) -> np.ndarray:
+        """Current CoM reference (2,) [m], or zeros before the first step."""
+        return np.zeros(2) if self._reference is None else self._reference.copy()
+
+    def step(self, dt: float, com_d, vel_d, zmp_d, com_m, zmp_m) -> np.ndarray:
+        """One control step of ``dt`` [s]; returns the CoM reference (2,) [m] for the IK.
+
+        Args:
+            com_d, vel_d, zmp_d: the plan's CoM [m], CoM velocity [m/s] and ZMP [m] (2,).
+            com_m: measured CoM (2,) [m].
+            zmp_m: measured ZMP (2,) [m], or None / NaN when no contact gives one (feedback on the CoM only).
+        """
+        g = self.gains
+        com_d = np.asarray(com_d, dtype=float)
+        if self._reference is None:
+            self._reference = com_d.copy()
+        if zmp_m is not None and np.all(np.isfinite(zmp_m)):
+            if self._zmp is None:
+                self._zmp = np.array(zmp_m, dtype=float)
+            else:
+                a = 1.0 - math.exp(-2.0 * math.pi * g.zmp_cutoff * dt)
+                self._zmp += a * (np.asarray(zmp_m) - self._zmp)
+        zmp_error = np.zeros(2) if self._zmp is None else np.asarray(zmp_d) - self._zmp
+        velocity = np.asarray(vel_d) - g.k_zmp * zmp_error + g.k_com * (com_d - np.asarray(com_m))
+        self._reference += velocity * dt
+        offset = self._reference - com_d
+        norm = float(np.linalg.norm(offset))
+        if norm > g.max_offset:
+            self._reference = com_d + offset * (g.max_offset / norm)
+        return self._reference.copy()
