@@ -69,7 +69,7 @@ class FeetSection:
 class WeightsSection:
     alpha: float = 1.0  # CoM velocity
     beta: float = 1e-6  # CoM jerk
-    gamma: float = 50.0  # ZMP centring
+    gamma: float = 1.0  # ZMP centring
     delta: float = 0.01  # wrench (leader)
     velocity_window: int = 16
 

@@ -25,10 +25,10 @@ import mujoco
 import numpy as np
 
 from wholebody.estimation import ComEstimator, HandWrenchEstimator, ZmpEstimator, make_base_estimator
-from wholebody.ik import IKTargets, SoleTarget, WholeBodyIK
+from wholebody.ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
 from wholebody.model import RobotModel
 from wholebody.stabilizer import ComZmpStabilizer, StabilizerGains
-from wholebody.swing import SwingTrajectory
+from wholebody.swing import RetargetedSwing, SwingTrajectory
 from wpg.gait import Footprint
 from wpg.plan import Plan
 
@@ -73,7 +73,7 @@ class MujocoPlant(Plant):
         self.com_events = any(e.point == "com" for e in run.scenario.wrenches.events)
         # The controller's own model copy, its IK and estimators.
         self.robot = RobotModel(scene_path(run.robot.name))
-        self.ik = WholeBodyIK(self.robot)
+        self.ik = WholeBodyIK(self.robot, weights=IKWeights(**(options.get("ik_weights") or {})))
         self.com_estimator = ComEstimator(self.robot)
         self.zmp_estimator = ZmpEstimator(self.robot)
         self.hand_estimator = HandWrenchEstimator(self.robot)
@@ -88,7 +88,7 @@ class MujocoPlant(Plant):
         self._qpos = np.zeros(m.nq)
         self._qvel = np.zeros(m.nv)
         self._sensors = None
-        self._swings: dict[int, SwingTrajectory] = {}
+        self._swings: dict[int, RetargetedSwing] = {}
         self._sole_z = 0.0
         self._plan: Plan | None = None
         self._cause: str | None = None
@@ -186,17 +186,22 @@ class MujocoPlant(Plant):
         if kind == "stance":
             return SoleTarget(np.array([*where.position, self._sole_z]), where.yaw), True
         swing = self._swings.get(where.index)
-        if swing is None or swing.p_touch[0] != where.target.position[0] or swing.p_touch[1] != where.target.position[1]:
-            swing = SwingTrajectory(
-                where.liftoff_time,
-                np.array([*where.start.position, self._sole_z]),
-                where.start.yaw,
-                where.landing_time,
-                np.array([*where.target.position, self._sole_z]),
-                where.target.yaw,
-                height=self.swing_height,
+        target = np.array([*where.target.position, self._sole_z])
+        if swing is None:
+            swing = RetargetedSwing(
+                SwingTrajectory(
+                    where.liftoff_time,
+                    np.array([*where.start.position, self._sole_z]),
+                    where.start.yaw,
+                    where.landing_time,
+                    target,
+                    where.target.yaw,
+                    height=self.swing_height,
+                )
             )
             self._swings = {where.index: swing, **{k: v for k, v in self._swings.items() if k > where.index - 2}}
+        else:
+            swing.retarget(plan.t0, target, where.target.yaw)
         position, yaw = swing.sample(t)
         return SoleTarget(position, float(yaw)), False
 

@@ -27,6 +27,11 @@ from .model import RobotModel
 # Pure functions ------------------------------------------------------------------------------
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~10x more for a single pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def transport_wrench(
     force: npt.ArrayLike, torque: npt.ArrayLike, p_from: npt.ArrayLike, p_to: npt.ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +48,7 @@ def transport_wrench(
     """
     f = np.asarray(force, dtype=float)
     r = np.asarray(p_from, dtype=float) - np.asarray(p_to, dtype=float)
-    return f.copy(), np.asarray(torque, dtype=float) + np.cross(r, f)
+    return f.copy(), np.asarray(torque, dtype=float) + cross(r, f)
 
 
 def cop_on_ground(force: np.ndarray, torque_origin: np.ndarray) -> np.ndarray:
@@ -177,7 +182,7 @@ class WrenchSensor:
             mass = self.model.mj_model.body_subtreemass[self.body]
             weight = mass * self.model.gravity
             f -= weight
-            n -= np.cross(d.subtree_com[self.body] - p, weight)
+            n -= cross(d.subtree_com[self.body] - p, weight)
         return f, n, p
 
 

@@ -123,3 +123,43 @@ class SwingTrajectory:
         v = ds[:, None] * self._dp
         v[:, 2] += self.height * dbump
         return v, ds * self._dyaw
+
+
+class RetargetedSwing:
+    """A swing whose touch-down target moves while the foot is in the air (the WPG re-plans it).
+
+    The position stays continuous: from the moment ``t_from`` [s] of a re-target, the correction
+    ``new - old target`` is blended in with a minimum-jerk profile that reaches 1 at touch-down, so the
+    foot lands on the new target with zero velocity and no jump.
+
+    Args:
+        swing: the trajectory planned at lift-off.
+    """
+
+    def __init__(self, swing: SwingTrajectory):
+        self.swing = swing
+        self._corrections: list[tuple[float, np.ndarray, float]] = []  # (t_from, dp (3,), dyaw)
+        self.p_touch = swing.p_touch.copy()
+        self.yaw_touch = swing.yaw_touch
+
+    def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float) -> None:
+        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s]."""
+        p = np.asarray(p_touch, dtype=float)
+        dp = p - self.p_touch
+        dyaw = _wrap(yaw_touch - self.yaw_touch)
+        if not (np.any(dp) or dyaw):
+            return
+        if t_from < self.swing.t_touch - 1e-9:
+            self._corrections.append((float(t_from), dp, dyaw))
+        self.p_touch, self.yaw_touch = p, float(yaw_touch)
+
+    def sample(self, t: float) -> tuple[np.ndarray, float]:
+        """Sole position (3,) [m] and yaw [rad] at time t [s]."""
+        p, yaw = self.swing.sample(t)
+        t_touch = self.swing.t_touch
+        for t_from, dp, dyaw in self._corrections:
+            tau = min(max((t - t_from) / (t_touch - t_from), 0.0), 1.0)
+            s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            p = p + s * dp
+            yaw = yaw + s * dyaw
+        return p, float(yaw)

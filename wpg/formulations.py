@@ -1,7 +1,7 @@
 """WPG formulations: lists of cost terms and constraints plus the variables they own.
 
-- ``standard`` (eq. 20): velocity tracking, jerk, ZMP centring; ZMP support and footstep box; its
-  model contains the predicted external wrench.
+- ``standard`` (eq. 20): velocity tracking, jerk, ZMP centring; ZMP support, footstep box and the
+  leg's reach from the CoM; its model contains the predicted external wrench.
 - ``baseline``: the same QP with a model that ignores the wrench (Herdt et al. 2010), the wrench
   being an unknown disturbance; the reference for comparisons.
 """
@@ -12,7 +12,17 @@ import math
 from dataclasses import dataclass
 
 from .errors import ConfigError
-from .terms import ComVelocityTracking, Constraint, JerkRegularisation, StepBox, Term, ZmpCentring, ZmpSupport
+from .gait import FootGeometry
+from .terms import (
+    ComVelocityTracking,
+    Constraint,
+    JerkRegularisation,
+    StepBox,
+    StepReach,
+    Term,
+    ZmpCentring,
+    ZmpSupport,
+)
 
 
 @dataclass(frozen=True)
@@ -30,7 +40,7 @@ class Weights:
 
     velocity: float = 1.0
     jerk: float = 1e-6
-    zmp: float = 50.0
+    zmp: float = 1.0
     wrench: float = 0.01
     velocity_window: int = 16
 
@@ -61,7 +71,7 @@ class Formulation:
     wrench_variable: bool = False
 
 
-def _standard(weights: Weights, name: str, sees_wrench: bool) -> Formulation:
+def _standard(weights: Weights, feet: FootGeometry, name: str, sees_wrench: bool) -> Formulation:
     return Formulation(
         name=name,
         objectives=(
@@ -69,19 +79,19 @@ def _standard(weights: Weights, name: str, sees_wrench: bool) -> Formulation:
             JerkRegularisation(weights.jerk),
             ZmpCentring(weights.zmp),
         ),
-        constraints=(ZmpSupport(), StepBox()),
+        constraints=(ZmpSupport(), StepBox(), StepReach((feet.reach_x, feet.reach_y))),
         sees_wrench=sees_wrench,
     )
 
 
 FORMULATIONS = {
-    "standard": lambda w: _standard(w, "standard", sees_wrench=True),
-    "baseline": lambda w: _standard(w, "baseline", sees_wrench=False),
+    "standard": lambda w, f: _standard(w, f, "standard", sees_wrench=True),
+    "baseline": lambda w, f: _standard(w, f, "baseline", sees_wrench=False),
 }
 
 
-def make_formulation(name: str, weights: Weights | None = None) -> Formulation:
+def make_formulation(name: str, weights: Weights | None = None, feet: FootGeometry | None = None) -> Formulation:
     """Build a formulation by name; the valid names are the keys of FORMULATIONS."""
     if name not in FORMULATIONS:
         raise ConfigError(f"unknown formulation {name!r}; valid: {sorted(FORMULATIONS)}")
-    return FORMULATIONS[name](weights or Weights())
+    return FORMULATIONS[name](weights or Weights(), feet or FootGeometry())

@@ -158,6 +158,9 @@ class FootGeometry:
         lateral_min, lateral_max: lateral distance between consecutive feet, in the previous
             support foot's frame [m]; lateral_min > 0 keeps the feet from crossing.
         step_yaw_max: largest yaw change between consecutive feet [rad].
+        reach_x, reach_y: largest distance of a landing foot from the CoM at touch-down, in the foot's
+            frame [m]: the leg's reach, the part of the whole-body constraints that eq. (19) approximates
+            (a robot leaning 0.28 m back cannot put a foot 0.55 m ahead of its CoM).
     """
 
     sole_half_length: float = 0.112
@@ -168,6 +171,8 @@ class FootGeometry:
     lateral_min: float = 0.17
     lateral_max: float = 0.40
     step_yaw_max: float = 0.4
+    reach_x: float = 0.35
+    reach_y: float = 0.30
 
     def __post_init__(self):
         for name, value in vars(self).items():

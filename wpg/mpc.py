@@ -100,7 +100,7 @@ class WalkingPatternGenerator:
     ):
         self.config = config or WpgConfig()
         if isinstance(formulation, str):
-            formulation = make_formulation(formulation, self.config.weights)
+            formulation = make_formulation(formulation, self.config.weights, self.config.feet)
         self.formulation = formulation
         if not formulation.sees_wrench:
             predictor = NoWrench()
@@ -243,6 +243,7 @@ class WalkingPatternGenerator:
                     previous_yaw=yaw(prev),
                     lower=lo,
                     upper=hi,
+                    landing_sample=round((self.start_time + timing.landing_time(j) - t0) / T) - 1,
                 )
             )
 

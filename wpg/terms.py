@@ -68,6 +68,7 @@ class FreeStep:
     previous_yaw: float
     lower: np.ndarray  # (2,) [m] in the previous foot's frame
     upper: np.ndarray
+    landing_sample: int = -1  # row of the CoM sample at touch-down (0-based), -1 if beyond the horizon
 
 
 @dataclass
@@ -276,3 +277,40 @@ class StepBox(Constraint):
         lower = (np.array([st.lower for st in steps]) + shift).reshape(-1)
         upper = (np.array([st.upper for st in steps]) + shift).reshape(-1)
         return C, lower, upper
+
+
+class StepReach(Constraint):
+    """Each free step within the leg's reach of the CoM at touch-down, ``|R^T (p_j - c(t_j))| <= reach``.
+
+    A linear approximation of the whole-body constraints, alongside eq. (19).
+    """
+
+    equation = "19 (reach)"
+
+    def __init__(self, reach: tuple[float, float]):
+        self.reach = np.asarray(reach, dtype=float)
+
+    def rows(self, data):
+        lay = data.layout
+        N = lay.horizon
+        steps = [(i, st) for i, st in enumerate(data.steps) if st.landing_sample >= 0]
+        C = np.zeros((2 * len(steps), lay.size))
+        offset = np.zeros(2 * len(steps))
+        sx, sy = lay.step_axis(0).start, lay.step_axis(1).start
+        pos = data.com_position
+        for r, (i, st) in enumerate(steps):
+            c, s = np.cos(st.yaw), np.sin(st.yaw)
+            k = st.landing_sample
+            dx_J = -pos.J[k]
+            dy_J = -pos.J[N + k]
+            dx_J = dx_J.copy()
+            dx_J[sx + i] += 1.0
+            dy_J = dy_J.copy()
+            dy_J[sy + i] += 1.0
+            C[2 * r] = c * dx_J + s * dy_J
+            C[2 * r + 1] = -s * dx_J + c * dy_J
+            cx, cy = pos.c[k], pos.c[N + k]
+            offset[2 * r] = -(c * cx + s * cy)
+            offset[2 * r + 1] = -(-s * cx + c * cy)
+        bound = np.tile(self.reach, len(steps))
+        return C, -bound - offset, bound - offset

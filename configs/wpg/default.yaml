@@ -21,6 +21,6 @@ feet:
 weights:
   alpha: 1.0           # CoM velocity tracking
   beta: 1.0e-6         # CoM jerk
-  gamma: 50.0          # ZMP centring
+  gamma: 1.0           # ZMP centring (wpg03: 50; with the windowed velocity term, 50 widens the first steps to 0.4 m)
   delta: 0.01          # wrench magnitude (leader)
   velocity_window: 16  # samples averaged by the velocity term
