@@ -1,4 +1,4 @@
-# Fig. 1b: a -90 N m torque about y at the CoM, ramped in from 2 s to 3 s, while walking forwards at 0.1 m/s.
+# Fig. 1b: a -90 N m torque about y at the CoM, ramped in from 1 s to 4 s, while walking forwards at 0.1 m/s.
 # Steady state: the CoM leads the ZMP by -n^y / (m g) = 90 / (39 * 9.81) = 0.235 m.
 name: fig1b_baseline
 duration: 20.0
@@ -9,7 +9,7 @@ wrenches:
   - point: com
     force: [0.0, 0.0, 0.0]
     torque: [0.0, -90.0, 0.0]
-    start: 2.0
-    ramp: 1.0
+    start: 1.0
+    ramp: 3.0
     end: null
 seed: 0

@@ -33,53 +33,50 @@ VIZ_MODES = ("file", "live", "none")
 
 # --------------------------------------------------------------------------------------------------
 # Schema (hydra ConfigStore). Field names are the YAML keys.
+def _mutable_copy(cls, name: str):
+    """A mutable dataclass with the fields and defaults of the (frozen) wpg dataclass ``cls``: one source
+    of truth for the defaults, a schema hydra can override."""
+    import dataclasses
+
+    specs = [(f.name, f.type, dataclasses.field(default=getattr(cls(), f.name))) for f in dataclasses.fields(cls)]
+    return dataclasses.make_dataclass(name, specs)
+
+
+_MODEL, _WEIGHTS, _WPG = LipmModel(), Weights(), WpgConfig()
+
+
 @dataclass
 class RobotSection:
     """The robot's point-mass figures used by the WPG (models/<name>/README.md)."""
 
     name: str = "hrp4like"
-    mass: float = 39.0  # m [kg]
-    com_height: float = 0.72  # c^z [m]
-    gravity: float = 9.81  # g^z [m/s^2]
+    mass: float = _MODEL.mass  # m [kg]
+    com_height: float = _MODEL.com_height  # c^z [m]
+    gravity: float = _MODEL.gravity  # g^z [m/s^2]
     feet_width: float = 0.18  # lateral distance of the sole centres when standing [m]
 
 
-@dataclass
-class GaitSection:
-    first_ds: float = 0.3
-    single_support: float = 0.7
-    double_support: float = 0.1
-    first_swing: str = "right"
-    steps: int | None = None
-
-
-@dataclass
-class FeetSection:
-    sole_half_length: float = 0.112
-    sole_half_width: float = 0.065
-    margin_x: float = 0.02
-    margin_y: float = 0.02
-    step_x_max: float = 0.2
-    lateral_min: float = 0.17
-    lateral_max: float = 0.40
-    step_yaw_max: float = 0.4
+GaitSection = _mutable_copy(GaitTiming, "GaitSection")
+FeetSection = _mutable_copy(FootGeometry, "FeetSection")
 
 
 @dataclass
 class WeightsSection:
-    alpha: float = 1.0  # CoM velocity
-    beta: float = 1e-6  # CoM jerk
-    gamma: float = 1.0  # ZMP centring
-    delta: float = 0.01  # wrench (leader)
-    velocity_window: int = 16
+    """The paper's objective weights (wpg.formulations.Weights)."""
+
+    alpha: float = _WEIGHTS.velocity  # CoM velocity / impedance / trajectory
+    beta: float = _WEIGHTS.jerk  # CoM jerk
+    gamma: float = _WEIGHTS.zmp  # ZMP centring
+    delta: float = _WEIGHTS.wrench  # wrench (leader)
+    velocity_window: int = _WEIGHTS.velocity_window
 
 
 @dataclass
 class WpgSection:
-    period: float = 0.1  # T [s]
-    horizon: int = 16  # N
-    solver: str = "daqp"
-    prediction: str = "constant"
+    period: float = _WPG.period  # T [s]
+    horizon: int = _WPG.horizon  # N
+    solver: str = _WPG.solver
+    prediction: str = _WPG.prediction
     gait: GaitSection = field(default_factory=GaitSection)
     feet: FeetSection = field(default_factory=FeetSection)
     weights: WeightsSection = field(default_factory=WeightsSection)

@@ -18,7 +18,7 @@ from .terms import (
     Constraint,
     JerkRegularisation,
     StepBox,
-    StepReach,
+    LegReach,
     Term,
     ZmpCentring,
     ZmpSupport,
@@ -79,7 +79,7 @@ def _standard(weights: Weights, feet: FootGeometry, name: str, sees_wrench: bool
             JerkRegularisation(weights.jerk),
             ZmpCentring(weights.zmp),
         ),
-        constraints=(ZmpSupport(), StepBox(), StepReach((feet.reach_x, feet.reach_y))),
+        constraints=(ZmpSupport(), StepBox(), LegReach((feet.reach_x, feet.reach_y))),
         sees_wrench=sees_wrench,
     )
 

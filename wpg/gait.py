@@ -83,9 +83,7 @@ class GaitTiming:
         for name in ("first_ds", "single_support", "double_support"):
             value = getattr(self, name)
             if not is_multiple(value, period):
-                raise ConfigError(
-                    f"gait.{name} = {value:g} s must be a whole multiple of the WPG period {period:g} s"
-                )
+                raise ConfigError(f"gait.{name} = {value:g} s must be a whole multiple of the WPG period {period:g} s")
 
     @property
     def step_period(self) -> float:
@@ -132,7 +130,6 @@ class GaitTiming:
         initial = t < self.first_ds - 1e-9
         return np.where(initial, 0, kind), np.where(initial, -1, j)
 
-
     def sample_phases(self, t: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
         """Support of the samples at times t [s]: the phase of the interval ``(t - period, t]``, except
         that the sample at the first lift-off already lies on the stance foot (the initial double support
@@ -171,8 +168,8 @@ class FootGeometry:
     lateral_min: float = 0.17
     lateral_max: float = 0.40
     step_yaw_max: float = 0.4
-    reach_x: float = 0.35
-    reach_y: float = 0.30
+    reach_x: float = 0.30
+    reach_y: float = 0.25
 
     def __post_init__(self):
         for name, value in vars(self).items():
@@ -206,9 +203,7 @@ class Footprint:
     yaw: float = 0.0
 
 
-def double_support_box(
-    a: Footprint, b: Footprint, geometry: FootGeometry
-) -> tuple[np.ndarray, float, np.ndarray]:
+def double_support_box(a: Footprint, b: Footprint, geometry: FootGeometry) -> tuple[np.ndarray, float, np.ndarray]:
     """Rectangle centred between two feet that lies inside the hull of their ZMP rectangles.
 
     In the mean-yaw frame, with ``d`` the offset between the sole centres and ``h`` the sole ZMP

@@ -92,9 +92,7 @@ class LipmModel:
         require_finite("wrench", w)
         c_z = self.com_height if com_height is None else np.asarray(com_height, dtype=float)
         load = self.support_force(w[..., 2])
-        return (
-            np.stack([w[..., 4] + c_z * w[..., 0], -w[..., 3] + c_z * w[..., 1]], axis=-1) / load[..., None]
-        )
+        return np.stack([w[..., 4] + c_z * w[..., 0], -w[..., 3] + c_z * w[..., 1]], axis=-1) / load[..., None]
 
     def zmp_terms(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Both wrench-dependent parts of eq. (8) for (N, 6) wrenches at the nominal CoM height.

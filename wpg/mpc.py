@@ -1,9 +1,11 @@
 """One WPG tick: measured state + predicted wrench + gait -> QP -> verified :class:`Plan`.
 
-Closed-loop policy: :meth:`WalkingPatternGenerator.tick` raises :class:`wpg.errors.QpError` when
-the QP fails or its answer does not verify; the WPG's own state stays consistent and the previous
-plan (``wpg.plan``) remains valid until its horizon ends (1.6 s by default). The loop keeps playing
-it, counts the failure and ticks again at the next period.
+Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
+the relaxable constraints (the leg's reach, an approximation; counted in ``relaxations``, the plan is
+marked ``relaxed``). If that fails too, :meth:`WalkingPatternGenerator.tick` raises
+:class:`wpg.errors.QpError`; the WPG's own state stays consistent and the previous plan (``wpg.plan``)
+remains valid until its horizon ends (1.6 s by default). The loop keeps playing it, counts the failure
+and ticks again at the next period.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError, ModelError, require_finite, require_positive
+from .errors import ConfigError, ModelError, QpError, require_finite, require_positive
 from .formulations import Formulation, Weights, make_formulation
 from .gait import (
     FootGeometry,
@@ -63,9 +65,7 @@ class WpgConfig:
         self.gait.check_period(self.period)
 
 
-def standing_feet(
-    width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: float = 0.0
-) -> dict[str, Footprint]:
+def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> dict[str, Footprint]:
     """Left and right footprints side by side, ``width`` [m] apart, centred at (x, y)."""
     offset = rotation(yaw) @ np.array([0.0, width / 2.0])
     centre = np.array([x, y], dtype=float)
@@ -114,7 +114,7 @@ class WalkingPatternGenerator:
         self.start_time = float(start_time)
         self.steps_done = 0  # steps that have landed
         self.plan: Plan | None = None
-        self.failures = 0
+        self.relaxations = 0  # ticks solved only without the relaxable constraints
         self._last_tick: float | None = None
         self._warm: tuple[np.ndarray, np.ndarray] | None = None
         self._history: np.ndarray | None = None  # (w, 2) CoM positions of the last w ticks
@@ -136,9 +136,7 @@ class WalkingPatternGenerator:
             landing = self.start_time + timing.landing_time(self.steps_done)
             if landing > t + 1e-9:
                 break
-            step = next(
-                (s for s in (self.plan.steps if self.plan else ()) if s.index == self.steps_done), None
-            )
+            step = next((s for s in (self.plan.steps if self.plan else ()) if s.index == self.steps_done), None)
             if step is None:
                 raise ModelError(f"step {self.steps_done} landed at {landing:.3f} s but no plan holds it")
             self.feet[step.side] = step.target
@@ -183,9 +181,22 @@ class WalkingPatternGenerator:
         problem = self._assemble(data)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (layout.size,) else None
-        solution = self.solver.solve(problem, warm)
-        self._warm = (solution.x, solution.y)
+        try:
+            solution = self.solver.solve(problem, warm)
+            relaxed = False
+        except QpError:
+            if not any(c.relaxable for c in self.formulation.constraints):
+                raise
+            # Second chance without the approximate constraints (the leg's reach): a plan that may ask
+            # the whole-body controller for a long step beats none.
+            self.last_problem = problem
+            problem = self._assemble(data, relax=True)
+            solution = self.solver.solve(problem, None)
+            relaxed = True
+            self.relaxations += 1
+        self._warm = (solution.x, solution.y) if not relaxed else None
         plan = self._plan(t, state, data, layout, free, solution)
+        plan.relaxed = relaxed
         plan.build_us, plan.solve_us = build_us, solution.solve_time_us
         self.plan = plan
         self.last_problem = problem
@@ -243,13 +254,12 @@ class WalkingPatternGenerator:
                     previous_yaw=yaw(prev),
                     lower=lo,
                     upper=hi,
-                    landing_sample=round((self.start_time + timing.landing_time(j) - t0) / T) - 1,
                 )
             )
 
         # Support region of each sample: (centre constant, free step or -1, yaw, half-size).
         kinds, js = self._phases(t0)
-        foot, double = self._support_pattern(kinds, js, len(free_index))
+        foot, double, (contact_sample, contact_foot) = self._support_pattern(kinds, js, len(free_index))
         feet_ext = np.zeros((2 + len(free_index), 2))  # the feet on the ground, then free steps (0)
         feet_ext[0] = known(self.steps_done - 2).position
         feet_ext[1] = known(self.steps_done - 1).position
@@ -274,9 +284,7 @@ class WalkingPatternGenerator:
         key = (layout, h.tobytes(), centre_var.tobytes())
         J_pos, J_vel, J_acc, J_zmp, free_response = self._jacobians(key, layout, h, centre_var)
         # zero-jerk response of position, velocity, acceleration, ZMP: (4, 2N), x rows then y rows
-        c_pos, c_vel, c_acc, c_zmp = (
-            (free_response @ state.T).reshape(4, N, 2).transpose(0, 2, 1).reshape(4, 2 * N)
-        )
+        c_pos, c_vel, c_acc, c_zmp = (free_response @ state.T).reshape(4, N, 2).transpose(0, 2, 1).reshape(4, 2 * N)
         zmp = Affine(J_zmp, c_zmp + offset.T.reshape(-1) - centre.T.reshape(-1))
 
         # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking)
@@ -310,6 +318,11 @@ class WalkingPatternGenerator:
             past_positions=self._past_positions(state),
             velocity_ref_extended=vref_ext,
             velocity_ref_window=vref_window,
+            # every sole on the ground at each sample: (sample row, foot position or free step, yaw)
+            contact_sample=contact_sample,
+            contact_free=np.maximum(contact_foot, -1),
+            contact_position=feet_ext[contact_foot + 2],
+            contact_yaw=yaws[contact_foot + 2],
         )
         return data, layout, free_index
 
@@ -333,8 +346,9 @@ class WalkingPatternGenerator:
 
         Returns:
             foot (N,): ``j - steps_done`` of the sole that holds the ZMP (-2, -1: the feet on the
-            ground, >= 0: a free step), and the double-support-box samples [(k, a, b)] between the
-            feet ``steps_done + a`` and ``steps_done + b`` (foot[k] is then -1, overwritten).
+            ground, >= 0: a free step); the double-support-box samples [(k, a, b)] between the
+            feet ``steps_done + a`` and ``steps_done + b`` (foot[k] is then -1, overwritten); and the
+            contacts (sample, foot) of every sole on the ground at each sample, as two int arrays.
         """
         rel = js - self.steps_done
         sig = (kinds.tobytes(), rel.tobytes(), free)
@@ -343,18 +357,25 @@ class WalkingPatternGenerator:
             return cached
         foot = np.empty(len(kinds), dtype=int)
         double = []
+        contacts = []
         for k, (kind, j) in enumerate(zip(kinds.tolist(), rel.tolist(), strict=False)):
             if kind == 1:  # single support: the foot that landed before step j
                 foot[k] = j - 1
-            elif kind == 0:
+                contacts.append((k, j - 1))
+                continue
+            if kind == 0:
                 foot[k] = -1
                 double.append((k, -2, -1))
-            elif kind == 3 and j < 0:  # final double support, both feet down
+                contacts += [(k, -2), (k, -1)]
+                continue
+            if kind == 3 and j < 0:  # final double support, both feet down
                 foot[k] = -1
                 double.append((k, j - 1, j))
             else:  # transitional double support, or the final one with the last step free: landing sole
                 foot[k] = j
-        cached = (foot, tuple(double))
+            contacts += [(k, j - 1), (k, j)]
+        contact_sample, contact_foot = (np.array(c, dtype=int) for c in zip(*contacts, strict=True))
+        cached = (foot, tuple(double), (contact_sample, contact_foot))
         if len(self._pattern_cache) > 256:
             self._pattern_cache.clear()
         self._pattern_cache[sig] = cached
@@ -388,7 +409,7 @@ class WalkingPatternGenerator:
         self._jacobian_cache[key] = cached
         return cached
 
-    def _assemble(self, data: TickData) -> QpProblem:
+    def _assemble(self, data: TickData, relax: bool = False) -> QpProblem:
         terms = [t for t in self.formulation.objectives if t.weight != 0.0]
         H = self._hessian_cache.get(data.key)  # H depends only on data.key
         if H is None:
@@ -397,7 +418,7 @@ class WalkingPatternGenerator:
                 self._hessian_cache.clear()
             self._hessian_cache[data.key] = H
         g = sum(t.gradient(data) for t in terms)
-        blocks = [con.rows(data) for con in self.formulation.constraints]
+        blocks = [con.rows(data) for con in self.formulation.constraints if not (relax and con.relaxable)]
         C = np.vstack([b[0] for b in blocks])
         lower = np.concatenate([b[1] for b in blocks])
         upper = np.concatenate([b[2] for b in blocks])

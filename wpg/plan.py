@@ -59,6 +59,7 @@ class Plan:
     solution: QpSolution | None = None
     build_us: float = 0.0
     solve_us: float = 0.0
+    relaxed: bool = False  # solved without the relaxable constraints
     sample_states: np.ndarray | None = None  # (N + 1, 2, 3) at t0 .. t0 + N T; rolled out if None
 
     def __post_init__(self):

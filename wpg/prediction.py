@@ -17,9 +17,7 @@ from .errors import ConfigError, ModelError, require_finite
 def _measured(wrench) -> np.ndarray:
     w = np.asarray(wrench, dtype=float).reshape(-1)
     if w.shape != (6,):
-        raise ModelError(
-            f"measured wrench must have 6 components [fx, fy, fz, nx, ny, nz], got shape {w.shape}"
-        )
+        raise ModelError(f"measured wrench must have 6 components [fx, fy, fz, nx, ny, nz], got shape {w.shape}")
     require_finite("measured wrench", w)
     return w
 

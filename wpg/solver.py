@@ -153,9 +153,7 @@ class QpSolver:
         dual_tol: largest accepted stationarity residual, relative to ``max(1, |g|_inf)``.
     """
 
-    def __init__(
-        self, backend: str | QpBackend = "proxsuite", primal_tol: float = 1e-8, dual_tol: float = 1e-8
-    ):
+    def __init__(self, backend: str | QpBackend = "proxsuite", primal_tol: float = 1e-8, dual_tol: float = 1e-8):
         if isinstance(backend, str):
             if backend not in BACKENDS:
                 raise ConfigError(f"unknown QP solver {backend!r}; valid: {sorted(BACKENDS)}")

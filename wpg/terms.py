@@ -68,7 +68,6 @@ class FreeStep:
     previous_yaw: float
     lower: np.ndarray  # (2,) [m] in the previous foot's frame
     upper: np.ndarray
-    landing_sample: int = -1  # row of the CoM sample at touch-down (0-based), -1 if beyond the horizon
 
 
 @dataclass
@@ -205,9 +204,10 @@ class ZmpCentring(Term):
 
 
 class Constraint:
-    """Rows ``lower <= C X <= upper``."""
+    """Rows ``lower <= C X <= upper``; a relaxable one may be dropped when the QP is infeasible."""
 
     equation = ""
+    relaxable = False
 
     def rows(self, data: TickData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
         raise NotImplementedError
@@ -279,38 +279,39 @@ class StepBox(Constraint):
         return C, lower, upper
 
 
-class StepReach(Constraint):
-    """Each free step within the leg's reach of the CoM at touch-down, ``|R^T (p_j - c(t_j))| <= reach``.
-
-    A linear approximation of the whole-body constraints, alongside eq. (19).
+class LegReach(Constraint):
+    """Every sole on the ground within the leg's reach of the CoM, ``|R^T (p - c_k)| <= reach`` at each
+    sample (free steps from their landing on): a linear approximation of the whole-body constraints that
+    the footstep box of eq. (19) stands for. A robot leaning 0.28 m back cannot keep a sole 0.4 m ahead.
     """
 
     equation = "19 (reach)"
+    relaxable = True
 
     def __init__(self, reach: tuple[float, float]):
         self.reach = np.asarray(reach, dtype=float)
+        self._cache: dict[tuple, np.ndarray] = {}
 
     def rows(self, data):
         lay = data.layout
         N = lay.horizon
-        steps = [(i, st) for i, st in enumerate(data.steps) if st.landing_sample >= 0]
-        C = np.zeros((2 * len(steps), lay.size))
-        offset = np.zeros(2 * len(steps))
-        sx, sy = lay.step_axis(0).start, lay.step_axis(1).start
+        refs = data.references
+        k, free, yaw = refs["contact_sample"], refs["contact_free"], refs["contact_yaw"]
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
         pos = data.com_position
-        for r, (i, st) in enumerate(steps):
-            c, s = np.cos(st.yaw), np.sin(st.yaw)
-            k = st.landing_sample
-            dx_J = -pos.J[k]
-            dy_J = -pos.J[N + k]
-            dx_J = dx_J.copy()
-            dx_J[sx + i] += 1.0
-            dy_J = dy_J.copy()
-            dy_J[sy + i] += 1.0
-            C[2 * r] = c * dx_J + s * dy_J
-            C[2 * r + 1] = -s * dx_J + c * dy_J
-            cx, cy = pos.c[k], pos.c[N + k]
-            offset[2 * r] = -(c * cx + s * cy)
-            offset[2 * r + 1] = -(-s * cx + c * cy)
-        bound = np.tile(self.reach, len(steps))
+        key = (data.key, k.tobytes(), free.tobytes(), yaw.tobytes())
+        C = self._cache.get(key)
+        if C is None:
+            Jx, Jy = -pos.J[k], -pos.J[N + k]  # d(p - c) / dX, x and y rows
+            rows = np.flatnonzero(free >= 0)
+            Jx[rows, lay.step_axis(0).start + free[rows]] += 1.0
+            Jy[rows, lay.step_axis(1).start + free[rows]] += 1.0
+            C = np.vstack([c * Jx + s * Jy, c * Jy - s * Jx])
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = C
+        known = np.where((free >= 0)[:, None], 0.0, refs["contact_position"])
+        dx, dy = known[:, 0] - pos.c[k], known[:, 1] - pos.c[N + k]
+        offset = np.concatenate([c[:, 0] * dx + s[:, 0] * dy, c[:, 0] * dy - s[:, 0] * dx])
+        bound = np.repeat(self.reach, len(k))
         return C, -bound - offset, bound - offset

@@ -2,7 +2,7 @@
 name: mujoco
 estimator: ground_truth  # base pose: ground_truth (privileged, explicit) | kinematic (stance sole + IMU)
 known_wrench: true       # pushes at the CoM reach the WPG from their schedule (no sensor sees them)
-state_feedback: 0.0      # WPG state = plan + k (measured - plan) for the CoM position and velocity (0: the stabiliser closes the loop)
+state_feedback: 0.1      # WPG state = plan + k (measured - plan), CoM position and velocity: lets the WPG re-step
 swing_height: 0.05       # [m]
 stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
   enabled: true
