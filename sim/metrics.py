@@ -105,7 +105,7 @@ def episode_metrics(
     last = t >= end - LAST_SECONDS if n else np.zeros(0, dtype=bool)
     if n:
         velocity = rows.com_velocity[second_half].mean(axis=0).tolist()
-        offset = (rows.com[last, :2].mean(axis=0) - rows.zmp_measured[last].mean(axis=0)).tolist()
+        offset = (rows.com[last, :2].mean(axis=0) - np.nanmean(rows.zmp_measured[last], axis=0)).tolist()
         violation = float(zmp_violation(rows, sole_half).max())
     else:
         velocity, offset, violation = [0.0, 0.0], [0.0, 0.0], 0.0

@@ -215,13 +215,14 @@ class MujocoPlant(Plant):
         contact = np.zeros((n, 2), dtype=bool)
         ik_ms = np.zeros(n)
         target_com = np.array([0.0, 0.0, self.com_height])
+        sole_sites = [self.world.site_id(SOLES[side]) for side in SIDES]
         for i, tau in enumerate(t):
-            state = plan.com_state(tau)
+            state, planned_zmp = plan.sample(tau)
             target_com[:2] = state[:, 0]
             if self.stabilizer is not None:
                 measured = self.com_estimator.estimate(self._qpos, self._qvel).position
                 target_com[:2] = self.stabilizer.step(
-                    self.dt, state[:, 0], state[:, 1], plan.zmp(tau), measured[:2], self._zmp_measured
+                    self.dt, state[:, 0], state[:, 1], planned_zmp, measured[:2], self._zmp_measured
                 )
             left, _ = self._sole_target(plan, "left", tau)
             right, _ = self._sole_target(plan, "right", tau)
@@ -240,11 +241,10 @@ class MujocoPlant(Plant):
             vel[i] = gt.com_velocity[:2]
             com_planned[i] = state[:, 0]
             zmp[i] = est.zmp if est.valid else np.nan
-            zmp_planned[i] = plan.zmp(tau)
+            zmp_planned[i] = planned_zmp
             wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
             d = self.world.data
-            for k, side in enumerate(SIDES):
-                sid = self.world.site_id(SOLES[side])
+            for k, sid in enumerate(sole_sites):
                 feet[i, k] = (*d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3)))
                 feet_z[i, k] = d.site_xpos[sid][2]
             contact[i] = est.left_contact, est.right_contact

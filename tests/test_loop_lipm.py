@@ -27,7 +27,9 @@ def episode(*overrides: str):
 
 @pytest.fixture(scope="module")
 def fig1a():
-    return episode("scenario=fig1a", "scenario.duration=12")
+    # The ideal plant has no legs: give it a long reach. With the HRP-4-like leg's (reach_x 0.30 m), a 0.28 m
+    # lean leaves 2 cm of step and the walk slows to -0.083 m/s, as it must.
+    return episode("scenario=fig1a", "scenario.duration=12", "wpg.feet.reach_x=0.4")
 
 
 @pytest.fixture(scope="module")
@@ -44,9 +46,9 @@ def test_fig1a_lean_matches_the_model(fig1a):
     assert abs(m["com_zmp_offset_m"][1]) < 0.01
     assert not m["fell"]
     assert m["mean_com_velocity"][0] == pytest.approx(-0.1, rel=0.1)
-    # The true ZMP stays on the support but for the first period of each single support: the WPG
-    # constrains the ZMP at its samples only, and the sample at lift-off still uses the double-support box.
-    assert m["max_zmp_violation_m"] < 0.05
+    # The true ZMP never leaves the support: the sample at lift-off is on the stance sole, and the
+    # security margins (2 cm) absorb the error of the constant wrench prediction while the push ramps in.
+    assert m["max_zmp_violation_m"] < 1e-6
 
 
 def test_fig1a_baseline_zmp_leaves_the_support(fig1a_baseline, fig1a):

@@ -93,9 +93,16 @@ class Plan:
 
     def zmp(self, t: float) -> np.ndarray:
         """Planned ZMP (2,) at time t [s] (eq. 6 with the interval's wrench)."""
-        k, _ = self._interval(t - 1e-12 if t > self.t0 else t)
-        s = self.com_state(t)
-        return s[:, 0] - self.zmp_height[k] * s[:, 2] + self.zmp_offset[k]
+        return self.sample(t)[1]
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """CoM state (2, 3) and planned ZMP (2,) at time t [s], in one evaluation."""
+        k, tau = self._interval(t)
+        A, B = triple_integrator(tau)
+        s = self._states[k] @ A.T + self.jerk[k][:, None] * B
+        if tau <= 1e-12 and k > 0:  # at a sample instant the ZMP belongs to the interval that ends there
+            k -= 1
+        return s, s[:, 0] - self.zmp_height[k] * s[:, 2] + self.zmp_offset[k]
 
     @property
     def zmp_samples(self) -> np.ndarray:
