@@ -105,3 +105,61 @@ def test_bad_input(robot):
     ik = WholeBodyIK(robot)
     with pytest.raises(WholeBodyError, match="dt must be > 0"):
         ik.step(ik.current_targets(), 0.0)
+
+
+@pytest.mark.parametrize("seed, hands, velocity_limit", [(0, (), None), (1, ("left",), None),
+                                                         (2, ("right",), 2.0), (3, ("left", "right"), None)])
+def test_direct_objective_matches_mink_from_perturbed_configurations(robot, seed, hands, velocity_limit):
+    """One tick of the direct daqp path equals mink's (mink:daqp) away from the targets: every
+    task error nonzero (root, joints, soles, yaws, hands), joints inside their limits."""
+    rng = np.random.default_rng(seed)
+    m = robot.mj_model
+    q = robot.keyframe_qpos("stand").copy()
+    q[:3] += rng.normal(0.0, 0.02, 3)
+    q[3:7] += rng.normal(0.0, 0.05, 4)
+    q[3:7] /= np.linalg.norm(q[3:7])
+    lo, hi = m.jnt_range[1:, 0], m.jnt_range[1:, 1]
+    q[7:] = np.clip(q[7:] + rng.normal(0.0, 0.2, m.nq - 7), lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+    out = {}
+    for solver in ("daqp", "mink:daqp"):
+        ik = WholeBodyIK(robot, solver=solver, velocity_limit=velocity_limit)
+        ik.reset(q)
+        t = ik.current_targets()
+        t.com = t.com + np.array([0.02, -0.01, 0.01])
+        t.left_sole.position = t.left_sole.position + np.array([0.01, 0.0, 0.02])
+        t.left_sole.yaw, t.right_sole.yaw, t.torso_yaw = 0.1, -0.05, 0.2
+        for side in hands:
+            setattr(t, f"{side}_hand", ik.site_position(f"{side}_hand") + np.array([0.05, 0.0, 0.1]))
+        ik.step(t, 0.005)
+        out[solver] = ik.last_dq
+    assert np.max(np.abs(out["daqp"])) > 1e-3
+    np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
+
+
+def test_velocity_limit_bounds_the_joint_step(robot):
+    out = {}
+    for solver in ("daqp", "mink:daqp"):
+        ik = WholeBodyIK(robot, solver=solver, velocity_limit=1.0)
+        t = ik.current_targets()
+        t.com = t.com + np.array([0.03, 0.05, 0.0])
+        ik.step(t, 0.005)
+        out[solver] = ik.last_dq
+    assert np.max(np.abs(out["daqp"][6:])) <= 1.0 * 0.005 + 1e-12
+    np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
+
+
+def test_python_lie_fallback_matches_mink(robot, monkeypatch):
+    """Without mink's C Lie kernels the direct path uses mink's Python SE3: the same tick."""
+    from wholebody import ik as ik_module
+
+    out = {}
+    for solver, lie in (("daqp", ik_module._PyLie), ("mink:daqp", ik_module._lie)):
+        monkeypatch.setattr(ik_module, "_lie", lie)
+        ik = WholeBodyIK(robot, solver=solver)
+        t = ik.current_targets()
+        t.com = t.com + np.array([0.01, 0.02, -0.01])
+        t.left_sole.yaw, t.torso_yaw = 0.1, -0.1
+        t.right_hand = ik.site_position("right_hand") + np.array([0.05, 0.0, 0.1])
+        ik.step(t, 0.005)
+        out[solver] = ik.last_dq
+    np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)

@@ -6,9 +6,11 @@ frames (full 6-D pose, flat sole, yaw), pelvis and torso orientation, optional h
 positions, and a posture regularisation towards the `stand` keyframe, under joint
 position (and optional velocity) limits.
 
-Default solver ``daqp``: mink builds the objective (its tasks' errors and Jacobians) and
-daqp is called directly with the joint limits as simple bounds. ``mink:<solver>``
-(e.g. ``mink:daqp``, ``mink:proxqp``) goes through :func:`mink.solve_ik` and qpsolvers.
+Default solver ``daqp``: the objective of mink's tasks is rebuilt here from MuJoCo's C
+Jacobians with preallocated buffers (same errors and Jacobians as mink's ComTask and
+FrameTask, see :meth:`WholeBodyIK._objective`) and daqp is called directly with the joint
+limits as simple bounds. ``mink:<solver>`` (e.g. ``mink:daqp``, ``mink:proxqp``) goes
+through :func:`mink.solve_ik` and qpsolvers: the reference.
 """
 
 from __future__ import annotations
@@ -26,8 +28,50 @@ import numpy.typing as npt
 from .errors import WholeBodyError, unknown_name
 from .model import RobotModel
 
+
+class _PyLie:
+    """mink's Python SE3 for the four C kernels of its FrameTask used here (mink's fallback).
+
+    Poses are wxyz_xyz (7,) arrays, tangents (v [m], omega [rad]) (6,).
+    """
+
+    @staticmethod
+    def xmat_xpos_to_wxyz_xyz(xmat: np.ndarray, xpos: np.ndarray) -> np.ndarray:
+        """Pose of a frame from MuJoCo's xmat (9,) and xpos (3,) [m]."""
+        return mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(xmat.reshape(3, 3)), xpos).wxyz_xyz
+
+    @staticmethod
+    def se3_rminus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """log(b^-1 a)."""
+        return mink.SE3(wxyz_xyz=a).minus(mink.SE3(wxyz_xyz=b))
+
+    @staticmethod
+    def se3_inverse_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """a^-1 b."""
+        return (mink.SE3(wxyz_xyz=a).inverse() @ mink.SE3(wxyz_xyz=b)).wxyz_xyz
+
+    @staticmethod
+    def se3_jlog(t: np.ndarray) -> np.ndarray:
+        """Right Jacobian inverse of log at t (6, 6)."""
+        return mink.SE3(wxyz_xyz=t).jlog()
+
+
+try:  # mink's C kernels, which its FrameTask and Configuration use when they are built
+    from mink.lie import _lie_ops_c as _lie
+except ImportError:  # pragma: no cover
+    _lie = _PyLie
+
 SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
 _INF = 1e30
+_FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
+
+
+def _index(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for contiguous indices (cheaper to index with than the array), else idx."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
 
 
 @dataclass
@@ -96,8 +140,10 @@ class IKFrames:
     keyframe: str = "stand"
 
 
-def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
-    return (math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))
+def _set_yaw(quat: np.ndarray, yaw: float) -> None:
+    """Write the quaternion (w, x, y, z) of a rotation by yaw [rad] about z (x, y stay 0)."""
+    quat[0] = math.cos(0.5 * yaw)
+    quat[3] = math.sin(0.5 * yaw)
 
 
 @dataclass
@@ -175,8 +221,8 @@ class WholeBodyIK:
         if any(int(m.jnt_type[j]) not in one_dof for j in limited):
             raise WholeBodyError("the IK supports a free root plus hinge/slide joints only")
         limited = [j for j in limited if m.jnt_limited[j]]
-        self._lim_qadr = m.jnt_qposadr[limited]
-        self._lim_dadr = m.jnt_dofadr[limited]
+        self._lim_qadr = _index(m.jnt_qposadr[limited])
+        self._lim_dadr = _index(m.jnt_dofadr[limited])
         self._lim_lo = m.jnt_range[limited, 0]
         self._lim_hi = m.jnt_range[limited, 1]
         self._limit_gain = limit_gain
@@ -189,18 +235,58 @@ class WholeBodyIK:
                 raise WholeBodyError(f"velocity_limit must be > 0 [rad/s], got {velocity_limit}")
             names = [m.joint(j).name for j in limited]
             self.limits.append(mink.VelocityLimit(m, {n: velocity_limit for n in names}))
-        self._pose = np.empty(7)
-        # Buffers of the direct objective: nonzero-cost rows of each task.
-        tasks_all = [self.com_task, *self.sole_tasks.values(), self.pelvis_task, self.torso_task,
-                     *self.hand_tasks.values()]
-        self._task_rows = {id(t): np.flatnonzero(t.cost) for t in tasks_all}
-        n_rows = sum(len(v) for v in self._task_rows.values())
-        self._w = np.zeros((n_rows, m.nv))
-        self._e = np.zeros(n_rows)
+        # Direct path. Target poses (wxyz_xyz) of the frames of _FRAMES, shared with mink's
+        # tasks (their targets are views of it: both paths read the same targets).
+        self._frame_tasks = [self.pelvis_task, self.torso_task, self.sole_tasks["left"],
+                             self.sole_tasks["right"], self.hand_tasks["left"], self.hand_tasks["right"]]
+        self._target = np.zeros((6, 7))
+        self._target[:, 0] = 1.0
+        for k, task in enumerate(self._frame_tasks):
+            task.transform_target_to_world = mink.SE3(wxyz_xyz=self._target[k])
+        self._target_quat = [self._target[k, :4] for k in range(6)]
+        self._target_pos = [self._target[k, 4:] for k in range(6)]
+        self.com_task.set_target(np.zeros(3))
+        d = self.configuration.data
+        self._data, self._qpos, self._subtree_com = d, d.qpos, d.subtree_com[1]
+        root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, root_body)
+        site_ids = [model.site_id(t.frame_name) for t in self._frame_tasks[1:]]
+        nv = m.nv
+        self._jac = np.zeros((6, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
+        self._frame_args = [  # per frame: Jacobian function, id, its outputs, xmat, xpos, target
+            (mujoco.mj_jacBody, root, self._jac[0, :3], self._jac[0, 3:], d.xmat[root], d.xpos[root],
+             self._target[0]),
+            *((mujoco.mj_jacSite, i, self._jac[k, :3], self._jac[k, 3:], d.site_xmat[i], d.site_xpos[i],
+               self._target[k]) for k, i in enumerate(site_ids, start=1)),
+        ]
+        self._root_xmat, self._site_xmat, self._site_ids = d.xmat[root], d.site_xmat, np.array(site_ids)
+        rot = np.zeros((6, 3, 3))  # frame rotations R_0b
+        self._rot9, self._rot_t = rot.reshape(6, 9), rot.transpose(0, 2, 1)[:, None]
+        self._jac_body = np.zeros((6, 2, 3, nv))  # [R^T 0; 0 R^T] J
+        self._jac_split, self._jac_body6 = self._jac.reshape(6, 2, 3, nv), self._jac_body.reshape(6, 6, nv)
+        self._jlog = np.zeros((6, 6, 6))
+        # Unweighted residual rows: 6 per frame (jlog J_body, error log(T_bt)), then the CoM
+        # (J_com, c* - c); the rows with a cost are gathered in mink's task order (CoM,
+        # soles, pelvis, torso, hands) and weighted (-cost for frames, cost for the CoM).
+        self._w, self._e = np.zeros((39, nv)), np.zeros(39)
+        self._w_frames, self._err = self._w[:36].reshape(6, 6, nv), self._e[:36].reshape(6, 6)
+        self._w_com, self._e_com = self._w[36:], self._e[36:]
+        frame_cost = np.array([t.cost for t in self._frame_tasks])  # (6, 6)
+        com_cost = np.broadcast_to(self.com_task.cost, (3,))
+        w_act, e_act = np.zeros((39, nv)), np.zeros(39)
+        self._rows = {}  # hand frames in use -> rows, their weights, their buffers
+        for hands in ((), (4,), (5,), (4, 5)):
+            sel = [np.arange(36, 39), *(6 * k + np.flatnonzero(frame_cost[k]) for k in (2, 3, 0, 1, *hands))]
+            rows = np.concatenate(sel)
+            weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[3:]]])
+            self._rows[hands] = rows, weight[:, None], weight, w_act[:len(rows)], e_act[:len(rows)]
+        self._active = (0, 1, 2, 3)  # frames with a task this tick (indices in _FRAMES)
+        self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
+        self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
         joints = [j for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
-        self._joint_qadr = m.jnt_qposadr[joints]
-        self._joint_dadr = m.jnt_dofadr[joints]
+        self._joint_qadr = _index(m.jnt_qposadr[joints])
+        self._joint_dadr = _index(m.jnt_dofadr[joints])
         self._posture_w2 = float(np.atleast_1d(w.posture)[0]) ** 2
+        self._q_stand_joints = self.q_stand[self._joint_qadr].copy()
         self.timing = IKTiming()
         self.last_dq = np.zeros(m.nv)
 
@@ -216,7 +302,7 @@ class WholeBodyIK:
 
     def joint_targets(self) -> np.ndarray:
         """Joint position targets (nu,) [rad] in actuator order."""
-        return self.configuration.data.qpos[self.model.actuator_qpos_adr].copy()
+        return self._qpos.take(self.model.actuator_qpos_adr)
 
     def com(self) -> np.ndarray:
         """CoM of the IK configuration (3,) [m]."""
@@ -231,68 +317,73 @@ class WholeBodyIK:
         return self.configuration.data.site_xmat[self.model.site_id(name)].reshape(3, 3).copy()
 
     # Targets ------------------------------------------------------------------------------
-    def _set_pose(self, task: mink.FrameTask, position: np.ndarray, yaw: float) -> None:
-        target = task.transform_target_to_world
-        if target is None:
-            p = self._pose
-            p[0:4] = _yaw_quat(yaw)
-            p[4:7] = position
-            task.set_target(mink.SE3(wxyz_xyz=p))
-            return
-        # The task owns a copy of its target: update it in place (no allocation per tick).
-        p = target.wxyz_xyz
-        p[0:4] = _yaw_quat(yaw)
-        p[4:7] = position
-
     def _tasks(self, targets: IKTargets) -> list[mink.Task]:
-        if self.com_task.target_com is None or np.shape(targets.com) != (3,):
-            self.com_task.set_target(np.asarray(targets.com, dtype=float))
-        else:
-            self.com_task.target_com[:] = targets.com
-        self._set_pose(self.sole_tasks["left"], targets.left_sole.position, targets.left_sole.yaw)
-        self._set_pose(self.sole_tasks["right"], targets.right_sole.position, targets.right_sole.yaw)
-        zero = np.zeros(3)
-        self._set_pose(self.pelvis_task, zero, targets.torso_yaw)
-        self._set_pose(self.torso_task, zero, targets.torso_yaw)
-        tasks: list[mink.Task] = [self.com_task, self.sole_tasks["left"], self.sole_tasks["right"],
-                                  self.pelvis_task, self.torso_task, self.posture_task]
-        for side, target in (("left", targets.left_hand), ("right", targets.right_hand)):
+        """Write the targets into the target buffers; return mink's tasks of this tick."""
+        if np.shape(targets.com) != (3,):
+            self.com_task.set_target(np.asarray(targets.com, dtype=float))  # mink's shape error
+        self.com_task.target_com[:] = targets.com
+        quat, pos = self._target_quat, self._target_pos
+        _set_yaw(quat[0], targets.torso_yaw)  # pelvis and torso: their positions are unused
+        _set_yaw(quat[1], targets.torso_yaw)
+        _set_yaw(quat[2], targets.left_sole.yaw)
+        pos[2][:] = targets.left_sole.position
+        _set_yaw(quat[3], targets.right_sole.yaw)
+        pos[3][:] = targets.right_sole.position
+        hands = []
+        for k, target in ((4, targets.left_hand), (5, targets.right_hand)):
             if target is not None:
-                self._set_pose(self.hand_tasks[side], np.asarray(target, dtype=float), 0.0)
-                tasks.append(self.hand_tasks[side])
-        return tasks
+                pos[k][:] = target  # identity orientation (zero cost)
+                hands.append(k)
+        self._active = (0, 1, 2, 3, *hands)
+        f = self._frame_tasks
+        return [self.com_task, f[2], f[3], f[0], f[1], self.posture_task, *(f[k] for k in hands)]
 
     # One tick -----------------------------------------------------------------------------
-    def _objective(self, tasks: list[mink.Task]) -> tuple[np.ndarray, np.ndarray]:
-        """QP objective (H, c) of mink's tasks, assembled into preallocated buffers.
+    def _objective(self) -> tuple[np.ndarray, np.ndarray]:
+        """QP objective (H, c) of this tick's tasks from MuJoCo's Jacobians (preallocated buffers).
 
-        Same objective as :func:`mink.build_ik`, minus its overheads: rows with zero cost
-        (the pelvis/torso position, the hands' orientation) are skipped and the posture
-        task (identity Jacobian on the joints) is added to the diagonal directly.
+        The same objective as :func:`mink.build_ik` with these tasks: per frame the body
+        twist error e = log(T_bt) and Jacobian -jlog(T_tb) [R^T 0; 0 R^T] J (J MuJoCo's
+        world-aligned Jacobian at the frame, R its rotation), cost-weighted rows
+        cost (J dq + e); the CoM rows cost (J_com dq + c - c*); the posture task
+        (identity Jacobian on the joints) and the damping on the diagonal. Kinematics are
+        those of the last :meth:`reset` or :meth:`step` (``mink.Configuration.update``).
+        The operations and the row order are mink's, so the rounding is too: the same
+        (H, c), bit for bit, as the mink-built objective this replaces.
+
+        Returns:
+            H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
         """
-        cfg = self.configuration
-        rows_w, rows_e = self._w, self._e
-        r = 0
-        mu = self.weights.damping
-        for task in tasks:
-            if task is self.posture_task:
-                continue
-            wj, we, mu_task = task.compute_qp_residual(cfg)
-            sel = self._task_rows[id(task)]
-            k = len(sel)
-            rows_w[r:r + k] = wj[sel]
-            rows_e[r:r + k] = we[sel]
-            r += k
-            mu += mu_task
-        w_act = rows_w[:r]
-        hess = w_act.T @ w_act
-        grad = -(rows_e[:r] @ w_act)
-        hess.flat[:: hess.shape[0] + 1] += mu
+        m, d = self.model.mj_model, self._data
+        err, jlog = self._err, self._jlog
+        args, lie = self._frame_args, _lie
+        for k in self._active:  # as mink.FrameTask: error log(T_bt), jlog(T_tb) with T_tb = T_0t^-1 T_0b
+            jac_fn, fid, jp, jr, xmat, xpos, target = args[k]
+            jac_fn(m, d, jp, jr, fid)
+            frame = lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
+            err[k] = lie.se3_rminus(target, frame)
+            jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
+        self._rot9[0] = self._root_xmat
+        self._site_xmat.take(self._site_ids, 0, self._rot9[1:], "clip")
+        # The same operations (and so the same rounding) as mink's, in mink's row order.
+        np.matmul(self._rot_t, self._jac_split, self._jac_body)
+        np.matmul(jlog, self._jac_body6, self._w_frames)
+        mujoco.mj_jacSubtreeCom(m, d, self._w_com, 1)
+        np.subtract(self.com_task.target_com, self._subtree_com, self._e_com)
+        rows, weight_col, weight, w_act, e_act = self._rows[self._active[4:]]
+        self._w.take(rows, 0, w_act, "clip")
+        w_act *= weight_col
+        self._e.take(rows, 0, e_act, "clip")
+        e_act *= weight
+        hess, grad = self._hess, self._grad
+        np.matmul(w_act.T, w_act, hess)
+        np.matmul(e_act, w_act, grad)
+        np.negative(grad, grad)
+        self._hess_diag += self.weights.damping
         # Posture: cost^2 ||dq_j + (q_j - q*_j)||^2 on the joint dofs.
-        w2 = self._posture_w2
-        d = self._joint_dadr
-        hess[d, d] += w2
-        grad[d] += w2 * (cfg.data.qpos[self._joint_qadr] - self.q_stand[self._joint_qadr])
+        w2, jd = self._posture_w2, self._joint_dadr
+        self._hess_diag[jd] += w2
+        grad[jd] += w2 * (self._qpos[self._joint_qadr] - self._q_stand_joints)
         return hess, grad
 
     def step(self, targets: IKTargets, dt: float) -> np.ndarray:
@@ -314,19 +405,18 @@ class WholeBodyIK:
         tasks = self._tasks(targets)
         cfg = self.configuration
         if self.solver == "daqp":
-            hess, grad = self._objective(tasks)
-            q = cfg.data.qpos
+            hess, grad = self._objective()
+            q = self._qpos[self._lim_qadr]
             g = self._limit_gain
             lo, hi = self._lower, self._upper
-            lo[self._lim_dadr] = g * (self._lim_lo - q[self._lim_qadr])
-            hi[self._lim_dadr] = g * (self._lim_hi - q[self._lim_qadr])
+            lo_j, hi_j = g * (self._lim_lo - q), g * (self._lim_hi - q)
             if self.velocity_limit is not None:
                 step = self.velocity_limit * dt
-                np.maximum(lo[self._lim_dadr], -step, out=lo[self._lim_dadr])
-                np.minimum(hi[self._lim_dadr], step, out=hi[self._lim_dadr])
+                np.maximum(lo_j, -step, out=lo_j)
+                np.minimum(hi_j, step, out=hi_j)
             # Inside the limits by construction; clip for robustness against drift.
-            np.minimum(lo, 0.0, out=lo)
-            np.maximum(hi, 0.0, out=hi)
+            lo[self._lim_dadr] = np.minimum(lo_j, 0.0)
+            hi[self._lim_dadr] = np.maximum(hi_j, 0.0)
             t1 = time.perf_counter()
             dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
             if exitflag < 1:
