@@ -242,7 +242,8 @@ class MujocoPlant(Plant):
             com_planned[i] = state[:, 0]
             zmp[i] = est.zmp if est.valid else np.nan
             zmp_planned[i] = planned_zmp
-            wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
+            if self.com_events or self.hand_events:
+                wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
             d = self.world.data
             for k, sid in enumerate(sole_sites):
                 feet[i, k] = (*d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3)))

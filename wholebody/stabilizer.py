@@ -10,6 +10,11 @@ Jacobian with embedded motion"), the CoM reference handed to the IK is integrate
 with d = desired (the plan) and m = measured. With the LIPM c'' = omega^2 (c - z) and the CoM following its
 reference, the errors obey e'' + (omega^2 / k_zmp) e' + omega^2 (k_com / k_zmp - 1) e = 0: stable for
 k_com > k_zmp > 0 (defaults: k_zmp = 2 /s, k_com = 5 /s, damping ratio ~0.7 at omega = 3.7 /s).
+
+Discrete-time caveat (measured in tests/test_stabilizer.py's model): at 5 ms with the 20 Hz ZMP filter, a CoM
+that follows its reference faster than ~20 ms closes an algebraic loop through the measured ZMP
+(which reacts to the acceleration the feedback itself commands) and the loop settles wrong or diverges; the
+position servos' lag (~50 ms) keeps it stable on the robot.
 """
 
 from __future__ import annotations
@@ -79,17 +84,18 @@ class ComZmpStabilizer:
         com_d = np.asarray(com_d, dtype=float)
         if self._reference is None:
             self._reference = com_d.copy()
-        if zmp_m is not None and np.all(np.isfinite(zmp_m)):
+        if zmp_m is not None and math.isfinite(zmp_m[0]) and math.isfinite(zmp_m[1]):
             if self._zmp is None:
                 self._zmp = np.array(zmp_m, dtype=float)
             else:
                 a = 1.0 - math.exp(-2.0 * math.pi * g.zmp_cutoff * dt)
-                self._zmp += a * (np.asarray(zmp_m) - self._zmp)
-        zmp_error = np.zeros(2) if self._zmp is None else np.asarray(zmp_d) - self._zmp
-        velocity = np.asarray(vel_d) - g.k_zmp * zmp_error + g.k_com * (com_d - np.asarray(com_m))
+                self._zmp += a * (zmp_m - self._zmp)
+        velocity = vel_d + g.k_com * (com_d - com_m)
+        if self._zmp is not None:
+            velocity -= g.k_zmp * (zmp_d - self._zmp)
         self._reference += velocity * dt
         offset = self._reference - com_d
-        norm = float(np.linalg.norm(offset))
+        norm = math.hypot(offset[0], offset[1])
         if norm > g.max_offset:
             self._reference = com_d + offset * (g.max_offset / norm)
         return self._reference.copy()
