@@ -208,15 +208,26 @@ class ZmpEstimator:
         self.left = WrenchSensor(model, *left, compensate_weight=compensate_foot_weight)
         self.right = WrenchSensor(model, *right, compensate_weight=compensate_foot_weight)
         self.min_normal_force = min_normal_force
+        # Both feet at once (the same computation as WrenchSensor.environment_wrench, batched).
+        pair = (self.left, self.right)
+        self._model = model
+        self._sites = np.array([w.site for w in pair])
+        self._bodies = np.array([w.body for w in pair])
+        self._f = np.array([np.arange(w._f.start, w._f.stop) for w in pair])
+        self._n = np.array([np.arange(w._n.start, w._n.stop) for w in pair])
+        mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
+        self._weight = mass[:, None] * model.gravity  # (2, 3) [N]
 
     def estimate(self, sensordata: np.ndarray) -> ZmpEstimate:
         """ZMP on z = 0 from the current sensor vector."""
-        fl, nl, pl = self.left.environment_wrench(sensordata)
-        fr, nr, pr = self.right.environment_wrench(sensordata)
-        zero = np.zeros(3)
-        _, nl0 = transport_wrench(fl, nl, pl, zero)
-        _, nr0 = transport_wrench(fr, nr, pr, zero)
-        return zmp_from_foot_wrenches(fl, nl0, fr, nr0, self.min_normal_force)
+        d = self._model.mj_data
+        rot = d.site_xmat[self._sites].reshape(2, 3, 3)
+        p = d.site_xpos[self._sites]
+        f = -np.matmul(rot, sensordata[self._f][:, :, None])[:, :, 0] - self._weight
+        n = -np.matmul(rot, sensordata[self._n][:, :, None])[:, :, 0]
+        n -= np.cross(d.subtree_com[self._bodies] - p, self._weight)
+        n0 = n + np.cross(p, f)  # about the world origin
+        return zmp_from_foot_wrenches(f[0], n0[0], f[1], n0[1], self.min_normal_force)
 
 
 @dataclass(frozen=True)
