@@ -33,7 +33,6 @@ from wpg.gait import Footprint
 from wpg.plan import Plan
 
 from .assets import scene_path
-from .errors import SimError
 from .plant import SIDES, Measurement, Plant, Rows
 from .world import World
 
@@ -42,6 +41,24 @@ SOLES = {"left": "left_sole", "right": "right_sole"}
 
 def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+def _quaternions_xyzw(mats: np.ndarray) -> np.ndarray:
+    """(k, 4) xyzw quaternions of (k, 9) row-major rotation matrices (MuJoCo's xmat)."""
+    out = np.empty((len(mats), 4))
+    q = np.empty(4)
+    for i, mat in enumerate(mats):
+        mujoco.mju_mat2Quat(q, mat)
+        out[i] = q[1], q[2], q[3], q[0]
+    return out
+
+
+_SHAPES = {
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): lambda s: ("sphere", [s[0]]),
+    int(mujoco.mjtGeom.mjGEOM_BOX): lambda s: ("box", list(s[:3])),
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): lambda s: ("capsule", [2.0 * s[1], s[0]]),
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): lambda s: ("cylinder", [2.0 * s[1], s[0]]),
+}
 
 
 class MujocoPlant(Plant):
@@ -94,6 +111,12 @@ class MujocoPlant(Plant):
         self._cause: str | None = None
         self._stance = "left"
         self._zmp_measured: np.ndarray | None = None
+        # The robot's visual geoms, for the recording (poses logged at the control rate).
+        self._geoms = [
+            g for g in range(m.ngeom)
+            if m.geom_bodyid[g] != 0 and m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
+            and int(m.geom_type[g]) in _SHAPES
+        ]
 
     # ---- estimation -----------------------------------------------------------------------------------
     def _estimate(self) -> None:
@@ -173,13 +196,23 @@ class MujocoPlant(Plant):
             w = self.hand_estimator.estimate(self._sensor_vector(), com.position)
             wrench[:3], wrench[3:] = w.force, w.torque
         if self.known_wrench and self.com_events:
-            wrench += self._com_push(t, com.position)
-        return Measurement(t=t, com_state=state, wrench=wrench)
+            wrench += self.world.schedule.wrenches_at(t)[0]  # the scheduled pushes at the CoM
+        return Measurement(t=t, com_state=state, wrench=wrench, feet=self._landed(t))
 
-    def _com_push(self, t: float, com: np.ndarray) -> np.ndarray:
-        """The scheduled pushes at the CoM only (the known wrench)."""
-        w = self.world.schedule.wrenches_at(t)[0]
-        return w.copy()
+    def _landed(self, t: float) -> dict[str, Footprint]:
+        """Measured sole poses of the steps that touched down since the last period (controller's
+        kinematics at the estimated configuration), for the WPG to plan from where the feet really are."""
+        feet = {}
+        if self._plan is None:
+            return feet
+        d = self.robot.mj_data
+        for step in self._plan.steps:
+            if t - self._plan.period < step.landing_time <= t + 1e-9:
+                sid = self.robot.site_id(SOLES[step.side])
+                feet[step.side] = Footprint(
+                    step.side, d.site_xpos[sid][:2].copy(), _yaw(d.site_xmat[sid].reshape(3, 3))
+                )
+        return feet
 
     def _sole_target(self, plan: Plan, side: str, t: float) -> tuple[SoleTarget, bool]:
         kind, where = plan.foot(side, t)
@@ -214,6 +247,7 @@ class MujocoPlant(Plant):
         wrench, feet, feet_z = np.zeros((n, 6)), np.zeros((n, 2, 3)), np.zeros((n, 2))
         contact = np.zeros((n, 2), dtype=bool)
         ik_ms = np.zeros(n)
+        translation, rotation = np.zeros((n, len(self._geoms), 3)), np.zeros((n, len(self._geoms), 9))
         target_com = np.array([0.0, 0.0, self.com_height])
         sole_sites = [self.world.site_id(SOLES[side]) for side in SIDES]
         for i, tau in enumerate(t):
@@ -249,6 +283,8 @@ class MujocoPlant(Plant):
                 feet[i, k] = (*d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3)))
                 feet_z[i, k] = d.site_xpos[sid][2]
             contact[i] = est.left_contact, est.right_contact
+            translation[i] = d.geom_xpos[self._geoms]
+            rotation[i] = d.geom_xmat[self._geoms]
         self._cause = self.world.fall_cause()
         return Rows(
             t=t,
@@ -262,10 +298,22 @@ class MujocoPlant(Plant):
             feet_z=feet_z,
             contact=contact,
             ik_ms=ik_ms,
+            extra={
+                "body_translation": translation,
+                "body_quaternion": _quaternions_xyzw(rotation.reshape(-1, 9)).reshape(n, -1, 4),
+            },
         )
 
     def fall_cause(self) -> str | None:
         return self._cause
+
+    def log_geometry(self, recorder) -> None:
+        """The robot's visual geoms, once; their poses follow in every period's rows."""
+        m = self.world.model
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}" for g in self._geoms]
+        shapes = [_SHAPES[int(m.geom_type[g])](m.geom_size[g]) for g in self._geoms]
+        colors = [tuple(int(255 * c) for c in m.geom_rgba[g][:3]) for g in self._geoms]
+        recorder.log_bodies(names, shapes, colors)
 
     def snapshot(self, path) -> bool:
         try:
@@ -284,4 +332,3 @@ class MujocoPlant(Plant):
         return True
 
 
-__all__ = ["MujocoPlant", "SimError"]

@@ -19,7 +19,10 @@ STAND = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
 def test_vertical_force_at_or_above_weight_is_refused():
     model = LipmModel(39.0, 0.72, 9.81)
-    msg = "external vertical force f^z = 382.59 N must stay below m g = 382.59 N (mass 39 kg): the feet would leave the ground"
+    msg = (
+        "external vertical force f^z = 382.59 N must stay below m g = 382.59 N (mass 39 kg): "
+        "the feet would leave the ground"
+    )
     with pytest.raises(ModelError) as err:
         model.zmp(STAND, [0, 0, 39.0 * 9.81, 0, 0, 0])
     assert str(err.value) == msg
