@@ -12,8 +12,16 @@ from sim.plant import make_plant
 from sim.recording import SERIES, Recorder
 
 ENTITIES = {
-    "/sim/com", "/sim/zmp_measured", "/sim/support_polygon", "/sim/wrench", "/wpg/com", "/wpg/zmp_planned",
-    "/wpg/footsteps", "/sim/robot/com", "/sim/robot/left_foot", "/sim/robot/right_foot",
+    "/sim/com",
+    "/sim/zmp_measured",
+    "/sim/support_polygon",
+    "/sim/wrench",
+    "/wpg/com",
+    "/wpg/zmp_planned",
+    "/wpg/footsteps",
+    "/sim/robot/com",
+    "/sim/robot/left_foot",
+    "/sim/robot/right_foot",
     *(f"/plots/{name}" for name in SERIES),
 }
 
@@ -83,9 +91,32 @@ def test_live_server_binds_loopback(tmp_path):
         with socket.create_connection(("127.0.0.1", port), timeout=2):
             pass
         # Listening sockets on that port (/proc/net/tcp: local address hex, state 0A = LISTEN): loopback only.
-        listening = [line.split()[1].split(":")[0] for line in open("/proc/net/tcp").read().splitlines()[1:]
-                     if line.split()[1].endswith(f":{port:04X}") and line.split()[3] == "0A"]
+        listening = [
+            line.split()[1].split(":")[0]
+            for line in open("/proc/net/tcp").read().splitlines()[1:]
+            if line.split()[1].endswith(f":{port:04X}") and line.split()[3] == "0A"
+        ]
         assert listening == ["0100007F"]
     finally:
         recorder.close()
         recorder.disconnect()
+
+
+def test_mujoco_cli_run_writes_the_robot_the_metrics_and_a_still(tmp_path):
+    """`cowalk` on MuJoCo, end to end: the robot's geoms with their poses in the recording, the metrics
+    contract, and the offscreen still of the robot."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "sim.app", "scenario=walk_forward", "scenario.duration=2", f"hydra.run.dir={out}"]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=300)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["plant"] == "mujoco" and not metrics["fell"] and metrics["duration_s"] == pytest.approx(2.0)
+    assert metrics["ik_tick_ms"]["median"] > 0.0
+    robot = {p for p in RrdReader(out / "recording.rrd").store().schema().entity_paths() if p.startswith("/sim/robot/")}
+    assert len(robot) >= 20  # the visual geoms of models/hrp4like
+    t = _times(out / "recording.rrd", sorted(robot)[0])
+    assert len(t) == 400 and t[-1] == pytest.approx(1.995)  # poses at the 5 ms control period
+    assert (out / "plots" / "robot.png").stat().st_size > 10_000
