@@ -200,8 +200,9 @@ class MujocoPlant(Plant):
         return Measurement(t=t, com_state=state, wrench=wrench, feet=self._landed(t))
 
     def _landed(self, t: float) -> dict[str, Footprint]:
-        """Measured sole poses of the steps that touched down since the last period (controller's
-        kinematics at the estimated configuration), for the WPG to plan from where the feet really are."""
+        """Measured sole positions of the steps that touched down since the last period (controller's
+        kinematics at the estimated configuration), for the WPG to plan from where the feet really are; the
+        yaw stays the planned one (the measured yaw of a sole that is still settling is noise)."""
         feet = {}
         if self._plan is None:
             return feet
@@ -209,9 +210,7 @@ class MujocoPlant(Plant):
         for step in self._plan.steps:
             if t - self._plan.period < step.landing_time <= t + 1e-9:
                 sid = self.robot.site_id(SOLES[step.side])
-                feet[step.side] = Footprint(
-                    step.side, d.site_xpos[sid][:2].copy(), _yaw(d.site_xmat[sid].reshape(3, 3))
-                )
+                feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
         return feet
 
     def _sole_target(self, plan: Plan, side: str, t: float) -> tuple[SoleTarget, bool]:

@@ -62,7 +62,7 @@ def test_fig1a_leans_back_against_150_n_while_walking_backwards():
     assert m["mean_com_velocity"][0] < -0.05  # it still walks backwards
 
 
-@pytest.mark.xfail(strict=True, reason="falls at ~18.8 s: stepping while leaning 0.235 m forward is marginal "
+@pytest.mark.xfail(strict=True, reason="falls at ~4.5 s: stepping while leaning 0.235 m forward is marginal "
                    "for this robot and stabiliser (issue 4 note)")
 def test_fig1b_leans_forward_against_minus_90_n_m_while_walking_forwards():
     run, ep, m = episode("scenario=fig1b")
