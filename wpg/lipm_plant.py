@@ -100,10 +100,6 @@ def run_lipm(
             log.zmp.append(plant.zmp(w))
             log.planned_zmp.append(plan.zmp(tau))
             log.wrench.append(np.asarray(w, dtype=float))
-            plant.advance(
-                plan.com_state(tau)[:, 2] * 0.0
-                + plan.jerk[min(int((tau - plan.t0) / period + 1e-9), len(plan.jerk) - 1)],
-                dt,
-            )
+            plant.advance(plan.jerk[min(int((tau - plan.t0) / period + 1e-9), len(plan.jerk) - 1)], dt)
         t += period
     return log
