@@ -315,6 +315,9 @@ class MujocoPlant(Plant):
         recorder.log_bodies(names, shapes, colors)
 
     def snapshot(self, path) -> bool:
+        import logging
+
+        logging.getLogger("OpenGL").setLevel(logging.WARNING)  # "no OpenGL_accelerate" is not news
         try:
             renderer = mujoco.Renderer(self.world.model, height=480, width=640)
         except Exception:  # no OpenGL context on this machine
