@@ -123,6 +123,7 @@ class WalkingPatternGenerator:
         self._phase_cache: dict[int, tuple] = {}
         self._step_boxes = {side: self.config.feet.step_box(side) for side in ("left", "right")}
         self._hessian_cache: dict[tuple, np.ndarray] = {}
+        self._stack_cache: dict[tuple, tuple[list, np.ndarray]] = {}
         self._vref_cache: tuple = ((), None)
         self._wrench_cache: tuple = (b"", None)
         self._sole_half = np.tile(self.config.feet.zmp_half_size, (self.config.horizon, 1))
@@ -282,7 +283,7 @@ class WalkingPatternGenerator:
             self._wrench_cache = (wkey, model.zmp_terms(predicted))
         h, offset = self._wrench_cache[1]
         key = (layout, h.tobytes(), centre_var.tobytes())
-        J_pos, J_vel, J_acc, J_zmp, free_response = self._jacobians(key, layout, h, centre_var)
+        J_pos, J_vel, J_acc, J_zmp, free_response, J_pva = self._jacobians(key, layout, h, centre_var)
         # zero-jerk response of position, velocity, acceleration, ZMP: (4, 2N), x rows then y rows
         c_pos, c_vel, c_acc, c_zmp = (free_response @ state.T).reshape(4, N, 2).transpose(0, 2, 1).reshape(4, 2 * N)
         zmp = Affine(J_zmp, c_zmp + offset.T.reshape(-1) - centre.T.reshape(-1))
@@ -313,6 +314,8 @@ class WalkingPatternGenerator:
             key=key,
         )
         data.references.update(
+            state_jacobian=J_pva,
+            state_response=np.concatenate([c_pos, c_vel, c_acc]),
             zmp_height=h,
             zmp_offset=offset,
             past_positions=self._past_positions(state),
@@ -401,7 +404,8 @@ class WalkingPatternGenerator:
         J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
         J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
         free_response = np.vstack([pv.pos_x, pv.vel_x, pv.acc_x, Ox])
-        cached = (per_axis(pv.pos_u), per_axis(pv.vel_u), per_axis(pv.acc_u), J_zmp, free_response)
+        J_pos, J_vel, J_acc = per_axis(pv.pos_u), per_axis(pv.vel_u), per_axis(pv.acc_u)
+        cached = (J_pos, J_vel, J_acc, J_zmp, free_response, np.vstack([J_pos, J_vel, J_acc]))
         for m in cached:
             m.setflags(write=False)
         if len(self._jacobian_cache) > 64:
@@ -419,7 +423,16 @@ class WalkingPatternGenerator:
             self._hessian_cache[data.key] = H
         g = sum(t.gradient(data) for t in terms)
         blocks = [con.rows(data) for con in self.formulation.constraints if not (relax and con.relaxable)]
-        C = np.vstack([b[0] for b in blocks])
+        parts = [b[0] for b in blocks]  # each constraint caches its own matrix: stack them once
+        ids = tuple(map(id, parts))
+        cached = self._stack_cache.get(ids)
+        if cached is not None and all(a is b for a, b in zip(cached[0], parts, strict=True)):
+            C = cached[1]
+        else:
+            C = np.vstack(parts)
+            if len(self._stack_cache) > 64:
+                self._stack_cache.clear()
+            self._stack_cache[ids] = (parts, C)
         lower = np.concatenate([b[1] for b in blocks])
         upper = np.concatenate([b[2] for b in blocks])
         return QpProblem(H, g, C, lower, upper)
@@ -449,15 +462,15 @@ class WalkingPatternGenerator:
         refs = data.references
         states = np.empty((N + 1, 2, 3))
         states[0] = state
-        for r, expr in enumerate((data.com_position, data.com_velocity, data.com_acceleration)):
-            states[1:, :, r] = (expr.J @ x + expr.c).reshape(2, N).T
+        pva = data.references["state_jacobian"] @ x + data.references["state_response"]  # (6N,)
+        states[1:] = pva.reshape(3, 2, N).transpose(2, 1, 0)
         return Plan(
             t0=t0,
             period=self.config.period,
             state0=state.copy(),
             jerk=jerk,
             wrench=data.wrench,
-            zmp_height=np.asarray(refs["zmp_height"], dtype=float) * np.ones(N),
+            zmp_height=refs["zmp_height"],
             zmp_offset=refs["zmp_offset"],
             feet=dict(self.feet),
             steps=tuple(steps),

@@ -48,8 +48,17 @@ class ConstantWrench(WrenchPredictor):
 
     name = "constant"
 
+    def __init__(self):
+        self._last: np.ndarray | None = None
+
     def predict(self, t0, wrench, times):
-        return np.broadcast_to(_measured(wrench), (len(times), 6))
+        w = _measured(wrench)
+        last = self._last
+        if last is None or len(last) != len(times) or not np.array_equal(last[0], w):
+            last = np.tile(w, (len(times), 1))
+            last.setflags(write=False)
+            self._last = last
+        return last
 
 
 class LinearWrench(WrenchPredictor):
