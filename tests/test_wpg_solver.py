@@ -1,0 +1,70 @@
+"""QP backends, the verification of their answers, the failure policy, and wpg's isolation."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wpg.errors import QpError
+from wpg.lipm_plant import run_lipm
+from wpg.mpc import WalkingPatternGenerator, WpgConfig
+from wpg.solver import QpProblem, QpSolver
+
+
+def walking_problem() -> QpProblem:
+    """The QP of a tick in the middle of a pushed walk (all constraint kinds present)."""
+    wpg = WalkingPatternGenerator(WpgConfig())
+    push = lambda t: np.array([80.0, 0, 0, 0, 0, 0]) * min(t / 2.0, 1.0)  # noqa: E731
+    run_lipm(wpg, 4.0, (0.1, 0.0, 0.0), push)
+    return wpg.last_problem
+
+
+def exact(problem: QpProblem, y: np.ndarray) -> np.ndarray:
+    """Solution of the KKT system on the active set given by y (equality-constrained QP)."""
+    active = np.flatnonzero(np.abs(y) > 1e-9)
+    Ca = problem.C[active]
+    b = np.where(y[active] > 0, problem.upper[active], problem.lower[active])
+    n, m = problem.size[0], len(active)
+    K = np.block([[problem.H, Ca.T], [Ca, np.zeros((m, m))]])
+    return np.linalg.solve(K, np.concatenate([-problem.g, b]))[:n]
+
+
+@pytest.mark.parametrize("backend", ["daqp", "proxsuite"])
+def test_backends_agree_with_the_exact_kkt_solution(backend):
+    problem = walking_problem()
+    ref = QpSolver("daqp").solve(problem)
+    x_exact = exact(problem, ref.y)
+    sol = QpSolver(backend).solve(problem)
+    # The jerks are the ill-conditioned part (beta = 1e-6): an answer verified at 1e-8 is within 1e-4 there.
+    assert np.max(np.abs(sol.x - x_exact)) < 1e-4
+    assert sol.primal_residual <= 1e-8
+
+
+def test_a_wrong_answer_fails_verification():
+    problem = walking_problem()
+    sol = QpSolver("daqp").solve(problem)
+    x = sol.x.copy()
+    x[0] += 1.0  # one m/s^3 on the first jerk: stationarity breaks although every bound may still hold
+    primal, dual, _ = problem.residuals(x, sol.y)
+    assert dual > 1e-6
+
+
+def test_an_infeasible_problem_raises_and_keeps_the_problem():
+    H, g = np.eye(2), np.zeros(2)
+    C = np.array([[1.0, 0.0], [1.0, 0.0]])
+    problem = QpProblem(H, g, C, np.array([1.0, -np.inf]), np.array([np.inf, 0.0]))  # x >= 1 and x <= 0
+    for backend in ("daqp", "proxsuite"):
+        with pytest.raises(QpError) as err:
+            QpSolver(backend).solve(problem)
+        assert err.value.problem is problem
+        assert str(err.value).startswith(f"WPG QP failed: {backend}")
+
+
+def test_importing_wpg_loads_neither_mujoco_mink_nor_rerun():
+    code = (
+        "import sys, wpg.mpc, wpg.lipm_plant, wpg.solver; "
+        "print(sorted(m for m in ('mujoco', 'mink', 'rerun', 'pinocchio') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
