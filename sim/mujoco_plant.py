@@ -24,7 +24,13 @@ import time
 import mujoco
 import numpy as np
 
-from wholebody.estimation import ComEstimator, HandWrenchEstimator, ZmpEstimator, make_base_estimator
+from wholebody.estimation import (
+    ComEstimator,
+    ComState,
+    HandWrenchEstimator,
+    ZmpEstimator,
+    make_base_estimator,
+)
 from wholebody.ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
 from wholebody.model import RobotModel
 from wholebody.stabilizer import ComZmpStabilizer, StabilizerGains
@@ -43,14 +49,45 @@ def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(rotation[1, 0], rotation[0, 0])
 
 
+# mju_mat2Quat ends with mju_normalize4, which rescales only when |norm - 1| > mjMINVAL (1e-15). Its compiled
+# norm may differ from numpy's by a few ulp (fused multiply-adds): below this deviation of numpy's norm from 1,
+# both leave the quaternion as computed; above it, the row goes to mju_mat2Quat itself.
+_NORM_SURELY_ONE = mujoco.mjMINVAL - 7e-16
+
+
 def _quaternions_xyzw(mats: np.ndarray) -> np.ndarray:
-    """(k, 4) xyzw quaternions of (k, 9) row-major rotation matrices (MuJoCo's xmat)."""
-    out = np.empty((len(mats), 4))
-    q = np.empty(4)
-    for i, mat in enumerate(mats):
-        mujoco.mju_mat2Quat(q, mat)
-        out[i] = q[1], q[2], q[3], q[0]
-    return out
+    """(k, 4) xyzw quaternions of (k, 9) row-major rotation matrices (MuJoCo's xmat), batched.
+
+    ``mujoco.mju_mat2Quat`` vectorised, with the same values: the same branches (on the largest
+    quaternion component) and the same operations in the same order. The final normalisation is a no-op
+    for the rows whose norm is 1 to within a few ulp (most of them); the others (their norm rounds
+    differently in MuJoCo's compiled code) are converted by ``mju_mat2Quat`` one by one.
+    """
+    m = np.asarray(mats, dtype=float).reshape(-1, 9)
+    m0, m1, m2, m3, m4, m5, m6, m7, m8 = m.T
+    q = np.empty((len(m), 4))  # wxyz while computing
+    c0 = m0 + m4 + m8 > 0.0
+    c1 = ~c0 & (m0 > m4) & (m0 > m8)
+    c2 = ~(c0 | c1) & (m4 > m8)
+    c3 = ~(c0 | c1 | c2)
+    # (rows, largest component, 4 x its square, then the other three as (component, 4 x (it x largest)))
+    cases = (
+        (c0, 0, 1 + m0 + m4 + m8, ((1, m7 - m5), (2, m2 - m6), (3, m3 - m1))),
+        (c1, 1, 1 + m0 - m4 - m8, ((0, m7 - m5), (2, m1 + m3), (3, m2 + m6))),
+        (c2, 2, 1 - m0 + m4 - m8, ((0, m2 - m6), (1, m1 + m3), (3, m5 + m7))),
+        (c3, 3, 1 - m0 - m4 + m8, ((0, m3 - m1), (1, m2 + m6), (2, m5 + m7))),
+    )
+    for rows, k, radicand, others in cases:
+        if not rows.any():
+            continue
+        largest = 0.5 * np.sqrt(radicand[rows])
+        q[rows, k] = largest
+        for j, numerator in others:
+            q[rows, j] = 0.25 * numerator[rows] / largest
+    norm = np.sqrt(q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1] + q[:, 2] * q[:, 2] + q[:, 3] * q[:, 3])
+    for i in np.flatnonzero(~(np.abs(norm - 1.0) <= _NORM_SURELY_ONE)):
+        mujoco.mju_mat2Quat(q[i], m[i])
+    return q[:, [1, 2, 3, 0]]
 
 
 _SHAPES = {
@@ -111,6 +148,7 @@ class MujocoPlant(Plant):
         self._cause: str | None = None
         self._stance = "left"
         self._zmp_measured: np.ndarray | None = None
+        self._com: ComState | None = None  # CoM estimate at the last _estimate(), computed on first use
         # The robot's visual geoms, for the recording (poses logged at the control rate).
         self._geoms = [
             g for g in range(m.ngeom)
@@ -140,6 +178,13 @@ class MujocoPlant(Plant):
             )
         q[:7], dq[:6] = root_q, root_v
         self.robot.update(q)
+        self._com = None
+
+    def _com_state(self) -> ComState:
+        """Controller-side CoM estimate at the configuration of the last :meth:`_estimate`, computed once."""
+        if self._com is None:
+            self._com = self.com_estimator.estimate(self._qpos, self._qvel)
+        return self._com
 
     def _stance_footprint(self) -> Footprint:
         if self._plan is None:
@@ -184,7 +229,7 @@ class MujocoPlant(Plant):
         state stays continuous in c'' and the jerk it plans stays bounded.
         """
         self._estimate()
-        com = self.com_estimator.estimate(self._qpos, self._qvel)
+        com = self._com_state()
         measured = np.array([[com.position[0], com.velocity[0], 0.0], [com.position[1], com.velocity[1], 0.0]])
         if self._plan is None:
             state = measured
@@ -238,22 +283,35 @@ class MujocoPlant(Plant):
         return SoleTarget(position, float(yaw)), False
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
+        """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each.
+
+        Per control step: plan sample, stabiliser (on the CoM estimate of the previous step's configuration),
+        sole targets, IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP)
+        and the log. The log only copies arrays (ground-truth CoM, sole site poses, geom poses); what is
+        derived from them (yaws, quaternions) is computed once for the whole period.
+        """
         self._plan = plan
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
+        ng = len(self._geoms)
         com, vel = np.zeros((n, 3)), np.zeros((n, 2))
         com_planned, zmp, zmp_planned = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-        wrench, feet, feet_z = np.zeros((n, 6)), np.zeros((n, 2, 3)), np.zeros((n, 2))
+        wrench = np.zeros((n, 6))
+        sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
         contact = np.zeros((n, 2), dtype=bool)
         ik_ms = np.zeros(n)
-        translation, rotation = np.zeros((n, len(self._geoms), 3)), np.zeros((n, len(self._geoms), 9))
+        translation, rotation = np.zeros((n, ng, 3)), np.zeros((n, ng, 9))
         target_com = np.array([0.0, 0.0, self.com_height])
-        sole_sites = [self.world.site_id(SOLES[side]) for side in SIDES]
+        sole_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])
+        geoms = np.asarray(self._geoms, dtype=int)
+        log_wrench = self.com_events or self.hand_events
+        d = self.world.data
+        sensordata = self._sensor_vector()
         for i, tau in enumerate(t):
             state, planned_zmp = plan.sample(tau)
             target_com[:2] = state[:, 0]
             if self.stabilizer is not None:
-                measured = self.com_estimator.estimate(self._qpos, self._qvel).position
+                measured = self._com_state().position
                 target_com[:2] = self.stabilizer.step(
                     self.dt, state[:, 0], state[:, 1], planned_zmp, measured[:2], self._zmp_measured
                 )
@@ -267,24 +325,29 @@ class MujocoPlant(Plant):
             self.world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)
             self._estimate()
-            est = self.zmp_estimator.estimate(self._sensor_vector())
+            est = self.zmp_estimator.estimate(sensordata)
             self._zmp_measured = est.zmp if est.valid else None
-            gt = self.world.ground_truth()
-            com[i] = gt.com
-            vel[i] = gt.com_velocity[:2]
+            true_com, true_vel = self.world.com_state()  # also refreshes the kinematics read below
+            com[i] = true_com
+            vel[i] = true_vel[:2]
             com_planned[i] = state[:, 0]
             zmp[i] = est.zmp if est.valid else np.nan
             zmp_planned[i] = planned_zmp
-            if self.com_events or self.hand_events:
+            if log_wrench:
                 wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
-            d = self.world.data
-            for k, sid in enumerate(sole_sites):
-                feet[i, k] = (*d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3)))
-                feet_z[i, k] = d.site_xpos[sid][2]
+            d.site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
+            d.site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = est.left_contact, est.right_contact
-            translation[i] = d.geom_xpos[self._geoms]
-            rotation[i] = d.geom_xmat[self._geoms]
+            d.geom_xpos.take(geoms, axis=0, out=translation[i])
+            d.geom_xmat.take(geoms, axis=0, out=rotation[i])
         self._cause = self.world.fall_cause()
+        feet = np.empty((n, 2, 3))
+        feet[:, :, :2] = sole_xpos[:, :, :2]
+        # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
+        feet[:, :, 2] = np.reshape(
+            [math.atan2(s, c) for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist())],
+            (n, 2),
+        )
         return Rows(
             t=t,
             com=com,
@@ -294,7 +357,7 @@ class MujocoPlant(Plant):
             zmp_planned=zmp_planned,
             wrench=wrench,
             feet=feet,
-            feet_z=feet_z,
+            feet_z=sole_xpos[:, :, 2].copy(),
             contact=contact,
             ik_ms=ik_ms,
             extra={

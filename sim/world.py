@@ -243,8 +243,18 @@ class World:
 
     # ---- stepping -------------------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps, applying the scheduled wrenches at each."""
+        """Advance n physics steps, applying the scheduled wrenches at each.
+
+        Without scheduled wrenches, the n steps go to MuJoCo in one ``mj_step`` call (the loop runs in C):
+        for every integrator but RK4, ``mj_step`` is ``mj_step1`` + ``mj_step2``, and ``qfrc_applied``
+        stays zero between the steps, so the state is the same as with the split steps.
+        """
         m, d = self.model, self.data
+        if not self._targets and m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+            d.qfrc_applied[:] = 0.0
+            mujoco.mj_step(m, d, n)
+            self._gt_fresh = False
+            return
         for _ in range(n):
             mujoco.mj_step1(m, d)
             d.qfrc_applied[:] = 0.0
@@ -312,6 +322,16 @@ class World:
             com=d.subtree_com[self.root_body].copy(),
             com_velocity=d.subtree_linvel[self.root_body].copy(),
         )
+
+    def com_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Privileged whole-body CoM (3,) [m] and its velocity (3,) [m/s], world frame, of the current state.
+
+        The cheap part of :meth:`ground_truth` (no copies, no dataclass): both are views into the simulator's
+        data (do not write them), valid until the next :meth:`step`.
+        """
+        self._refresh()
+        d = self.data
+        return d.subtree_com[self.root_body], d.subtree_linvel[self.root_body]
 
     def site_position(self, name: str) -> np.ndarray:
         """Privileged world position (3,) [m] of a site in the current state."""

@@ -32,6 +32,15 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
+_NEXT = np.array([1, 2, 0])  # component i + 1 (mod 3)
+_PREV = np.array([2, 0, 1])  # component i + 2 (mod 3)
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of two (k, 3) arrays: ``np.cross(a, b)``, the same operations, ~5x cheaper."""
+    return a[:, _NEXT] * b[:, _PREV] - a[:, _PREV] * b[:, _NEXT]
+
+
 def transport_wrench(
     force: npt.ArrayLike, torque: npt.ArrayLike, p_from: npt.ArrayLike, p_to: npt.ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -219,14 +228,18 @@ class ZmpEstimator:
         self._weight = mass[:, None] * model.gravity  # (2, 3) [N]
 
     def estimate(self, sensordata: np.ndarray) -> ZmpEstimate:
-        """ZMP on z = 0 from the current sensor vector."""
+        """ZMP on z = 0 from the current sensor vector.
+
+        Both feet at once on (2, 3) arrays; the cross products are written out (``np.cross`` costs tens of
+        microseconds on such small arrays), with the same operations and so the same values.
+        """
         d = self._model.mj_data
         rot = d.site_xmat[self._sites].reshape(2, 3, 3)
         p = d.site_xpos[self._sites]
         f = -np.matmul(rot, sensordata[self._f][:, :, None])[:, :, 0] - self._weight
         n = -np.matmul(rot, sensordata[self._n][:, :, None])[:, :, 0]
-        n -= np.cross(d.subtree_com[self._bodies] - p, self._weight)
-        n0 = n + np.cross(p, f)  # about the world origin
+        n -= _cross_rows(d.subtree_com[self._bodies] - p, self._weight)
+        n0 = n + _cross_rows(p, f)  # about the world origin
         return zmp_from_foot_wrenches(f[0], n0[0], f[1], n0[1], self.min_normal_force)
 
 
