@@ -5,8 +5,9 @@ Wrenches at the whole-body CoM go through ``mj_applyFT`` at ``subtree_com`` of t
 on the hand body; they are written into that body's ``xfrc_applied`` row with the torque moved from the site
 to the body's CoM (``n + (p_site - p_com) x f``): the same generalized force as ``mj_applyFT`` at the site,
 but visible to the wrist force/torque sensors (MuJoCo's force sensors see ``xfrc_applied`` and contacts, not
-``qfrc_applied``). The World owns those two ``xfrc_applied`` rows. Each step uses ``mj_step1`` /
-``mj_step2`` so the application points are those of the state being integrated.
+``qfrc_applied``). The World owns those two ``xfrc_applied`` rows. With wrenches scheduled, each step uses
+``mj_step1`` / ``mj_step2`` so the application points are those of the state being integrated; without, the
+steps of one ``step(n)`` call go to a single ``mj_step`` (same state, no Python loop).
 
 Timing of the readings after ``step()``: encoders (qpos/qvel) are the new state at ``time``; the IMU and the
 force/torque sensors come from the step's dynamics pass (state one timestep earlier), as MuJoCo computes them.
