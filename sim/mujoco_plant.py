@@ -24,6 +24,7 @@ import time
 import mujoco
 import numpy as np
 
+from wholebody.errors import WholeBodyError
 from wholebody.estimation import (
     ComEstimator,
     ComState,
@@ -39,6 +40,7 @@ from wpg.gait import Footprint
 from wpg.plan import Plan
 
 from .assets import scene_path
+from .errors import SimError
 from .plant import SIDES, Measurement, Plant, Rows
 from .world import World
 
@@ -102,23 +104,48 @@ class MujocoPlant(Plant):
     """The MuJoCo robot behind the :class:`sim.plant.Plant` interface.
 
     Args:
-        run: the validated :class:`sim.config.RunConfig`. Options read from ``run.plant``:
-            ``estimator`` (``ground_truth`` | ``kinematic``), ``known_wrench`` (bool, default true),
-            ``swing_height`` [m], ``contact_force`` [N] (a sole is on the ground above it).
+        run: the validated :class:`sim.config.RunConfig`. Options read from ``run.plant`` (configs/plant/
+            mujoco.yaml): ``estimator`` (``ground_truth`` | ``kinematic``), ``known_wrench`` (bool),
+            ``state_feedback`` (in [0, 1]), ``swing_height`` [m], ``contact_force`` [N] (a sole counts as on
+            the ground above it), ``stabilizer`` (gains, ``enabled``), ``ik_weights`` (IKWeights fields).
+
+    Raises:
+        SimError: an unknown option or a bad value; the message names the valid ones.
     """
 
     name = "mujoco"
+    OPTIONS = (
+        "name",
+        "estimator",
+        "known_wrench",
+        "state_feedback",
+        "swing_height",
+        "contact_force",
+        "stabilizer",
+        "ik_weights",
+    )
 
     def __init__(self, run) -> None:
         options = dict(run.plant)
+        unknown = sorted(set(options) - set(self.OPTIONS))
+        if unknown:
+            raise SimError(f"unknown plant option '{unknown[0]}'; valid for plant mujoco: {', '.join(self.OPTIONS)}")
         self.estimator_name = str(options.get("estimator", "ground_truth"))
         self.known_wrench = bool(options.get("known_wrench", True))
         self.swing_height = float(options.get("swing_height", 0.05))
-        self.contact_force = float(options.get("contact_force", 20.0))
+        self.contact_force = float(options.get("contact_force", 5.0))
         self.state_feedback = float(options.get("state_feedback", 0.0))
+        if not 0.0 <= self.state_feedback <= 1.0:
+            raise SimError(f"plant.state_feedback must be in [0, 1], got {self.state_feedback:g}")
         gains = dict(options.get("stabilizer") or {})
         enabled = bool(gains.pop("enabled", True))
-        self.stabilizer = ComZmpStabilizer(StabilizerGains(**gains)) if enabled else None
+        try:
+            self.stabilizer = ComZmpStabilizer(StabilizerGains(**gains)) if enabled else None
+            ik_weights = IKWeights(**(options.get("ik_weights") or {}))
+        except TypeError as exc:  # an unknown gain or weight name
+            raise SimError(f"plant option: {exc}") from None
+        except WholeBodyError as exc:
+            raise SimError(str(exc)) from None
         self.com_height = run.wpg.model.com_height
         self.dt = run.rates.control_dt
         self.substeps = run.rates.physics_per_control
@@ -127,14 +154,17 @@ class MujocoPlant(Plant):
         self.com_events = any(e.point == "com" for e in run.scenario.wrenches.events)
         # The controller's own model copy, its IK and estimators.
         self.robot = RobotModel(scene_path(run.robot.name))
-        self.ik = WholeBodyIK(self.robot, weights=IKWeights(**(options.get("ik_weights") or {})))
+        self.ik = WholeBodyIK(self.robot, weights=ik_weights)
         self.com_estimator = ComEstimator(self.robot)
-        self.zmp_estimator = ZmpEstimator(self.robot)
+        self.zmp_estimator = ZmpEstimator(self.robot, min_normal_force=self.contact_force)
         self.hand_estimator = HandWrenchEstimator(self.robot)
-        if self.estimator_name == "ground_truth":
-            self.base = make_base_estimator("ground_truth", sim_data=self.world.data)
-        else:
-            self.base = make_base_estimator(self.estimator_name, model=self.robot)
+        try:
+            if self.estimator_name == "ground_truth":
+                self.base = make_base_estimator("ground_truth", sim_data=self.world.data)
+            else:
+                self.base = make_base_estimator(self.estimator_name, model=self.robot)
+        except WholeBodyError as exc:
+            raise SimError(str(exc)) from None
         m = self.world.model
         key = self.world._key_id("stand")
         # Static sag of the position actuators at the stand pose, fed forward (see the model README).
@@ -151,8 +181,11 @@ class MujocoPlant(Plant):
         self._com: ComState | None = None  # CoM estimate at the last _estimate(), computed on first use
         # The robot's visual geoms, for the recording (poses logged at the control rate).
         self._geoms = [
-            g for g in range(m.ngeom)
-            if m.geom_bodyid[g] != 0 and m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
+            g
+            for g in range(m.ngeom)
+            if m.geom_bodyid[g] != 0
+            and m.geom_contype[g] == 0
+            and m.geom_conaffinity[g] == 0
             and int(m.geom_type[g]) in _SHAPES
         ]
 
@@ -345,7 +378,10 @@ class MujocoPlant(Plant):
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
         feet[:, :, 2] = np.reshape(
-            [math.atan2(s, c) for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist())],
+            [
+                math.atan2(s, c)
+                for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist(), strict=False)
+            ],
             (n, 2),
         )
         return Rows(
@@ -395,5 +431,3 @@ class MujocoPlant(Plant):
         matplotlib.image.imsave(path, renderer.render())
         renderer.close()
         return True
-
-

@@ -18,8 +18,13 @@ def episode(*overrides: str):
     ep = Loop(make_plant(run), run.wpg, run.scenario).run()
     feet = run.wpg.feet
     metrics = episode_metrics(
-        ep.rows, ep.outcome, scenario=run.scenario.name, formulation=run.scenario.formulation, plant="mujoco",
-        model=run.wpg.model, sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
+        ep.rows,
+        ep.outcome,
+        scenario=run.scenario.name,
+        formulation=run.scenario.formulation,
+        plant="mujoco",
+        model=run.wpg.model,
+        sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
     )
     return run, ep, metrics
 
@@ -62,8 +67,11 @@ def test_fig1a_leans_back_against_150_n_while_walking_backwards():
     assert m["mean_com_velocity"][0] < -0.05  # it still walks backwards
 
 
-@pytest.mark.xfail(strict=True, reason="falls at ~4.5 s: stepping while leaning 0.235 m forward is marginal "
-                   "for this robot and stabiliser (issue 4 note)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="falls at ~4.5 s: stepping while leaning 0.235 m forward is marginal "
+    "for this robot and stabiliser (issue 4 note)",
+)
 def test_fig1b_leans_forward_against_minus_90_n_m_while_walking_forwards():
     run, ep, m = episode("scenario=fig1b")
     assert not m["fell"], m["fall_cause"]
@@ -82,3 +90,32 @@ def test_baselines_fall_while_the_push_ramps_in(name, standard_survives):
         _, _, standard = episode(f"scenario={name.removesuffix('_baseline')}", "scenario.duration=6")
         assert not standard["fell"]
     assert math.isfinite(m["fall_time_s"])
+
+
+def test_walk_forward_without_privileged_data():
+    """The base pose from the stance sole and the IMU (plant.estimator=kinematic), no ground truth."""
+    run, ep, m = episode("scenario=walk_forward", "plant.estimator=kinematic", "scenario.duration=10")
+    assert not m["fell"], m["fall_cause"]
+    assert m["mean_com_velocity"][0] == pytest.approx(0.2, rel=0.1)
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        (
+            "+plant.stabiliser=3",
+            "unknown plant option 'stabiliser'; valid for plant mujoco: name, estimator, "
+            "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights",
+        ),
+        ("plant.stabilizer.k_zmp=9", "stabilizer.k_com = 5 must exceed k_zmp = 9 (stability condition)"),
+        ("plant.estimator=magic", "unknown base estimator 'magic'; valid: ground_truth, kinematic"),
+        ("plant.state_feedback=2", "plant.state_feedback must be in [0, 1], got 2"),
+    ],
+)
+def test_bad_plant_options_name_the_valid_ones(override, message):
+    from sim.errors import SimError
+
+    run = compose_run(["plant=mujoco", "viz=none", override])
+    with pytest.raises(SimError) as err:
+        make_plant(run)
+    assert str(err.value) == message

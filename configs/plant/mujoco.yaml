@@ -2,6 +2,7 @@
 name: mujoco
 estimator: ground_truth  # base pose: ground_truth (privileged, explicit) | kinematic (stance sole + IMU)
 known_wrench: true       # pushes at the CoM reach the WPG from their schedule (no sensor sees them)
+contact_force: 5.0       # [N]: a sole carrying more counts as on the ground (measured ZMP, metrics)
 state_feedback: 0.1      # WPG state = plan + k (measured - plan), CoM position and velocity: lets the WPG re-step
 swing_height: 0.05       # [m]
 stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
