@@ -80,9 +80,7 @@ def run_episode(run: RunConfig, out: Path) -> dict:
     if run.viz.plots and len(episode.rows):
         from .plots import plot_episode
 
-        plot_episode(
-            episode.rows, out / "plots", f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})"
-        )
+        plot_episode(episode.rows, out / "plots", f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})")
         plant.snapshot(out / "plots" / "robot.png")
     plant.close()
     state = (
@@ -93,8 +91,7 @@ def run_episode(run: RunConfig, out: Path) -> dict:
         else "no fall"
     )
     print(
-        f"cowalk: {run.scenario.name} on {plant.name}: {episode.outcome.duration:.1f} s, {state}; "
-        f"outputs in {out}",
+        f"cowalk: {run.scenario.name} on {plant.name}: {episode.outcome.duration:.1f} s, {state}; outputs in {out}",
         flush=True,
     )
     if recorder is not None and recorder.uri and run.viz.keep_serving and not episode.outcome.interrupted:

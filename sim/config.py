@@ -110,9 +110,7 @@ class ScenarioSection:
     duration: float = 20.0  # [s]
     formulation: str = "standard"
     command: CommandSection = field(default_factory=CommandSection)
-    wrenches: list[Any] = field(
-        default_factory=list
-    )  # point/force/torque/start/ramp/end: sim.wrenches.WrenchEvent
+    wrenches: list[Any] = field(default_factory=list)  # point/force/torque/start/ramp/end: sim.wrenches.WrenchEvent
     seed: int = 0
     description: str = ""
 
@@ -178,8 +176,7 @@ class Rates:
             )
         if not is_multiple(self.wpg_period, self.control_dt):
             raise SimError(
-                f"wpg.period = {self.wpg_period:g} s must be a whole multiple of "
-                f"sim.control_dt = {self.control_dt:g} s"
+                f"wpg.period = {self.wpg_period:g} s must be a whole multiple of sim.control_dt = {self.control_dt:g} s"
             )
 
     @property
@@ -241,9 +238,7 @@ def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
     return WpgConfig(
         period=float(wpg.period),
         horizon=int(wpg.horizon),
-        model=LipmModel(
-            mass=float(robot.mass), com_height=float(robot.com_height), gravity=float(robot.gravity)
-        ),
+        model=LipmModel(mass=float(robot.mass), com_height=float(robot.com_height), gravity=float(robot.gravity)),
         gait=GaitTiming(**OmegaConf.to_container(wpg.gait)),
         feet=FootGeometry(**OmegaConf.to_container(wpg.feet)),
         weights=Weights(
@@ -262,9 +257,7 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
     _choice("formulation", sc.formulation, sorted(FORMULATIONS))
     velocity = list(sc.command.velocity)
     if len(velocity) != 3 or not all(math.isfinite(v) for v in velocity):
-        raise SimError(
-            f"scenario.command.velocity must be 3 finite numbers [vx, vy, yaw_rate], got {velocity}"
-        )
+        raise SimError(f"scenario.command.velocity must be 3 finite numbers [vx, vy, yaw_rate], got {velocity}")
     items = OmegaConf.to_container(sc.wrenches, resolve=True) if sc.wrenches is not None else []
     schedule = WrenchSchedule(items)
     fz = sum(max(e.force[2], 0.0) for e in schedule.events)

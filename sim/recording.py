@@ -99,9 +99,7 @@ class Recorder:
         if mode == "none":
             return
         if host not in ("127.0.0.1", "localhost", "::1"):
-            raise ValueError(
-                f"the live viewer binds to loopback only; valid hosts: 127.0.0.1, ::1, got {host!r}"
-            )
+            raise ValueError(f"the live viewer binds to loopback only; valid hosts: 127.0.0.1, ::1, got {host!r}")
         self.rec = rr.RecordingStream("cowalk")
         sinks: list = [rr.FileSink(str(path))]
         if mode == "live":
@@ -144,9 +142,7 @@ class Recorder:
                     translations=[[0.0, 0.0, -size[0] / 2.0]],
                 )
             elif kind == "cylinder":
-                archetype = rr.Cylinders3D(
-                    lengths=[size[0]], radii=[size[1]], colors=colour, fill_mode="solid"
-                )
+                archetype = rr.Cylinders3D(lengths=[size[0]], radii=[size[1]], colors=colour, fill_mode="solid")
             else:
                 raise ValueError(f"unknown body shape {kind!r}; valid shapes: sphere, box, capsule, cylinder")
             self.rec.log(f"sim/robot/{name}", archetype, static=True)
@@ -188,9 +184,7 @@ class Recorder:
         send(
             "sim/com",
             indexes=index,
-            columns=rr.Points3D.columns(
-                positions=rows.com, radii=np.full(n, 0.03), colors=[(230, 120, 40)] * n
-            ),
+            columns=rr.Points3D.columns(positions=rows.com, radii=np.full(n, 0.03), colors=[(230, 120, 40)] * n),
         )
         send(
             "wpg/com",
@@ -253,9 +247,7 @@ class Recorder:
                 send(
                     f"sim/robot/{name}",
                     indexes=index,
-                    columns=rr.Transform3D.columns(
-                        translation=translation[:, b], quaternion=quaternion[:, b]
-                    ),
+                    columns=rr.Transform3D.columns(translation=translation[:, b], quaternion=quaternion[:, b]),
                 )
 
     def _send_steps(self) -> None:

@@ -23,16 +23,24 @@ def survives(formulation: str, direction: str, force: float, duration: float, pl
     """True when the robot walks ``duration`` [s] at 0.1 m/s under ``force`` [N] without falling."""
     ux, uy = DIRECTIONS[direction]
     push = f"{{point:com,force:[{force * ux},{force * uy},0],torque:[0,0,0],start:1.0,ramp:2.0,end:null}}"
-    run = compose_run([
-        f"plant={plant}", "viz=none", "scenario=walk_forward", f"scenario.name=sweep_{direction}",
-        f"scenario.formulation={formulation}", f"scenario.duration={duration}",
-        f"scenario.command.velocity=[{0.1 * ux},{0.1 * uy},0.0]", f"scenario.wrenches=[{push}]",
-    ])
+    run = compose_run(
+        [
+            f"plant={plant}",
+            "viz=none",
+            "scenario=walk_forward",
+            f"scenario.name=sweep_{direction}",
+            f"scenario.formulation={formulation}",
+            f"scenario.duration={duration}",
+            f"scenario.command.velocity=[{0.1 * ux},{0.1 * uy},0.0]",
+            f"scenario.wrenches=[{push}]",
+        ]
+    )
     return not Loop(make_plant(run), run.wpg, run.scenario).run().outcome.fell
 
 
-def largest_force(formulation: str, direction: str, duration: float, plant: str, tolerance: float,
-                  high: float = 200.0) -> float:
+def largest_force(
+    formulation: str, direction: str, duration: float, plant: str, tolerance: float, high: float = 200.0
+) -> float:
     """Bisection for the largest surviving force [N] in [0, high], to ``tolerance`` [N]."""
     lo, hi = 0.0, high
     if survives(formulation, direction, hi, duration, plant):
@@ -51,9 +59,13 @@ def main() -> None:
     parser.add_argument("--tolerance", type=float, default=5.0, help="bisection tolerance [N]")
     args = parser.parse_args()
     results = [
-        {"direction": d, "formulation": f, "largest_force_n": largest_force(f, d, args.duration, args.plant,
-                                                                            args.tolerance)}
-        for d in DIRECTIONS for f in ("standard", "baseline")
+        {
+            "direction": d,
+            "formulation": f,
+            "largest_force_n": largest_force(f, d, args.duration, args.plant, args.tolerance),
+        }
+        for d in DIRECTIONS
+        for f in ("standard", "baseline")
     ]
     if args.json:
         print(json.dumps({"sweep": "largest_push", "plant": args.plant, "results": results}))

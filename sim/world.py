@@ -28,8 +28,14 @@ from .errors import SimError, unknown_name
 from .wrenches import POINTS, WrenchSchedule
 
 _FT_SENSORS = (
-    "left_sole_force", "left_sole_torque", "right_sole_force", "right_sole_torque",
-    "left_wrist_force", "left_wrist_torque", "right_wrist_force", "right_wrist_torque",
+    "left_sole_force",
+    "left_sole_torque",
+    "right_sole_force",
+    "right_sole_torque",
+    "left_wrist_force",
+    "left_wrist_torque",
+    "right_wrist_force",
+    "right_wrist_torque",
 )
 _IMU_SENSORS = ("imu_gyro", "imu_acc", "imu_quat")
 _HAND_SITES = {"left_hand": "left_hand", "right_hand": "right_hand"}

@@ -191,8 +191,7 @@ class WrenchSchedule:
                 continue
             if point not in positions:
                 needed = [p for p in self.points if p != "com"]
-                raise SimError(f"total_at_com needs the position of {point!r}; give positions for: "
-                               f"{', '.join(needed)}")
+                raise SimError(f"total_at_com needs the position of {point!r}; give positions for: {', '.join(needed)}")
             r = np.asarray(positions[point], dtype=float) - c
             total[3:] += np.cross(r, w[i, :3])
         return total

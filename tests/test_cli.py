@@ -12,11 +12,25 @@ import pytest
 
 COWALK = str(Path(sys.executable).with_name("cowalk"))
 CONTRACT = {  # metrics.json key: allowed types
-    "scenario": str, "formulation": str, "plant": str, "duration_s": float, "fell": bool,
-    "fall_time_s": (float, type(None)), "fall_cause": (str, type(None)), "interrupted": bool, "steps": int,
-    "mean_com_velocity": list, "com_zmp_offset_m": list, "max_zmp_violation_m": float, "wpg_tick_ms": dict,
-    "ik_tick_ms": (dict, type(None)), "real_time_factor": float, "qp_failures": int, "mass_kg": float,
-    "com_height_m": float, "gravity": float,
+    "scenario": str,
+    "formulation": str,
+    "plant": str,
+    "duration_s": float,
+    "fell": bool,
+    "fall_time_s": (float, type(None)),
+    "fall_cause": (str, type(None)),
+    "interrupted": bool,
+    "steps": int,
+    "mean_com_velocity": list,
+    "com_zmp_offset_m": list,
+    "max_zmp_violation_m": float,
+    "wpg_tick_ms": dict,
+    "ik_tick_ms": (dict, type(None)),
+    "real_time_factor": float,
+    "qp_failures": int,
+    "mass_kg": float,
+    "com_height_m": float,
+    "gravity": float,
 }
 SCENARIOS = "fig1a, fig1a_baseline, fig1b, fig1b_baseline, walk_backward, walk_forward, walk_lateral, walk_turn"
 
@@ -65,21 +79,30 @@ def test_walk_writes_recording_and_plots(walk_run):
         (["scenario=nope"], f"unknown scenario 'nope'; valid scenarios: {SCENARIOS}"),
         (["plant=foo"], "unknown plant 'foo'; valid plants: lipm, mujoco"),
         (["nosuchkey=1"], "unknown key 'nosuchkey'; valid keys in the config: robot, wpg, sim, viz, plant, scenario"),
-        (["scenario.nosuch=1"], "unknown key 'scenario.nosuch'; valid keys in 'scenario': name, duration, "
-                                "formulation, command, wrenches, seed, description"),
+        (
+            ["scenario.nosuch=1"],
+            "unknown key 'scenario.nosuch'; valid keys in 'scenario': name, duration, "
+            "formulation, command, wrenches, seed, description",
+        ),
         (["scenario.duration=-1"], "scenario.duration must be > 0 [s], got -1.0"),
         (["scenario.duration=abc"], "scenario.duration: Value 'abc' of type 'str' could not be converted to Float"),
         (["scenario.formulation=leaderx"], "unknown formulation 'leaderx'; valid formulations: baseline, standard"),
         (["wpg.solver=osqp"], "unknown solver 'osqp'; valid solvers: daqp, proxsuite"),
         (["sim.control_dt=0.003"], "wpg.period = 0.1 s must be a whole multiple of sim.control_dt = 0.003 s"),
-        (["sim.physics_dt=0.002", "sim.control_dt=0.005"],
-         "sim.control_dt = 0.005 s must be a whole multiple of sim.physics_dt = 0.002 s"),
-        (["scenario.wrenches=[{point:foot}]"],
-         "unknown wrench point 'foot'; valid wrench points: com, left_hand, right_hand"),
+        (
+            ["sim.physics_dt=0.002", "sim.control_dt=0.005"],
+            "sim.control_dt = 0.005 s must be a whole multiple of sim.physics_dt = 0.002 s",
+        ),
+        (
+            ["scenario.wrenches=[{point:foot}]"],
+            "unknown wrench point 'foot'; valid wrench points: com, left_hand, right_hand",
+        ),
         (["scenario.wrenches=[{point:com,ramp:-1}]"], "ramp must be >= 0 [s], got -1.0"),
-        (["scenario.wrenches=[{point:com,force:[0,0,400]}]"],
-         "scenario wrenches: upward force f^z = 400 N must stay below m g = 382.6 N (mass 39 kg): "
-         "the feet would leave the ground"),
+        (
+            ["scenario.wrenches=[{point:com,force:[0,0,400]}]"],
+            "scenario wrenches: upward force f^z = 400 N must stay below m g = 382.6 N (mass 39 kg): "
+            "the feet would leave the ground",
+        ),
     ],
 )
 def test_user_mistake_is_one_line_exit_2(tmp_path, args, message):
@@ -91,8 +114,7 @@ def test_user_mistake_is_one_line_exit_2(tmp_path, args, message):
 
 def test_two_runs_started_together_get_their_own_folders(tmp_path):
     args = [COWALK, "plant=lipm", "viz=none", "viz.plots=false", "scenario.duration=0.3"]
-    procs = [subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-             for _ in range(2)]
+    procs = [subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
     for p in procs:
         assert p.wait(timeout=60) == 0, p.stderr.read()
     runs = sorted(m.parent for m in (tmp_path / "outputs").glob("*/*/metrics.json"))
@@ -104,18 +126,34 @@ def test_user_scenario_from_config_dir(tmp_path):
     (tmp_path / "mine" / "scenario" / "push_sideways.yaml").write_text(
         "name: push_sideways\nduration: 1.0\nformulation: standard\ncommand:\n  velocity: [0.0, 0.0, 0.0]\n"
         "wrenches:\n  - point: com\n    force: [0.0, 20.0, 0.0]\n    torque: [0.0, 0.0, 0.0]\n"
-        "    start: 0.2\n    ramp: 0.5\n    end: null\nseed: 0\n")
+        "    start: 0.2\n    ramp: 0.5\n    end: null\nseed: 0\n"
+    )
     out = tmp_path / "run"
-    proc = cowalk("--config-dir", str(tmp_path / "mine"), "plant=lipm", "scenario=push_sideways", "viz=none",
-                  f"hydra.run.dir={out}", cwd=tmp_path)
+    proc = cowalk(
+        "--config-dir",
+        str(tmp_path / "mine"),
+        "plant=lipm",
+        "scenario=push_sideways",
+        "viz=none",
+        f"hydra.run.dir={out}",
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["scenario"] == "push_sideways" and metrics["duration_s"] == pytest.approx(1.0)
 
 
 def test_sweep(tmp_path):
-    proc = cowalk("-m", "plant=lipm", "scenario=walk_forward,walk_backward", "scenario.duration=0.3", "viz=none",
-                  "viz.plots=false", f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    proc = cowalk(
+        "-m",
+        "plant=lipm",
+        "scenario=walk_forward,walk_backward",
+        "scenario.duration=0.3",
+        "viz=none",
+        "viz.plots=false",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     names = {json.loads((tmp_path / "sweep" / str(i) / "metrics.json").read_text())["scenario"] for i in (0, 1)}
     assert names == {"walk_forward", "walk_backward"}

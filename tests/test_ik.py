@@ -11,8 +11,7 @@ from wholebody.ik import IKWeights, WholeBodyIK
 SCENE = Path(__file__).resolve().parents[1] / "models" / "hrp4like" / "scene.xml"
 pytestmark = pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
 
-LEAN = IKWeights(pelvis_orientation=(0.0, 0.0, 5.0), torso_orientation=(0.0, 0.0, 5.0), posture=0.02,
-                 hand_position=3.0)
+LEAN = IKWeights(pelvis_orientation=(0.0, 0.0, 5.0), torso_orientation=(0.0, 0.0, 5.0), posture=0.02, hand_position=3.0)
 
 
 @pytest.fixture(scope="module")
@@ -107,8 +106,10 @@ def test_bad_input(robot):
         ik.step(ik.current_targets(), 0.0)
 
 
-@pytest.mark.parametrize("seed, hands, velocity_limit", [(0, (), None), (1, ("left",), None),
-                                                         (2, ("right",), 2.0), (3, ("left", "right"), None)])
+@pytest.mark.parametrize(
+    "seed, hands, velocity_limit",
+    [(0, (), None), (1, ("left",), None), (2, ("right",), 2.0), (3, ("left", "right"), None)],
+)
 def test_direct_objective_matches_mink_from_perturbed_configurations(robot, seed, hands, velocity_limit):
     """One tick of the direct daqp path equals mink's (mink:daqp) away from the targets: every
     task error nonzero (root, joints, soles, yaws, hands), joints inside their limits."""

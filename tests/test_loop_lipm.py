@@ -19,9 +19,15 @@ SOLE = np.array([0.112, 0.065])
 def episode(*overrides: str):
     run = compose_run(["plant=lipm", *overrides])
     ep = Loop(make_plant(run), run.wpg, run.scenario).run()
-    metrics = episode_metrics(ep.rows, ep.outcome, scenario=run.scenario.name,
-                              formulation=run.scenario.formulation, plant="lipm", model=run.wpg.model,
-                              sole_half=SOLE)
+    metrics = episode_metrics(
+        ep.rows,
+        ep.outcome,
+        scenario=run.scenario.name,
+        formulation=run.scenario.formulation,
+        plant="lipm",
+        model=run.wpg.model,
+        sole_half=SOLE,
+    )
     return run, ep, metrics
 
 

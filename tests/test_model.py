@@ -77,16 +77,26 @@ def test_kinematic_chain_matches_readme(model):
 
 
 HRP4_RANGES_DEG = {
-    "hip_yaw": (-45, 45), "hip_roll": (-25, 25), "hip_pitch": (-77, 24), "knee": (0.7, 124.7),
-    "ankle_pitch": (-56.7, 15.3), "ankle_roll": (-34, 34),
+    "hip_yaw": (-45, 45),
+    "hip_roll": (-25, 25),
+    "hip_pitch": (-77, 24),
+    "knee": (0.7, 124.7),
+    "ankle_pitch": (-56.7, 15.3),
+    "ankle_roll": (-34, 34),
 }
 
 
 def test_joint_layout_ranges_and_actuators(model):
     names = [model.joint(i).name for i in range(1, model.njnt)]
     assert len(names) == 32
-    assert names[:6] == ["left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch",
-                         "left_ankle_roll"]
+    assert names[:6] == [
+        "left_hip_yaw",
+        "left_hip_roll",
+        "left_hip_pitch",
+        "left_knee",
+        "left_ankle_pitch",
+        "left_ankle_roll",
+    ]
     assert names[12:16] == ["chest_pitch", "chest_yaw", "neck_yaw", "neck_pitch"]
     assert [model.actuator(i).name for i in range(model.nu)] == names
     for i in range(model.nu):

@@ -48,11 +48,13 @@ def test_envelope_linear_ramp_in_and_out():
 
 
 def test_schedule_sums_events_and_moves_them_to_the_com():
-    schedule = WrenchSchedule([
-        WrenchEvent("com", [10, 0, 0]),
-        {"point": "com", "force": [5, 0, 0], "torque": [0, 0, 1]},
-        WrenchEvent("right_hand", [0, 0, -20], [0.5, 0, 0]),
-    ])
+    schedule = WrenchSchedule(
+        [
+            WrenchEvent("com", [10, 0, 0]),
+            {"point": "com", "force": [5, 0, 0], "torque": [0, 0, 1]},
+            WrenchEvent("right_hand", [0, 0, -20], [0.5, 0, 0]),
+        ]
+    )
     assert schedule.points == ("com", "right_hand")
     w = schedule.wrenches_at(1.0)
     assert w.shape == (len(POINTS), 6)
@@ -62,8 +64,11 @@ def test_schedule_sums_events_and_moves_them_to_the_com():
     total = schedule.total_at_com(1.0, com, {"right_hand": hand})
     expected_torque = np.array([0.5, 0, 1]) + np.cross(hand - com, [0, 0, -20])
     assert total == pytest.approx(np.concatenate([[15, 0, -20], expected_torque]))
-    with pytest.raises(SimError, match=r"^total_at_com needs the position of 'right_hand'; "
-                                       r"give positions for: right_hand$"):
+    with pytest.raises(
+        SimError,
+        match=r"^total_at_com needs the position of 'right_hand'; "
+        r"give positions for: right_hand$",
+    ):
         schedule.total_at_com(1.0, com)
 
 
@@ -75,8 +80,7 @@ def test_schedule_sums_events_and_moves_them_to_the_com():
         ({"point": "com", "ramp": -0.5}, "ramp must be >= 0 [s], got -0.5"),
         ({"point": "com", "start": -1.0}, "start must be >= 0 [s], got -1.0"),
         ({"point": "com", "start": math.nan}, "start must be a finite number [s], got nan"),
-        ({"point": "com", "force": [1.0, math.inf, 0.0]},
-         "force must be 3 finite numbers [N], got [1.0, inf, 0.0]"),
+        ({"point": "com", "force": [1.0, math.inf, 0.0]}, "force must be 3 finite numbers [N], got [1.0, inf, 0.0]"),
         ({"point": "com", "torque": [1.0, 2.0]}, "torque must be 3 finite numbers [N m], got [1.0, 2.0]"),
     ],
 )
@@ -90,7 +94,8 @@ def test_bad_schedule_entries_are_refused():
     with pytest.raises(SimError) as err:
         WrenchSchedule([{"point": "com", "forse": [1, 0, 0]}])
     assert str(err.value) == (
-        "unknown wrench field 'forse'; valid wrench fields: point, force, torque, start, ramp, end")
+        "unknown wrench field 'forse'; valid wrench fields: point, force, torque, start, ramp, end"
+    )
     with pytest.raises(SimError) as err:
         WrenchSchedule([{"point": "com", "start": 3.0, "ramp": 1.0, "end": 2.0}])
     assert str(err.value) == "end must be >= start [s], got end=2.0 < start=3.0"
@@ -111,12 +116,15 @@ def test_world_defaults_and_bad_input(world):
     assert len(world.joint_names) == 32
     with pytest.raises(SimError) as err:
         world.site_id("left_foot")
-    assert str(err.value) == ("unknown site 'left_foot'; valid sites: imu, left_sole, right_sole, torso, "
-                              "left_wrist_ft, left_hand, right_wrist_ft, right_hand")
+    assert str(err.value) == (
+        "unknown site 'left_foot'; valid sites: imu, left_sole, right_sole, torso, "
+        "left_wrist_ft, left_hand, right_wrist_ft, right_hand"
+    )
     with pytest.raises(SimError) as err:
         world.body_id("pelvis")
     assert str(err.value).startswith(
-        "unknown body 'pelvis'; valid bodies: world, base_link, left_hip_yaw_link, left_hip_roll_link, ")
+        "unknown body 'pelvis'; valid bodies: world, base_link, left_hip_yaw_link, left_hip_roll_link, "
+    )
     assert str(err.value).endswith(", right_hand_link, right_finger_link")
     with pytest.raises(SimError) as err:
         world.reset("crouch")
