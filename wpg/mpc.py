@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -30,7 +31,36 @@ from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
 from .solver import QpProblem, QpSolver
-from .terms import Affine, FreeStep, Layout, TickData
+from .terms import Affine, FreeStep, Layout, ParamLayout, TickData
+
+
+@dataclass(frozen=True)
+class SupportPattern:
+    """Which foot carries each sample, relative to the next step to land (see ``_support_pattern``)."""
+
+    signature: tuple  # (phase kinds, steps relative to steps_done, free steps): what it is cached by
+    foot: np.ndarray  # (N,) j - steps_done of the sole holding the ZMP (-2, -1 known feet, >= 0 free)
+    double: tuple  # ((k, a, b), ...) samples on the double-support box of feet steps_done + a, + b
+    contact_sample: np.ndarray  # (K,) sample of every sole on the ground at every sample
+    contact_foot: np.ndarray  # (K,) and which foot it is (as ``foot``)
+
+    @cached_property
+    def centre_var(self) -> np.ndarray:
+        """Free step holding each sample's ZMP, -1 for a known region."""
+        return np.maximum(self.foot, -1)
+
+    @cached_property
+    def contact_free(self) -> np.ndarray:
+        return np.maximum(self.contact_foot, -1)
+
+    @cached_property
+    def foot_row(self) -> np.ndarray:
+        """Row of ``foot`` in the (feet on the ground, free steps) arrays: ``foot + 2``."""
+        return self.foot + 2
+
+    @cached_property
+    def contact_row(self) -> np.ndarray:
+        return self.contact_foot + 2
 
 
 @dataclass(frozen=True)
@@ -121,8 +151,14 @@ class WalkingPatternGenerator:
         self._jacobian_cache: dict[tuple, tuple] = {}
         self._pattern_cache: dict[tuple, tuple] = {}
         self._phase_cache: dict[int, tuple] = {}
+        self._tick_pattern_cache: dict[tuple[int, int, int], SupportPattern] = {}
+        self._layouts: dict[int, Layout] = {}
         self._step_boxes = {side: self.config.feet.step_box(side) for side in ("left", "right")}
         self._hessian_cache: dict[tuple, np.ndarray] = {}
+        self._maps_cache: dict[tuple, tuple] = {}
+        self._param_layouts: dict[tuple, ParamLayout] = {}
+        self._times = self.preview.times
+        self._sole_half_flat = self.config.feet.zmp_half_size.repeat(self.config.horizon)
         self._stack_cache: dict[tuple, tuple[list, np.ndarray]] = {}
         self._vref_cache: tuple = ((), None)
         self._wrench_cache: tuple = (b"", None)
@@ -216,8 +252,7 @@ class WalkingPatternGenerator:
     def _build(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray):
         cfg, timing, geometry = self.config, self.config.gait, self.config.feet
         N, T = cfg.horizon, cfg.period
-        times = t0 + self.preview.times
-        times - self.start_time
+        times = t0 + self._times
 
         # Free steps: not landed yet, landing strictly inside the horizon.
         free_index: dict[int, int] = {}
@@ -227,7 +262,9 @@ class WalkingPatternGenerator:
         ] - 1e-9:
             free_index[j] = len(free_index)
             j += 1
-        layout = Layout(N, len(free_index), self.formulation.wrench_variable)
+        layout = self._layouts.get(len(free_index))
+        if layout is None:
+            layout = self._layouts[len(free_index)] = Layout(N, len(free_index), self.formulation.wrench_variable)
 
         # Foot yaw, fixed before the QP from the yaw-rate command (keeps the problem linear).
         def known(j: int) -> Footprint:
@@ -241,33 +278,37 @@ class WalkingPatternGenerator:
         yaw = yaw_of.__getitem__
 
         steps: list[FreeStep] = []
+        step_params = []  # (previous position, lower, upper) of each free step
         for j, _i in free_index.items():
             side = timing.swing_side(j)
             lo, hi = self._step_boxes[side]
             prev = j - 1
+            previous_position = known(prev).position if prev not in free_index else np.zeros(2)
             steps.append(
                 FreeStep(
                     index=j,
                     side=side,
                     yaw=yaw(j),
-                    previous_position=known(prev).position if prev not in free_index else np.zeros(2),
+                    previous_position=previous_position,
                     previous_free=free_index.get(prev, -1),
                     previous_yaw=yaw(prev),
                     lower=lo,
                     upper=hi,
                 )
             )
+            step_params += (previous_position, lo, hi)  # the "steps" slice of P
 
         # Support region of each sample: (centre constant, free step or -1, yaw, half-size).
-        kinds, js = self._phases(t0)
-        foot, double, (contact_sample, contact_foot) = self._support_pattern(kinds, js, len(free_index))
+        pattern = self._pattern_at(t0, len(free_index))
+        double = pattern.double
+        contact_sample = pattern.contact_sample
         feet_ext = np.zeros((2 + len(free_index), 2))  # the feet on the ground, then free steps (0)
         feet_ext[0] = known(self.steps_done - 2).position
         feet_ext[1] = known(self.steps_done - 1).position
         yaws = np.array([yaw(j) for j in range(self.steps_done - 2, self.steps_done + len(free_index))])
-        centre_var = np.maximum(foot, -1)
-        centre = feet_ext[foot + 2]
-        region_yaw = yaws[foot + 2]
+        centre_var = pattern.centre_var
+        centre = feet_ext[pattern.foot_row]
+        region_yaw = yaws[pattern.foot_row]
         half = self._sole_half
         if double:
             half = half.copy()
@@ -283,10 +324,27 @@ class WalkingPatternGenerator:
             self._wrench_cache = (wkey, model.zmp_terms(predicted))
         h, offset = self._wrench_cache[1]
         key = (layout, h.tobytes(), centre_var.tobytes())
-        J_pos, J_vel, J_acc, J_zmp, free_response, J_pva = self._jacobians(key, layout, h, centre_var)
+        J_pos, J_vel, J_acc, J_zmp, J_pva, S_pos, S_vel, S_acc, S_zmp, S_all = self._jacobians(
+            key, layout, h, centre_var
+        )
         # zero-jerk response of position, velocity, acceleration, ZMP: (4, 2N), x rows then y rows
-        c_pos, c_vel, c_acc, c_zmp = (free_response @ state.T).reshape(4, N, 2).transpose(0, 2, 1).reshape(4, 2 * N)
-        zmp = Affine(J_zmp, c_zmp + offset.T.reshape(-1) - centre.T.reshape(-1))
+        response = S_all @ state.reshape(-1)
+        c_pos, c_vel, c_acc, c_zmp = response[: 2 * N], response[2 * N : 4 * N], response[4 * N : 6 * N], response[6 * N :]
+
+        # The parameter vector P of the parametric form (see wpg.terms.ParamLayout).
+        params_layout = self._param_layout(len(free_index), len(contact_sample))
+        sl = params_layout.slices
+        params = np.empty(params_layout.size)
+        params[sl["state"]] = state.reshape(-1)
+        zmp_shift = params[sl["zmp_shift"]]
+        np.subtract(offset.T, centre.T, out=zmp_shift.reshape(2, N))
+        params[sl["half_size"]] = half.T.reshape(-1) if double else self._sole_half_flat
+        if step_params:
+            params[sl["steps"]] = np.concatenate(step_params)
+        contact_position = feet_ext[pattern.contact_row]
+        params[sl["contact_position"]] = contact_position.reshape(-1)
+        params[-1] = 1.0
+        zmp = Affine(J_zmp, c_zmp + zmp_shift, S_zmp, "zmp_shift")
 
         # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking)
         vkey = (self.heading, *command.tolist())
@@ -296,15 +354,20 @@ class WalkingPatternGenerator:
             vref_ext = np.stack([c * command[0] - s * command[1], s * command[0] + c * command[1]], axis=1)
             csum = np.vstack([np.zeros((1, 2)), np.cumsum(vref_ext, axis=0)])
             window_mean = ((csum[self.window :] - csum[: -self.window]) / self.window).T.reshape(-1)
-            self._vref_cache = (vkey, (vref_ext, vref_ext[self.window - 1 :].T.reshape(-1), window_mean))
-        vref_ext, vref, vref_window = self._vref_cache[1]
+            vref = vref_ext[self.window - 1 :].T.reshape(-1)
+            self._vref_cache = (vkey, (vref_ext, vref, window_mean, np.concatenate([vref, window_mean])))
+        vref_ext, vref, vref_window, vref_both = self._vref_cache[1]
+        past = self._past_positions(state)
+        params[sl["past_positions"]] = past.reshape(-1)
+        params[sl["velocity_ref"].start : sl["velocity_ref_window"].stop] = vref_both
 
+        contact_yaw = yaws[pattern.contact_row]
         data = TickData(
             layout=layout,
             period=T,
-            com_position=Affine(J_pos, c_pos),
-            com_velocity=Affine(J_vel, c_vel),
-            com_acceleration=Affine(J_acc, c_acc),
+            com_position=Affine(J_pos, c_pos, S_pos),
+            com_velocity=Affine(J_vel, c_vel, S_vel),
+            com_acceleration=Affine(J_acc, c_acc, S_acc),
             zmp_from_centre=zmp,
             region_yaw=region_yaw,
             region_half_size=half,
@@ -312,22 +375,44 @@ class WalkingPatternGenerator:
             velocity_ref=vref,
             wrench=predicted,
             key=key,
+            params=params,
+            param_layout=params_layout,
+            # what J, C and the parametric maps depend on (see TickData)
+            structure=(key, pattern.signature, yaws.tobytes(), region_yaw.tobytes()),
         )
         data.references.update(
             state_jacobian=J_pva,
-            state_response=np.concatenate([c_pos, c_vel, c_acc]),
+            state_response=response[: 6 * N],
             zmp_height=h,
             zmp_offset=offset,
-            past_positions=self._past_positions(state),
+            past_positions=past,
             velocity_ref_extended=vref_ext,
             velocity_ref_window=vref_window,
             # every sole on the ground at each sample: (sample row, foot position or free step, yaw)
             contact_sample=contact_sample,
-            contact_free=np.maximum(contact_foot, -1),
-            contact_position=feet_ext[contact_foot + 2],
-            contact_yaw=yaws[contact_foot + 2],
+            contact_free=pattern.contact_free,
+            contact_position=contact_position,
+            contact_yaw=contact_yaw,
         )
         return data, layout, free_index
+
+    def _pattern_at(self, t0: float, free: int) -> SupportPattern:
+        """The support pattern of the tick at t0 (cached by gait phase, steps landed and free steps)."""
+        T, timing = self.config.period, self.config.gait
+        tick = round((t0 - self.start_time) / T)
+        first, period = round(timing.first_ds / T), round(timing.step_period / T)
+        base = 0
+        if timing.steps is None and tick >= first:
+            base, tick = divmod(tick - first, period)
+            tick += first
+        key = (tick, base - self.steps_done, free)
+        pattern = self._tick_pattern_cache.get(key)
+        if pattern is None:
+            pattern = self._support_pattern(*self._phases(t0), free)
+            if len(self._tick_pattern_cache) > 256:
+                self._tick_pattern_cache.clear()
+            self._tick_pattern_cache[key] = pattern
+        return pattern
 
     def _phases(self, t0: float) -> tuple[np.ndarray, np.ndarray]:
         """Gait phase of the interval before each sample (cached per tick index)."""
@@ -344,7 +429,7 @@ class WalkingPatternGenerator:
             self._phase_cache[tick] = cached
         return cached[0], cached[1] + base
 
-    def _support_pattern(self, kinds: np.ndarray, js: np.ndarray, free: int):
+    def _support_pattern(self, kinds: np.ndarray, js: np.ndarray, free: int) -> SupportPattern:
         """Which foot carries each sample, relative to the next step to land (cached by phase pattern).
 
         Returns:
@@ -378,7 +463,7 @@ class WalkingPatternGenerator:
                 foot[k] = j
             contacts += [(k, j - 1), (k, j)]
         contact_sample, contact_foot = (np.array(c, dtype=int) for c in zip(*contacts, strict=True))
-        cached = (foot, tuple(double), (contact_sample, contact_foot))
+        cached = SupportPattern(sig, foot, tuple(double), contact_sample, contact_foot)
         if len(self._pattern_cache) > 256:
             self._pattern_cache.clear()
         self._pattern_cache[sig] = cached
@@ -403,9 +488,12 @@ class WalkingPatternGenerator:
         rows = np.flatnonzero(centre_var >= 0)
         J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
         J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
-        free_response = np.vstack([pv.pos_x, pv.vel_x, pv.acc_x, Ox])
         J_pos, J_vel, J_acc = per_axis(pv.pos_u), per_axis(pv.vel_u), per_axis(pv.acc_u)
-        cached = (J_pos, J_vel, J_acc, J_zmp, free_response, np.vstack([J_pos, J_vel, J_acc]))
+        # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
+        S_pos, S_vel, S_acc, S_zmp = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x, Ox))
+        S_all = np.vstack([S_pos, S_vel, S_acc, S_zmp])
+        J_pva = np.vstack([J_pos, J_vel, J_acc])
+        cached = (J_pos, J_vel, J_acc, J_zmp, J_pva, S_pos, S_vel, S_acc, S_zmp, S_all)
         for m in cached:
             m.setflags(write=False)
         if len(self._jacobian_cache) > 64:
@@ -413,14 +501,69 @@ class WalkingPatternGenerator:
         self._jacobian_cache[key] = cached
         return cached
 
-    def _assemble(self, data: TickData, relax: bool = False) -> QpProblem:
-        terms = [t for t in self.formulation.objectives if t.weight != 0.0]
+    def _param_layout(self, free_steps: int, contacts: int) -> ParamLayout:
+        P = self._param_layouts.get((free_steps, contacts))
+        if P is None:
+            P = ParamLayout(self.config.horizon, self.window, free_steps, contacts)
+            self._param_layouts[(free_steps, contacts)] = P
+        return P
+
+    def _hessian(self, data: TickData, terms) -> np.ndarray:
         H = self._hessian_cache.get(data.key)  # H depends only on data.key
         if H is None:
             H = sum(t.hessian(data) for t in terms)
             if len(self._hessian_cache) > 64:
                 self._hessian_cache.clear()
             self._hessian_cache[data.key] = H
+        return H
+
+    def _assemble(self, data: TickData, relax: bool = False, reference: bool = False) -> QpProblem:
+        """The tick's QP, from the parametric maps of its structure (``reference``: term by term).
+
+        For a given ``data.structure``, ``H`` and ``C`` are fixed and ``[g; lower; upper] = M P`` with
+        M stacked from the terms' ``gradient_map`` and the constraints' ``bound_maps`` (computed once per
+        structure), P being ``data.params``: the tick is one matrix-vector product.
+        """
+        if reference or not data.structure:
+            return self._assemble_terms(data, relax)
+        cache_key = (data.structure, relax)
+        maps = self._maps_cache.get(cache_key)
+        if maps is None:
+            try:
+                maps = self._parametric_maps(data, relax)
+            except NotImplementedError:  # a term without parametric form: term by term
+                return self._assemble_terms(data, relax)
+            if len(self._maps_cache) > 64:
+                self._maps_cache.clear()
+            self._maps_cache[cache_key] = maps
+        H, C, G, g_cols, B, b_cols, m = maps
+        p = data.params
+        bounds = B @ p[b_cols]
+        return QpProblem(H, G @ p[g_cols], C, bounds[:m], bounds[m:])
+
+    def _parametric_maps(self, data: TickData, relax: bool):
+        """H, C and ``g = G @ P[g_cols]``, ``[lower; upper] = B @ P[b_cols]`` for every tick of this
+        structure (the column ranges trimmed to the parameters that each part reads)."""
+        terms = [t for t in self.formulation.objectives if t.weight != 0.0]
+        H = self._hessian(data, terms)
+        G = sum(t.gradient_map(data) for t in terms)
+        blocks = [con.bound_maps(data) for con in self.formulation.constraints if not (relax and con.relaxable)]
+        C = np.vstack([b[0] for b in blocks])  # (stays writable: daqp takes writable buffers, never writes)
+        B = np.vstack([*(b[1] for b in blocks), *(b[2] for b in blocks)])
+
+        def trimmed(A: np.ndarray) -> tuple[np.ndarray, slice]:
+            used = np.flatnonzero(np.any(A != 0.0, axis=0))
+            cols = slice(int(used[0]), int(used[-1]) + 1) if len(used) else slice(0, 0)
+            A = np.ascontiguousarray(A[:, cols])
+            A.setflags(write=False)
+            return A, cols
+
+        return (H, C, *trimmed(G), *trimmed(B), C.shape[0])
+
+    def _assemble_terms(self, data: TickData, relax: bool = False) -> QpProblem:
+        """The reference assembly: every term's gradient and every constraint's rows, summed / stacked."""
+        terms = [t for t in self.formulation.objectives if t.weight != 0.0]
+        H = self._hessian(data, terms)
         g = sum(t.gradient(data) for t in terms)
         blocks = [con.rows(data) for con in self.formulation.constraints if not (relax and con.relaxable)]
         parts = [b[0] for b in blocks]  # each constraint caches its own matrix: stack them once

@@ -50,14 +50,17 @@ class ConstantWrench(WrenchPredictor):
 
     def __init__(self):
         self._last: np.ndarray | None = None
+        self._key = b""
 
     def predict(self, t0, wrench, times):
-        w = _measured(wrench)
+        w = np.asarray(wrench, dtype=float)
         last = self._last
-        if last is None or len(last) != len(times) or not np.array_equal(last[0], w):
-            last = np.tile(w, (len(times), 1))
-            last.setflags(write=False)
-            self._last = last
+        if last is not None and len(last) == len(times) and w.shape == (6,) and w.tobytes() == self._key:
+            return last  # the same (valid) wrench as the last call
+        w = _measured(wrench)
+        last = np.tile(w, (len(times), 1))
+        last.setflags(write=False)
+        self._last, self._key = last, w.tobytes()
         return last
 
 

@@ -38,14 +38,15 @@ class QpProblem:
         Cx = self.C @ x
         slack_up = self.upper - Cx  # >= 0 when feasible (inf for a free side)
         slack_lo = Cx - self.lower
-        primal = max(0.0, -float(slack_up.min(initial=0.0)), -float(slack_lo.min(initial=0.0)))
-        dual = float(np.abs(self.H @ x + self.g + self.C.T @ y).max(initial=0.0))
+        primal = max(0.0, -float(min(slack_up.min(initial=0.0), slack_lo.min(initial=0.0))))
+        stationarity = self.H @ x
+        stationarity += self.g
+        stationarity += y @ self.C  # C^T y
+        dual = float(np.abs(stationarity).max(initial=0.0))
         # a multiplier may only push on an active bound: y > 0 needs slack_up = 0, y < 0 slack_lo = 0
-        up, lo = y > 0.0, y < 0.0
-        comp = max(
-            float(np.abs(y[up] * slack_up[up]).max(initial=0.0)),
-            float(np.abs(y[lo] * slack_lo[lo]).max(initial=0.0)),
-        )
+        # (the slack of the bound that each multiplier pushes on; 0 where y = 0)
+        slack = np.where(y > 0.0, slack_up, np.where(y < 0.0, slack_lo, 0.0))
+        comp = float(np.abs(y * slack).max(initial=0.0))
         return primal, dual, comp if np.isfinite(comp) else np.inf
 
 

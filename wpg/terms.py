@@ -7,11 +7,20 @@ Decision vector ``X = [jerk_x (N), jerk_y (N), step_x (M), step_y (M), wrench (4
 A cost term returns ``(J, r)`` with cost ``weight / 2 * ||J X - r||^2``; a constraint returns
 ``(C, lower, upper)`` with ``lower <= C X <= upper``. Both read a :class:`TickData`, the tick's
 affine expressions of X built once by :mod:`wpg.mpc`.
+
+Parametric form. For a given structure of the tick (``TickData.structure``: horizon, free steps,
+support pattern, ZMP heights, yaws) J and C are fixed, and every per-tick vector (r, lower, upper) is
+linear in the tick's parameter vector ``P`` (CoM state, wrench offset minus region centre, region
+half-sizes, past CoM positions, velocity references, step boxes, contact positions, 1; see
+:class:`ParamLayout`). Each term also gives that linear map (``target_map``, ``bound_maps``), so the
+WPG can precompute ``g = G P``, ``lower = L P``, ``upper = U P`` once per structure and make a tick a
+handful of matrix-vector products. The plain ``target`` / ``rows`` stay the reference definition.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -48,12 +57,89 @@ class Layout:
         return slice(start, start + (4 * self.horizon if self.wrench else 0))
 
 
+@dataclass(frozen=True)
+class ParamLayout:
+    """Slices of the tick's parameter vector P (see the module docstring), in this order:
+
+    - ``velocity_ref``, ``velocity_ref_window`` (2N each): references of eq. (16) and its window;
+    - ``past_positions`` (2w): CoM positions of the last w ticks, row-major (w, 2);
+    - ``state`` (6): CoM state ``[x, x', x'', y, y', y'']`` at the tick;
+    - ``zmp_shift`` (2N): wrench offset ``G_k f_k`` (eq. 8) minus the support region's centre;
+    - ``half_size`` (2N): half-sizes of the support regions (x rows then y rows);
+    - ``steps`` (6M): per free step, the previous foot's position when it is known (0 otherwise),
+      then the lower and upper corners of the box of eq. (19), row-major (M, 3, 2);
+    - ``contact_position`` (2K): per sole contact, row-major (K, 2), its position when known;
+    - ``one`` (1): the constant 1.
+
+    The order keeps what the cost terms read (up to ``zmp_shift``) and what the bounds read (from
+    ``state``) in two contiguous ranges.
+    """
+
+    horizon: int
+    window: int
+    free_steps: int
+    contacts: int
+
+    NAMES = (
+        "velocity_ref",
+        "velocity_ref_window",
+        "past_positions",
+        "state",
+        "zmp_shift",
+        "half_size",
+        "steps",
+        "contact_position",
+        "one",
+    )
+
+    @cached_property
+    def slices(self) -> dict[str, slice]:
+        N, w, M, K = self.horizon, self.window, self.free_steps, self.contacts
+        sizes = (2 * N, 2 * N, 2 * w, 6, 2 * N, 2 * N, 6 * M, 2 * K, 1)
+        out, start = {}, 0
+        for name, n in zip(self.NAMES, sizes, strict=True):
+            out[name] = slice(start, start + n)
+            start += n
+        return out
+
+    @property
+    def size(self) -> int:
+        return self.slices["one"].stop
+
+    def select(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
+        """Matrix (len, P) that reads the ``name`` slice of P (optionally only its entries ``rows``)."""
+        sl = self.slices[name]
+        idx = np.arange(sl.start, sl.stop) if rows is None else sl.start + np.asarray(rows, dtype=int)
+        E = np.zeros((len(idx), self.size))
+        E[np.arange(len(idx)), idx] = 1.0
+        return E
+
+    def embed(self, name: str, block: np.ndarray) -> np.ndarray:
+        """Matrix (rows, P) acting as ``block`` on the ``name`` slice of P."""
+        E = np.zeros((block.shape[0], self.size))
+        E[:, self.slices[name]] = block
+        return E
+
+
 @dataclass
 class Affine:
-    """An affine function of X, ``J @ X + c``, stacked x rows then y rows."""
+    """An affine function of X, ``J @ X + c``, stacked x rows then y rows.
+
+    Parametric form (optional): ``c = state_map @ P[state] + P[shift]`` (shift: a slice name of
+    :class:`ParamLayout`, or None).
+    """
 
     J: np.ndarray
     c: np.ndarray
+    state_map: np.ndarray | None = None  # (len(c), 6)
+    shift: str | None = None
+
+    def c_map(self, params: ParamLayout) -> np.ndarray:
+        """(len(c), P) matrix with ``c == c_map @ P``."""
+        M = params.embed("state", self.state_map)
+        if self.shift is not None:
+            M[:, params.slices[self.shift]] += np.eye(len(self.c))
+        return M
 
 
 @dataclass
@@ -87,6 +173,11 @@ class TickData:
     wrench: np.ndarray  # (N, 6) predicted wrench (the leader's initial guess)
     references: dict = field(default_factory=dict)  # formulation-specific references
     key: tuple = ()  # identifies the J matrices: terms may cache what depends only on them
+    # Parametric form: the parameter vector P and its layout, and the key of everything the J, C and
+    # the maps of target_map / bound_maps depend on (layout, ZMP heights, support pattern, yaws).
+    params: np.ndarray | None = None
+    param_layout: ParamLayout | None = None
+    structure: tuple = ()
 
 
 class Term:
@@ -131,6 +222,14 @@ class Term:
     def gradient(self, data: TickData) -> np.ndarray:
         """``-weight J^T r``."""
         return -(self._weighted(data)[1] @ self.target(data))
+
+    def target_map(self, data: TickData) -> np.ndarray:
+        """R (len(r), P) with ``target(data) == R @ data.params``; depends only on ``data.structure``."""
+        raise NotImplementedError(f"{type(self).__name__} has no parametric form")
+
+    def gradient_map(self, data: TickData) -> np.ndarray:
+        """G (n, P) with ``gradient(data) == G @ data.params``: ``-weight J^T R``."""
+        return -(self._weighted(data)[1] @ self.target_map(data))
 
 
 class ComVelocityTracking(Term):
@@ -178,6 +277,18 @@ class ComVelocityTracking(Term):
         c[N : N + m] -= past[:m, 1] / w
         return data.references["velocity_ref_window"] - c / data.period
 
+    def target_map(self, data):
+        P = data.param_layout
+        if self.window == 1:
+            return P.select("velocity_ref") - data.com_velocity.c_map(P)
+        N, w = data.layout.horizon, self.window
+        c = self._window(N) @ data.com_position.c_map(P)
+        m = min(w, N)
+        past = P.slices["past_positions"].start  # row-major (w, 2)
+        c[np.arange(m), past + 2 * np.arange(m)] -= 1.0 / w
+        c[N + np.arange(m), past + 2 * np.arange(m) + 1] -= 1.0 / w
+        return P.select("velocity_ref_window") - c / data.period
+
 
 class JerkRegularisation(Term):
     """``||C'''||^2``, eq. (17)."""
@@ -189,6 +300,9 @@ class JerkRegularisation(Term):
 
     def target(self, data):
         return np.zeros(2 * data.layout.horizon)
+
+    def target_map(self, data):
+        return np.zeros((2 * data.layout.horizon, data.param_layout.size))
 
 
 class ZmpCentring(Term):
@@ -202,6 +316,9 @@ class ZmpCentring(Term):
     def target(self, data):
         return -data.zmp_from_centre.c
 
+    def target_map(self, data):
+        return -data.zmp_from_centre.c_map(data.param_layout)
+
 
 class Constraint:
     """Rows ``lower <= C X <= upper``; a relaxable one may be dropped when the QP is infeasible."""
@@ -211,6 +328,11 @@ class Constraint:
 
     def rows(self, data: TickData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
         raise NotImplementedError
+
+    def bound_maps(self, data: TickData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(C, L, U) with ``rows(data) == (C, L @ data.params, U @ data.params)``; depends only on
+        ``data.structure``."""
+        raise NotImplementedError(f"{type(self).__name__} has no parametric form")
 
 
 class ZmpSupport(Constraint):
@@ -235,6 +357,14 @@ class ZmpSupport(Constraint):
         ex, ey = data.zmp_from_centre.c[:N], data.zmp_from_centre.c[N:]
         offset = np.concatenate([c[:, 0] * ex + s[:, 0] * ey, c[:, 0] * ey - s[:, 0] * ex])
         half = np.concatenate([data.region_half_size[:, 0], data.region_half_size[:, 1]])
+        return C, -half - offset, half - offset
+
+    def bound_maps(self, data):
+        P = data.param_layout
+        C = self.rows(data)[0]
+        c, s = np.diag(np.cos(data.region_yaw)), np.diag(np.sin(data.region_yaw))
+        offset = np.block([[c, s], [-s, c]]) @ data.zmp_from_centre.c_map(P)
+        half = P.select("half_size")
         return C, -half - offset, half - offset
 
 
@@ -278,6 +408,24 @@ class StepBox(Constraint):
         upper = (np.array([st.upper for st in steps]) + shift).reshape(-1)
         return C, lower, upper
 
+    def bound_maps(self, data):
+        P = data.param_layout
+        C = self.rows(data)[0]
+        M = len(data.steps)
+        start = P.slices["steps"].start  # row-major (M, 3, 2): previous position, lower, upper
+        row = np.arange(2 * M)
+        column = start + 6 * (row // 2) + row % 2  # the x or y of step i's previous position
+        shift = np.zeros((2 * M, P.size))
+        for i, st in enumerate(data.steps):
+            if st.previous_free < 0:
+                c, s = np.cos(st.previous_yaw), np.sin(st.previous_yaw)
+                shift[2 * i, column[2 * i] : column[2 * i] + 2] = c, s
+                shift[2 * i + 1, column[2 * i] : column[2 * i] + 2] = -s, c
+        lower, upper = np.zeros((2 * M, P.size)), np.zeros((2 * M, P.size))
+        lower[row, column + 2] = 1.0
+        upper[row, column + 4] = 1.0
+        return C, lower + shift, upper + shift
+
 
 class LegReach(Constraint):
     """Every sole on the ground within the leg's reach of the CoM, ``|R^T (p - c_k)| <= reach`` at each
@@ -314,4 +462,23 @@ class LegReach(Constraint):
         dx, dy = known[:, 0] - pos.c[k], known[:, 1] - pos.c[N + k]
         offset = np.concatenate([c[:, 0] * dx + s[:, 0] * dy, c[:, 0] * dy - s[:, 0] * dx])
         bound = np.repeat(self.reach, len(k))
+        return C, -bound - offset, bound - offset
+
+    def bound_maps(self, data):
+        P = data.param_layout
+        N = data.layout.horizon
+        refs = data.references
+        k, free, yaw = refs["contact_sample"], refs["contact_free"], refs["contact_yaw"]
+        C = self.rows(data)[0]
+        pos = data.com_position.c_map(P)
+        known = np.flatnonzero(free < 0)
+        # d = p_known - c_k per axis, as maps of P (x rows, then y rows)
+        dx, dy = -pos[k], -pos[N + k]
+        cpos = P.slices["contact_position"].start  # row-major (K, 2)
+        dx[known, cpos + 2 * known] += 1.0
+        dy[known, cpos + 2 * known + 1] += 1.0
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        offset = np.vstack([c * dx + s * dy, c * dy - s * dx])
+        bound = np.zeros((2 * len(k), P.size))
+        bound[:, P.slices["one"]] = np.repeat(self.reach, len(k))[:, None]
         return C, -bound - offset, bound - offset
