@@ -117,27 +117,54 @@ class ProxsuiteBackend(QpBackend):
 
 
 class DaqpBackend(QpBackend):
-    """DAQP's dual active-set solver (stateless; warm-started from the last active set)."""
+    """DAQP's dual active-set solver, warm-started from the last active set.
+
+    DAQP factorises H and transforms C at its setup. A workspace (``daqp.Model``) is kept per (H, C)
+    pair of objects, so that problems sharing them (the WPG caches H and C per QP structure: the
+    same arrays tick after tick) only update g and the bounds: the same computation as a fresh
+    ``daqp.solve``, without the factorisation. H and C must therefore not be modified in place.
+    """
 
     name = "daqp"
 
-    def __init__(self, primal_tol: float = 1e-10):
+    def __init__(self, primal_tol: float = 1e-10, max_models: int = 32):
         import daqp
 
         self._daqp = daqp
         self.primal_tol = primal_tol
+        self.max_models = max_models
+        self._models: dict[tuple[int, int], tuple] = {}  # (id H, id C) -> (H, C, model, last data)
 
     def solve(self, problem, warm_start):
         lower = np.where(np.isfinite(problem.lower), problem.lower, -1e30)
         upper = np.where(np.isfinite(problem.upper), problem.upper, 1e30)
         m = problem.size[1]
-        sense = np.zeros(m, dtype=np.int32)
         if warm_start is not None and warm_start[1].shape == (m,):
-            sense[warm_start[1] != 0.0] = 1  # start from the previous active set
-        x, _, flag, info = self._daqp.solve(
-            problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
-        )
+            sense = (warm_start[1] != 0.0).astype(np.int32)  # start from the previous active set
+        else:
+            sense = np.zeros(m, dtype=np.int32)
+        key = (id(problem.H), id(problem.C))
+        entry = self._models.get(key)
+        if entry is not None and entry[0] is problem.H and entry[1] is problem.C:
+            model = entry[2]
+            model.update(f=problem.g, bupper=upper, blower=lower, sense=sense)
+        else:
+            model = self._daqp.Model()
+            model.settings = {"primal_tol": self.primal_tol, "eps_prox": 0.0}
+            if model.setup(problem.H, problem.g, problem.C, upper, lower, sense)[0] < 0:
+                model = None
+        if model is not None:
+            # keep the arrays the workspace was given alive until the next update
+            self._models[key] = (problem.H, problem.C, model, (problem.g, upper, lower, sense))
+            if len(self._models) > self.max_models:
+                self._models.pop(next(iter(self._models)))
+            x, _, flag, info = model.solve()
+        else:
+            x, _, flag, info = self._daqp.solve(
+                problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+            )
         if flag != 1:
+            self._models.pop(key, None)  # set up afresh next time
             raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
         return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
 
