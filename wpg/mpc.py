@@ -156,6 +156,7 @@ class WalkingPatternGenerator:
         self._step_boxes = {side: self.config.feet.step_box(side) for side in ("left", "right")}
         self._hessian_cache: dict[tuple, np.ndarray] = {}
         self._maps_cache: dict[tuple, tuple] = {}
+        self._structures_seen: set[tuple] = set()  # structures met once (maps are built the second time)
         self._param_layouts: dict[tuple, ParamLayout] = {}
         self._times = self.preview.times
         self._sole_half_flat = self.config.feet.zmp_half_size.repeat(self.config.horizon)
@@ -520,15 +521,23 @@ class WalkingPatternGenerator:
     def _assemble(self, data: TickData, relax: bool = False, reference: bool = False) -> QpProblem:
         """The tick's QP, from the parametric maps of its structure (``reference``: term by term).
 
-        For a given ``data.structure``, ``H`` and ``C`` are fixed and ``[g; lower; upper] = M P`` with
-        M stacked from the terms' ``gradient_map`` and the constraints' ``bound_maps`` (computed once per
-        structure), P being ``data.params``: the tick is one matrix-vector product.
+        For a given ``data.structure``, ``H`` and ``C`` are fixed and ``g``, ``[lower; upper]`` are
+        linear in P = ``data.params``, through maps stacked from the terms' ``gradient_map`` and the
+        constraints' ``bound_maps`` (built the second time a structure is met, then cached): the tick is
+        two matrix-vector products. The first tick of a structure is assembled term by term.
         """
         if reference or not data.structure:
             return self._assemble_terms(data, relax)
         cache_key = (data.structure, relax)
         maps = self._maps_cache.get(cache_key)
         if maps is None:
+            # A structure met once may never come back (a turning walk changes the yaws every tick):
+            # building its maps costs more than one term-by-term assembly, so wait for its second tick.
+            if cache_key not in self._structures_seen:
+                if len(self._structures_seen) > 1024:
+                    self._structures_seen.clear()
+                self._structures_seen.add(cache_key)
+                return self._assemble_terms(data, relax)
             try:
                 maps = self._parametric_maps(data, relax)
             except NotImplementedError:  # a term without parametric form: term by term

@@ -119,10 +119,11 @@ class ProxsuiteBackend(QpBackend):
 class DaqpBackend(QpBackend):
     """DAQP's dual active-set solver, warm-started from the last active set.
 
-    DAQP factorises H and transforms C at its setup. A workspace (``daqp.Model``) is kept per (H, C)
-    pair of objects, so that problems sharing them (the WPG caches H and C per QP structure: the
-    same arrays tick after tick) only update g and the bounds: the same computation as a fresh
-    ``daqp.solve``, without the factorisation. H and C must therefore not be modified in place.
+    DAQP factorises H and transforms C at its setup. From the second problem that shares the same
+    (H, C) pair of objects on (the WPG caches H and C per QP structure: the same arrays tick after
+    tick), a workspace (``daqp.Model``) is kept for the pair and only g and the bounds are updated:
+    the same computation as a fresh ``daqp.solve``, without the factorisation. H and C must
+    therefore not be modified in place.
     """
 
     name = "daqp"
@@ -133,7 +134,7 @@ class DaqpBackend(QpBackend):
         self._daqp = daqp
         self.primal_tol = primal_tol
         self.max_models = max_models
-        self._models: dict[tuple[int, int], tuple] = {}  # (id H, id C) -> (H, C, model, last data)
+        self._models: dict[tuple[int, int], tuple] = {}  # (id H, id C) -> (H, C, model or None, last data)
 
     def solve(self, problem, warm_start):
         lower = np.where(np.isfinite(problem.lower), problem.lower, -1e30)
@@ -145,19 +146,21 @@ class DaqpBackend(QpBackend):
             sense = np.zeros(m, dtype=np.int32)
         key = (id(problem.H), id(problem.C))
         entry = self._models.get(key)
-        if entry is not None and entry[0] is problem.H and entry[1] is problem.C:
+        model = None
+        if entry is None or entry[0] is not problem.H or entry[1] is not problem.C:
+            pass  # first problem of this pair: a one-off solve (keeping the pair, to know it next time)
+        elif entry[2] is not None:
             model = entry[2]
             model.update(f=problem.g, bupper=upper, blower=lower, sense=sense)
-        else:
+        else:  # second problem of this pair: set a workspace up
             model = self._daqp.Model()
             model.settings = {"primal_tol": self.primal_tol, "eps_prox": 0.0}
             if model.setup(problem.H, problem.g, problem.C, upper, lower, sense)[0] < 0:
                 model = None
+        self._models[key] = (problem.H, problem.C, model, (problem.g, upper, lower, sense))
+        if len(self._models) > self.max_models:
+            self._models.pop(next(iter(self._models)))
         if model is not None:
-            # keep the arrays the workspace was given alive until the next update
-            self._models[key] = (problem.H, problem.C, model, (problem.g, upper, lower, sense))
-            if len(self._models) > self.max_models:
-                self._models.pop(next(iter(self._models)))
             x, _, flag, info = model.solve()
         else:
             x, _, flag, info = self._daqp.solve(
