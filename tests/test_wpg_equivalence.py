@@ -153,3 +153,63 @@ def test_closed_loop_walk_matches_the_recorded_reference(name):
     assert landings.shape == ref["landings"].shape
     np.testing.assert_allclose(landings, ref["landings"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(log.com[-1], ref["final"], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["pushed", "turning", "finite_linear"])
+def test_parametric_assembly_matches_the_term_by_term_one_at_every_tick(name):
+    wpg, s = make(name)
+    wrench_at = ramp(s["push"])
+    checked = {False: 0, True: 0}
+    original = wpg._assemble
+
+    def both(data, relax=False):
+        fast = original(data, relax)
+        for relaxed in (relax, not relax):  # the relaxed problem too (the maps of its own structure)
+            for _ in range(2):  # the first tick of a structure is term by term: ask twice
+                a = original(data, relaxed)
+            b = original(data, relaxed, reference=True)
+            assert a.C.shape == b.C.shape
+            np.testing.assert_array_equal(a.H, b.H)
+            np.testing.assert_array_equal(a.C, b.C)
+            for u, v in ((a.g, b.g), (a.lower, b.lower), (a.upper, b.upper)):
+                np.testing.assert_allclose(u, v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()))
+            checked[relaxed] += 1
+        return fast
+
+    wpg._assemble = both
+    log = run_lipm(wpg, 6.0, s["cmd"], wrench_at)
+    assert log.failures == 0
+    assert checked[False] == checked[True] == 60
+
+
+def test_parametric_maps_are_used_once_a_structure_comes_back():
+    wpg, s = make("pushed")
+    calls = []  # (tick time, structure) of every term-by-term assembly
+    original = wpg._assemble_terms
+    wpg._assemble_terms = lambda data, relax=False: calls.append((wpg._last_tick, data.structure)) or original(
+        data, relax
+    )
+    run_lipm(wpg, 20.0, s["cmd"], ramp(s["push"]))
+    # a periodic walk meets each structure again one step later: only the first ticks go term by term
+    assert len(calls) == len({c[1] for c in calls})
+    assert max(c[0] for c in calls) < 1.5
+    assert 0 < len(wpg._maps_cache) <= len(calls)
+
+
+def test_daqp_workspace_answers_like_a_one_off_solve():
+    from wpg.solver import DaqpBackend, QpProblem
+
+    rng = np.random.default_rng(1)
+    n, m = 8, 12
+    A = rng.normal(size=(n, n))
+    H, C = A @ A.T + n * np.eye(n), rng.normal(size=(m, n))
+    backend = DaqpBackend()
+    warm = None
+    for _ in range(5):  # the same H and C objects: the first solve is one-off, then the workspace
+        problem = QpProblem(H, rng.normal(size=n), C, -rng.uniform(0.1, 1.0, m), rng.uniform(0.1, 1.0, m))
+        x, y, _ = backend.solve(problem, warm)
+        x1, y1, _ = DaqpBackend().solve(problem, warm)  # a fresh backend: one-off solve
+        np.testing.assert_array_equal(x, x1)
+        np.testing.assert_array_equal(y, y1)
+        warm = (x, y)
+    assert backend._models[(id(H), id(C))][2] is not None
