@@ -54,13 +54,9 @@ class SupportPattern:
         return np.maximum(self.contact_foot, -1)
 
     @cached_property
-    def foot_row(self) -> np.ndarray:
-        """Row of ``foot`` in the (feet on the ground, free steps) arrays: ``foot + 2``."""
-        return self.foot + 2
-
-    @cached_property
-    def contact_row(self) -> np.ndarray:
-        return self.contact_foot + 2
+    def rows(self) -> np.ndarray:
+        """Rows of ``foot`` then ``contact_foot`` in the (feet on the ground, free steps) arrays."""
+        return np.concatenate([self.foot, self.contact_foot]) + 2
 
 
 @dataclass(frozen=True)
@@ -308,8 +304,9 @@ class WalkingPatternGenerator:
         feet_ext[1] = known(self.steps_done - 1).position
         yaws = np.array([yaw(j) for j in range(self.steps_done - 2, self.steps_done + len(free_index))])
         centre_var = pattern.centre_var
-        centre = feet_ext[pattern.foot_row]
-        region_yaw = yaws[pattern.foot_row]
+        positions, yaws_at = feet_ext[pattern.rows], yaws[pattern.rows]  # of the samples, then contacts
+        centre, contact_position = positions[:N], positions[N:]
+        region_yaw, contact_yaw = yaws_at[:N], yaws_at[N:]
         half = self._sole_half
         if double:
             half = half.copy()
@@ -342,7 +339,6 @@ class WalkingPatternGenerator:
         params[sl["half_size"]] = half.T.reshape(-1) if double else self._sole_half_flat
         if step_params:
             params[sl["steps"]] = np.concatenate(step_params)
-        contact_position = feet_ext[pattern.contact_row]
         params[sl["contact_position"]] = contact_position.reshape(-1)
         params[-1] = 1.0
         zmp = Affine(J_zmp, c_zmp + zmp_shift, S_zmp, "zmp_shift")
@@ -362,7 +358,6 @@ class WalkingPatternGenerator:
         params[sl["past_positions"]] = past.reshape(-1)
         params[sl["velocity_ref"].start : sl["velocity_ref_window"].stop] = vref_both
 
-        contact_yaw = yaws[pattern.contact_row]
         data = TickData(
             layout=layout,
             period=T,
@@ -591,15 +586,14 @@ class WalkingPatternGenerator:
 
     def _plan(self, t0, state, data: TickData, layout: Layout, free_index, solution) -> Plan:
         x = solution.x
-        N = layout.horizon
-        jerk = x[layout.jerk].reshape(2, N).T
-        px, py = x[layout.step_axis(0)], x[layout.step_axis(1)]
+        N, M = layout.horizon, layout.free_steps
+        jerk = x[: 2 * N].reshape(2, N).T
+        positions = x[2 * N : 2 * (N + M)].reshape(2, M).T.copy()  # (M, 2) landing positions
         timing = self.config.gait
         steps = []
         last = dict(self.feet)
         for step in data.steps:
-            i = free_index[step.index]
-            target = Footprint(step.side, np.array([px[i], py[i]]), step.yaw)
+            target = Footprint(step.side, positions[free_index[step.index]], step.yaw)
             steps.append(
                 PlannedStep(
                     index=step.index,

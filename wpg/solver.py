@@ -44,9 +44,13 @@ class QpProblem:
         stationarity += y @ self.C  # C^T y
         dual = float(np.abs(stationarity).max(initial=0.0))
         # a multiplier may only push on an active bound: y > 0 needs slack_up = 0, y < 0 slack_lo = 0
-        # (the slack of the bound that each multiplier pushes on; 0 where y = 0)
-        slack = np.where(y > 0.0, slack_up, np.where(y < 0.0, slack_lo, 0.0))
-        comp = float(np.abs(y * slack).max(initial=0.0))
+        comp = float(np.abs(y * np.where(y > 0.0, slack_up, slack_lo)).max(initial=0.0))
+        if not np.isfinite(comp):  # y = 0 against an infinite slack (0 inf), or a non-finite y
+            up, lo = y > 0.0, y < 0.0
+            comp = max(
+                float(np.abs(y[up] * slack_up[up]).max(initial=0.0)),
+                float(np.abs(y[lo] * slack_lo[lo]).max(initial=0.0)),
+            )
         return primal, dual, comp if np.isfinite(comp) else np.inf
 
 
