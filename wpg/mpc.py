@@ -6,6 +6,13 @@ marked ``relaxed``). If that fails too, :meth:`WalkingPatternGenerator.tick` rai
 :class:`wpg.errors.QpError`; the WPG's own state stays consistent and the previous plan (``wpg.plan``)
 remains valid until its horizon ends (1.6 s by default). The loop keeps playing it, counts the failure
 and ticks again at the next period.
+
+Assembly: ``_build`` gathers the tick's :class:`wpg.terms.TickData` (affine expressions of the decision
+vector, references, and the parameter vector P of the parametric form); ``_assemble`` turns it into the
+QP. For a structure met before (same horizon layout, support pattern, ZMP heights and yaws), H and C
+are cached and g, lower, upper are two matrix-vector products with maps precomputed from the terms'
+``gradient_map`` / ``bound_maps``; otherwise, and with ``reference=True``, the terms are summed and the
+constraints stacked one by one (the reference path, the same QP up to rounding).
 """
 
 from __future__ import annotations
@@ -70,8 +77,9 @@ class WpgConfig:
         gait: step timing.
         feet: sole, margins and footstep bounds.
         weights: objective weights.
-        solver: QP backend name: 'daqp' (default: ~45 us a solve here) or 'proxsuite' (~165 us
-            warm-started, at the tolerance that makes its answers verify).
+        solver: QP backend name: 'daqp' (default: ~20 us a solve here once its workspace is kept for
+            the QP structure, ~40 us from scratch) or 'proxsuite' (~165 us warm-started, at the
+            tolerance that makes its answers verify).
         prediction: wrench prediction ('constant', 'linear', 'none').
     """
 
@@ -325,9 +333,9 @@ class WalkingPatternGenerator:
         J_pos, J_vel, J_acc, J_zmp, J_pva, S_pos, S_vel, S_acc, S_zmp, S_all = self._jacobians(
             key, layout, h, centre_var
         )
-        # zero-jerk response of position, velocity, acceleration, ZMP: (4, 2N), x rows then y rows
+        # zero-jerk response of position, velocity, acceleration, ZMP (2N each, x rows then y rows)
         response = S_all @ state.reshape(-1)
-        c_pos, c_vel, c_acc, c_zmp = response[: 2 * N], response[2 * N : 4 * N], response[4 * N : 6 * N], response[6 * N :]
+        c_pos, c_vel, c_acc, c_zmp = (response[i * 2 * N : (i + 1) * 2 * N] for i in range(4))
 
         # The parameter vector P of the parametric form (see wpg.terms.ParamLayout).
         params_layout = self._param_layout(len(free_index), len(contact_sample))

@@ -173,8 +173,11 @@ class TickData:
     wrench: np.ndarray  # (N, 6) predicted wrench (the leader's initial guess)
     references: dict = field(default_factory=dict)  # formulation-specific references
     key: tuple = ()  # identifies the J matrices: terms may cache what depends only on them
-    # Parametric form: the parameter vector P and its layout, and the key of everything the J, C and
-    # the maps of target_map / bound_maps depend on (layout, ZMP heights, support pattern, yaws).
+    # Parametric form: the parameter vector P and its layout, and the structure: a key of everything
+    # the J, C and the maps of target_map / bound_maps may depend on (``key``, the support pattern,
+    # the yaws of the feet and of the support regions). The WPG caches the maps under it: a term whose
+    # maps read anything else must not give them (raise NotImplementedError: the WPG then assembles
+    # term by term).
     params: np.ndarray | None = None
     param_layout: ParamLayout | None = None
     structure: tuple = ()
