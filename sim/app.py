@@ -42,7 +42,7 @@ def run_episode(run: RunConfig, out: Path) -> dict:
         The metrics dictionary.
     """
     from .loop import Loop
-    from .metrics import episode_metrics, write_metrics
+    from .metrics import run_metrics, write_metrics
     from .plant import make_plant
     from .recording import Recorder
 
@@ -67,15 +67,7 @@ def run_episode(run: RunConfig, out: Path) -> dict:
     episode = Loop(plant, run.wpg, run.scenario, recorder).run()
     if recorder is not None:
         recorder.close()
-    metrics = episode_metrics(
-        episode.rows,
-        episode.outcome,
-        scenario=run.scenario.name,
-        formulation=run.scenario.formulation,
-        plant=plant.name,
-        model=run.wpg.model,
-        sole_half=sole_half,
-    )
+    metrics = run_metrics(run, episode, plant.name)
     write_metrics(out / "metrics.json", metrics)
     if run.viz.plots and len(episode.rows):
         from .plots import plot_episode

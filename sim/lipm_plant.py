@@ -92,10 +92,10 @@ class LipmPlantAdapter(Plant):
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
-        com, vel = np.zeros((n, 3)), np.zeros((n, 2))
-        com_planned, zmp, zmp_planned = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-        wrench, feet, feet_z = np.zeros((n, 6)), np.zeros((n, 2, 3)), np.zeros((n, 2))
-        contact = np.zeros((n, 2), dtype=bool)
+        rows = Rows.zeros(t)
+        com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
+        com_planned, zmp_planned = rows.com_planned, rows.zmp_planned
+        feet, feet_z, contact = rows.feet, rows.feet_z, rows.contact
         for i, tau in enumerate(t):
             state = self.plant.state
             com[i] = self._com3()
@@ -113,19 +113,8 @@ class LipmPlantAdapter(Plant):
         translation[:, 1:, :2] = feet[:, :, :2]
         translation[:, 1:, 2] = feet_z + 0.01
         quaternion = _yaw_quaternion(np.concatenate([np.zeros((n, 1)), feet[:, :, 2]], axis=1))
-        return Rows(
-            t=t,
-            com=com,
-            com_velocity=vel,
-            com_planned=com_planned,
-            zmp_measured=zmp,
-            zmp_planned=zmp_planned,
-            wrench=wrench,
-            feet=feet,
-            feet_z=feet_z,
-            contact=contact,
-            extra={"body_translation": translation, "body_quaternion": quaternion},
-        )
+        rows.extra = {"body_translation": translation, "body_quaternion": quaternion}
+        return rows
 
     def _check(self, feet: np.ndarray) -> None:
         state = self.plant.state

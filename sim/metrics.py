@@ -136,3 +136,17 @@ def episode_metrics(
 def write_metrics(path: Path, metrics: dict) -> None:
     """Write metrics.json (indented, stable key order)."""
     Path(path).write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+def run_metrics(run, episode, plant: str) -> dict:
+    """The metrics.json dictionary of an episode of the validated run ``run`` on ``plant``."""
+    feet = run.wpg.feet
+    return episode_metrics(
+        episode.rows,
+        episode.outcome,
+        scenario=run.scenario.name,
+        formulation=run.scenario.formulation,
+        plant=plant,
+        model=run.wpg.model,
+        sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
+    )

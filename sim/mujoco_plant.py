@@ -327,12 +327,11 @@ class MujocoPlant(Plant):
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
         ng = len(self._geoms)
-        com, vel = np.zeros((n, 3)), np.zeros((n, 2))
-        com_planned, zmp, zmp_planned = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-        wrench = np.zeros((n, 6))
+        rows = Rows.zeros(t)
+        rows.ik_ms = ik_ms = np.zeros(n)
+        com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
+        com_planned, zmp_planned, contact = rows.com_planned, rows.zmp_planned, rows.contact
         sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
-        contact = np.zeros((n, 2), dtype=bool)
-        ik_ms = np.zeros(n)
         translation, rotation = np.zeros((n, ng, 3)), np.zeros((n, ng, 9))
         target_com = np.array([0.0, 0.0, self.com_height])
         sole_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])
@@ -374,33 +373,22 @@ class MujocoPlant(Plant):
             d.geom_xpos.take(geoms, axis=0, out=translation[i])
             d.geom_xmat.take(geoms, axis=0, out=rotation[i])
         self._cause = self.world.fall_cause()
-        feet = np.empty((n, 2, 3))
+        feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
         feet[:, :, 2] = np.reshape(
             [
                 math.atan2(s, c)
-                for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist(), strict=False)
+                for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist(), strict=True)
             ],
             (n, 2),
         )
-        return Rows(
-            t=t,
-            com=com,
-            com_velocity=vel,
-            com_planned=com_planned,
-            zmp_measured=zmp,
-            zmp_planned=zmp_planned,
-            wrench=wrench,
-            feet=feet,
-            feet_z=sole_xpos[:, :, 2].copy(),
-            contact=contact,
-            ik_ms=ik_ms,
-            extra={
-                "body_translation": translation,
-                "body_quaternion": _quaternions_xyzw(rotation.reshape(-1, 9)).reshape(n, -1, 4),
-            },
-        )
+        rows.feet_z[:] = sole_xpos[:, :, 2]
+        rows.extra = {
+            "body_translation": translation,
+            "body_quaternion": _quaternions_xyzw(rotation.reshape(-1, 9)).reshape(n, -1, 4),
+        }
+        return rows
 
     def fall_cause(self) -> str | None:
         return self._cause

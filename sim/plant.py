@@ -89,21 +89,28 @@ class Rows:
         return cls(**columns)
 
     @classmethod
-    def empty(cls) -> Rows:
-        """Zero rows."""
+    def zeros(cls, t: np.ndarray) -> Rows:
+        """Rows at times ``t`` (n,) [s], every column zero, for a plant to fill in place."""
+        n = len(t)
         z = np.zeros
         return cls(
-            t=z(0),
-            com=z((0, 3)),
-            com_velocity=z((0, 2)),
-            com_planned=z((0, 2)),
-            zmp_measured=z((0, 2)),
-            zmp_planned=z((0, 2)),
-            wrench=z((0, 6)),
-            feet=z((0, 2, 3)),
-            feet_z=z((0, 2)),
-            contact=z((0, 2), dtype=bool),
+            t=np.asarray(t, dtype=float),
+            com=z((n, 3)),
+            com_velocity=z((n, 2)),
+            com_planned=z((n, 2)),
+            zmp_measured=z((n, 2)),
+            zmp_planned=z((n, 2)),
+            wrench=z((n, 6)),
+            feet=z((n, 2, 3)),
+            feet_z=z((n, 2)),
+            contact=z((n, 2), dtype=bool),
+            ik_ms=z(0),
         )
+
+    @classmethod
+    def empty(cls) -> Rows:
+        """Zero rows."""
+        return cls.zeros(np.zeros(0))
 
 
 class Plant:

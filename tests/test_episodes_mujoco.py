@@ -9,23 +9,14 @@ import pytest
 
 from sim.config import compose_run
 from sim.loop import Loop
-from sim.metrics import episode_metrics
+from sim.metrics import run_metrics
 from sim.plant import make_plant
 
 
 def episode(*overrides: str):
     run = compose_run(["plant=mujoco", "viz=none", *overrides])
     ep = Loop(make_plant(run), run.wpg, run.scenario).run()
-    feet = run.wpg.feet
-    metrics = episode_metrics(
-        ep.rows,
-        ep.outcome,
-        scenario=run.scenario.name,
-        formulation=run.scenario.formulation,
-        plant="mujoco",
-        model=run.wpg.model,
-        sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
-    )
+    metrics = run_metrics(run, ep, "mujoco")
     return run, ep, metrics
 
 

@@ -10,7 +10,7 @@ import pytest
 from sim.config import compose_run
 from sim.lipm_plant import LipmPlantAdapter
 from sim.loop import Loop
-from sim.metrics import distance_outside, episode_metrics, support_polygon
+from sim.metrics import distance_outside, run_metrics, support_polygon
 from sim.plant import make_plant
 
 SOLE = np.array([0.112, 0.065])
@@ -19,15 +19,7 @@ SOLE = np.array([0.112, 0.065])
 def episode(*overrides: str):
     run = compose_run(["plant=lipm", *overrides])
     ep = Loop(make_plant(run), run.wpg, run.scenario).run()
-    metrics = episode_metrics(
-        ep.rows,
-        ep.outcome,
-        scenario=run.scenario.name,
-        formulation=run.scenario.formulation,
-        plant="lipm",
-        model=run.wpg.model,
-        sole_half=SOLE,
-    )
+    metrics = run_metrics(run, ep, "lipm")
     return run, ep, metrics
 
 
