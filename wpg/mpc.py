@@ -262,9 +262,8 @@ class WalkingPatternGenerator:
         # Free steps: not landed yet, landing strictly inside the horizon.
         free_index: dict[int, int] = {}
         j = self.steps_done
-        while (timing.steps is None or j < timing.steps) and self.start_time + timing.landing_time(j) < times[
-            -1
-        ] - 1e-9:
+        end = float(times[-1]) - 1e-9
+        while (timing.steps is None or j < timing.steps) and self.start_time + timing.landing_time(j) < end:
             free_index[j] = len(free_index)
             j += 1
         layout = self._layouts.get(len(free_index))
@@ -276,8 +275,9 @@ class WalkingPatternGenerator:
             return self.feet[timing.swing_side(j)]
 
         yaw_of = {j: known(j).yaw for j in range(self.steps_done - 2, self.steps_done)}
+        heading, yaw_rate = float(self.heading), float(command[2])
         for j in free_index:
-            desired = self.heading + command[2] * (self.start_time + timing.landing_time(j) - t0)
+            desired = heading + yaw_rate * (self.start_time + timing.landing_time(j) - t0)
             delta = math.remainder(desired - yaw_of[j - 1], math.tau)
             yaw_of[j] = yaw_of[j - 1] + min(max(delta, -geometry.step_yaw_max), geometry.step_yaw_max)
         yaw = yaw_of.__getitem__
