@@ -93,6 +93,7 @@ class Loop:
             outcome.interrupted = True
         finally:
             outcome.steps = wpg.steps_done if wpg is not None else 0
+            outcome.qp_relaxed = wpg.relaxations if wpg is not None else 0
             if self.recorder is not None:
                 self.recorder.flush()
             outcome.wall_time = time.perf_counter() - wall

@@ -90,6 +90,7 @@ class Outcome:
     interrupted: bool = False
     steps: int = 0
     qp_failures: int = 0
+    qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
     wpg_tick_ms: list[float] = field(default_factory=list)
     wall_time: float = 0.0  # [s]
 
@@ -127,6 +128,7 @@ def episode_metrics(
         "ik_tick_ms": ik,
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
         "qp_failures": int(outcome.qp_failures),
+        "qp_relaxed": int(outcome.qp_relaxed),
         "mass_kg": float(model.mass),
         "com_height_m": float(model.com_height),
         "gravity": float(model.gravity),

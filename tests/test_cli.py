@@ -28,6 +28,7 @@ CONTRACT = {  # metrics.json key: allowed types
     "ik_tick_ms": (dict, type(None)),
     "real_time_factor": float,
     "qp_failures": int,
+    "qp_relaxed": int,
     "mass_kg": float,
     "com_height_m": float,
     "gravity": float,
