@@ -1,8 +1,11 @@
 """``plant=mujoco``: the HRP-4-like robot in MuJoCo, driven through the whole-body IK.
 
 Rates: physics every ``sim.physics_dt`` (1 ms), control every ``sim.control_dt`` (5 ms): the plan is sampled
-(CoM, soles with swing trajectories), the whole-body IK integrates one step on the controller's own model,
-and the joint targets go to the position actuators. The WPG ticks outside, every period.
+(CoM, soles with swing trajectories), the stabiliser corrects the CoM reference, the whole-body IK integrates one
+step on the controller's own model, and the joint targets go to the position actuators, plus an integral of each
+joint's tracking error (``sag_gain``): a position servo sags under load by torque / kp, and a couple on the
+pelvis (Fig. 1b's -90 N m) loads the hips and knees of the stance leg by the whole couple; without that
+integral the sag changes from step to step and the robot fell at 4.5 s. The WPG ticks outside, every period.
 
 What the controller sees (never the simulator's state): joint encoders, the IMU, the force/torque sensors,
 and the base pose of a named estimator (``plant.estimator``: ``ground_truth`` is an explicit, privileged
@@ -107,7 +110,8 @@ class MujocoPlant(Plant):
         run: the validated :class:`sim.config.RunConfig`. Options read from ``run.plant`` (configs/plant/
             mujoco.yaml): ``estimator`` (``ground_truth`` | ``kinematic``), ``known_wrench`` (bool),
             ``state_feedback`` (in [0, 1]), ``swing_height`` [m], ``contact_force`` [N] (a sole counts as on
-            the ground above it), ``stabilizer`` (gains, ``enabled``), ``ik_weights`` (IKWeights fields).
+            the ground above it), ``stabilizer`` (gains, ``enabled``), ``ik_weights`` (IKWeights fields),
+            ``sag_gain`` [1/s] (integral action on each joint's tracking error, 0 = off).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
@@ -123,6 +127,7 @@ class MujocoPlant(Plant):
         "contact_force",
         "stabilizer",
         "ik_weights",
+        "sag_gain",
     )
 
     def __init__(self, run) -> None:
@@ -135,6 +140,10 @@ class MujocoPlant(Plant):
         self.swing_height = float(options.get("swing_height", 0.05))
         self.contact_force = float(options.get("contact_force", 5.0))
         self.state_feedback = float(options.get("state_feedback", 0.0))
+        self.sag_gain = float(options.get("sag_gain", 5.0))
+        if not self.sag_gain >= 0.0:
+            raise SimError(f"plant.sag_gain must be >= 0 [1/s], got {self.sag_gain:g}")
+        self.sag_limit = 0.1  # [rad]
         if not 0.0 <= self.state_feedback <= 1.0:
             raise SimError(f"plant.state_feedback must be in [0, 1], got {self.state_feedback:g}")
         gains = dict(options.get("stabilizer") or {})
@@ -169,6 +178,7 @@ class MujocoPlant(Plant):
         key = self.world._key_id("stand")
         # Static sag of the position actuators at the stand pose, fed forward (see the model README).
         self._ctrl_offset = m.key_ctrl[key] - m.key_qpos[key][self.robot.actuator_qpos_adr]
+        self._sag = np.zeros(m.nu)
         self._qpos = np.zeros(m.nq)
         self._qvel = np.zeros(m.nv)
         self._sensors = None
@@ -237,6 +247,7 @@ class MujocoPlant(Plant):
     # ---- Plant interface ------------------------------------------------------------------------------
     def start(self) -> Measurement:
         self.world.reset("stand")
+        self._sag[:] = 0.0
         self.ik.reset()
         self._plan = None
         self._cause = None
@@ -353,7 +364,10 @@ class MujocoPlant(Plant):
             start = time.perf_counter()
             q = self.ik.step(IKTargets(target_com, left, right, torso_yaw=yaw), self.dt)
             ik_ms[i] = (time.perf_counter() - start) * 1e3
-            self.world.set_joint_targets(q + self._ctrl_offset)
+            if self.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
+                self._sag += self.sag_gain * self.dt * (q - self._sensors.q)
+                np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
+            self.world.set_joint_targets(q + self._ctrl_offset + self._sag)
             self.world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)
             self._estimate()

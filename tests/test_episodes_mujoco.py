@@ -58,15 +58,20 @@ def test_fig1a_leans_back_against_150_n_while_walking_backwards():
     assert m["mean_com_velocity"][0] < -0.05  # it still walks backwards
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="falls at ~4.5 s: stepping while leaning 0.235 m forward is marginal "
-    "for this robot and stabiliser (issue 4 note)",
-)
 def test_fig1b_leans_forward_against_minus_90_n_m_while_walking_forwards():
     run, ep, m = episode("scenario=fig1b")
     assert not m["fell"], m["fall_cause"]
-    assert m["com_zmp_offset_m"][0] == pytest.approx(expected_lean(run), rel=0.10)
+    expected = expected_lean(run)  # +0.235 m: the CoM leads the ZMP
+    assert expected == pytest.approx(0.235, abs=1e-3)
+    assert m["com_zmp_offset_m"][0] == pytest.approx(expected, rel=0.10)
+    assert m["mean_com_velocity"][0] == pytest.approx(0.1, rel=0.1)
+
+
+def test_fig1b_falls_without_the_servo_sag_integral():
+    """The couple on the pelvis loads the stance hip and knee; without the integral their sag shifts the
+    posture from step to step (measured: a fall at ~4.5 s)."""
+    _, _, m = episode("scenario=fig1b", "plant.sag_gain=0", "scenario.duration=8")
+    assert m["fell"]
 
 
 @pytest.mark.parametrize("name, standard_survives", [("fig1a_baseline", True), ("fig1b_baseline", False)])
@@ -96,11 +101,12 @@ def test_walk_forward_without_privileged_data():
         (
             "+plant.stabiliser=3",
             "unknown plant option 'stabiliser'; valid for plant mujoco: name, estimator, "
-            "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights",
+            "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights, sag_gain",
         ),
         ("plant.stabilizer.k_zmp=9", "stabilizer.k_com = 5 must exceed k_zmp = 9 (stability condition)"),
         ("plant.estimator=magic", "unknown base estimator 'magic'; valid: ground_truth, kinematic"),
         ("plant.state_feedback=2", "plant.state_feedback must be in [0, 1], got 2"),
+        ("plant.sag_gain=-1", "plant.sag_gain must be >= 0 [1/s], got -1"),
     ],
 )
 def test_bad_plant_options_name_the_valid_ones(override, message):

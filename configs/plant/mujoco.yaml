@@ -5,6 +5,7 @@ known_wrench: true       # pushes at the CoM reach the WPG from their schedule (
 contact_force: 5.0       # [N]: a sole carrying more counts as on the ground (measured ZMP, metrics)
 state_feedback: 0.1      # WPG state = plan + k (measured - plan), CoM position and velocity: lets the WPG re-step
 swing_height: 0.05       # [m]
+sag_gain: 5.0            # [1/s] integral action on each servo's tracking error (its sag under load); 0 = off
 stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
   enabled: true
   k_zmp: 2.0             # [1/s]
