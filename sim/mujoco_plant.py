@@ -366,7 +366,8 @@ class MujocoPlant(Plant):
             ik_ms[i] = (time.perf_counter() - start) * 1e3
             if self.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
                 self._sag += self.sag_gain * self.dt * (q - self._sensors.q)
-                np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
+                if np.abs(self._sag).max() > self.sag_limit:
+                    np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
             self.world.set_joint_targets(q + self._ctrl_offset + self._sag)
             self.world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)

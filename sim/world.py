@@ -135,6 +135,7 @@ class World:
         self.model = mujoco.MjModel.from_xml_path(str(path))
         self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
+        self._rk4 = int(self.model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4)
         m = self.model
         self.site_names = _names(m, mujoco.mjtObj.mjOBJ_SITE, m.nsite)
         self.body_names = _names(m, mujoco.mjtObj.mjOBJ_BODY, m.nbody)
@@ -257,7 +258,7 @@ class World:
         stays zero between the steps, so the state is the same as with the split steps.
         """
         m, d = self.model, self.data
-        if not self._targets and m.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+        if not self._targets and not self._rk4:
             d.qfrc_applied[:] = 0.0
             mujoco.mj_step(m, d, n)
             self._gt_fresh = False
