@@ -181,38 +181,15 @@ class Recorder:
         send = self.rec.send_columns
         index = [rr.TimeColumn(TIME, duration=rows.t)]
         ground = np.zeros((n, 1))
-        send(
-            "sim/com",
-            indexes=index,
-            columns=rr.Points3D.columns(positions=rows.com, radii=np.full(n, 0.03), colors=[(230, 120, 40)] * n),
-        )
-        send(
-            "wpg/com",
-            indexes=index,
-            columns=rr.Points3D.columns(
-                positions=np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]),
-                radii=np.full(n, 0.02),
-                colors=[(60, 90, 220)] * n,
-            ),
-        )
-        send(
-            "sim/zmp_measured",
-            indexes=index,
-            columns=rr.Points3D.columns(
-                positions=np.hstack([rows.zmp_measured, ground]),
-                radii=np.full(n, 0.015),
-                colors=[(40, 160, 60)] * n,
-            ),
-        )
-        send(
-            "wpg/zmp_planned",
-            indexes=index,
-            columns=rr.Points3D.columns(
-                positions=np.hstack([rows.zmp_planned, ground]),
-                radii=np.full(n, 0.015),
-                colors=[(60, 90, 220)] * n,
-            ),
-        )
+
+        def points(entity: str, positions: np.ndarray, radius: float, colour: tuple[int, int, int]) -> None:
+            columns = rr.Points3D.columns(positions=positions, radii=np.full(n, radius), colors=[colour] * n)
+            send(entity, indexes=index, columns=columns)
+
+        points("sim/com", rows.com, 0.03, (230, 120, 40))
+        points("wpg/com", np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]), 0.02, (60, 90, 220))
+        points("sim/zmp_measured", np.hstack([rows.zmp_measured, ground]), 0.015, (40, 160, 60))
+        points("wpg/zmp_planned", np.hstack([rows.zmp_planned, ground]), 0.015, (60, 90, 220))
         strips = []
         for feet, contact in zip(rows.feet, rows.contact, strict=True):
             poly = support_polygon(feet, contact, self.sole_half)
