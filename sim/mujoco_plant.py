@@ -302,10 +302,11 @@ class MujocoPlant(Plant):
                 feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
         return feet
 
-    def _sole_target(self, plan: Plan, side: str, t: float) -> tuple[SoleTarget, bool]:
+    def _sole_target(self, plan: Plan, side: str, t: float) -> SoleTarget:
+        """The ``side`` sole's pose at t [s]: its footprint in stance, its swing trajectory in the air."""
         kind, where = plan.foot(side, t)
         if kind == "stance":
-            return SoleTarget(np.array([*where.position, self._sole_z]), where.yaw), True
+            return SoleTarget(np.array([*where.position, self._sole_z]), where.yaw)
         swing = self._swings.get(where.index)
         target = np.array([*where.target.position, self._sole_z])
         if swing is None:
@@ -324,7 +325,7 @@ class MujocoPlant(Plant):
         else:
             swing.retarget(plan.t0, target, where.target.yaw)
         position, yaw = swing.sample(t)
-        return SoleTarget(position, float(yaw)), False
+        return SoleTarget(position, float(yaw))
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each.
@@ -358,8 +359,8 @@ class MujocoPlant(Plant):
                 target_com[:2] = self.stabilizer.step(
                     self.dt, state[:, 0], state[:, 1], planned_zmp, measured[:2], self._zmp_measured
                 )
-            left, _ = self._sole_target(plan, "left", tau)
-            right, _ = self._sole_target(plan, "right", tau)
+            left = self._sole_target(plan, "left", tau)
+            right = self._sole_target(plan, "right", tau)
             yaw = left.yaw + 0.5 * math.remainder(right.yaw - left.yaw, math.tau)
             start = time.perf_counter()
             q = self.ik.step(IKTargets(target_com, left, right, torso_yaw=yaw), self.dt)

@@ -27,18 +27,14 @@ from .model import RobotModel
 # Pure functions ------------------------------------------------------------------------------
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~10x more for a single pair)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 _NEXT = np.array([1, 2, 0])  # component i + 1 (mod 3)
 _PREV = np.array([2, 0, 1])  # component i + 2 (mod 3)
 
 
-def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of two (k, 3) arrays: ``np.cross(a, b)``, the same operations, ~5x cheaper."""
-    return a[:, _NEXT] * b[:, _PREV] - a[:, _PREV] * b[:, _NEXT]
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (3,) or row-wise of (k, 3) arrays: ``np.cross(a, b)``, the same operations, several
+    times cheaper for small arrays."""
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
 def transport_wrench(
@@ -238,8 +234,8 @@ class ZmpEstimator:
         p = d.site_xpos[self._sites]
         f = -np.matmul(rot, sensordata[self._f][:, :, None])[:, :, 0] - self._weight
         n = -np.matmul(rot, sensordata[self._n][:, :, None])[:, :, 0]
-        n -= _cross_rows(d.subtree_com[self._bodies] - p, self._weight)
-        n0 = n + _cross_rows(p, f)  # about the world origin
+        n -= cross(d.subtree_com[self._bodies] - p, self._weight)
+        n0 = n + cross(p, f)  # about the world origin
         return zmp_from_foot_wrenches(f[0], n0[0], f[1], n0[1], self.min_normal_force)
 
 

@@ -67,11 +67,6 @@ class ComZmpStabilizer:
         self._reference = None
         self._zmp = None
 
-    @property
-    def offset(self) -> np.ndarray:
-        """Current CoM reference (2,) [m], or zeros before the first step."""
-        return np.zeros(2) if self._reference is None else self._reference.copy()
-
     def step(self, dt: float, com_d, vel_d, zmp_d, com_m, zmp_m) -> np.ndarray:
         """One control step of ``dt`` [s]; returns the CoM reference (2,) [m] for the IK.
 
