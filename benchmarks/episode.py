@@ -9,14 +9,12 @@ folder (the default ``viz=file``). ``real_time_factor`` = simulated time / wall 
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from report import emit, parser, timing
 
 from sim.config import compose_run
 from sim.loop import Loop
@@ -47,8 +45,12 @@ def run(scenario: str, duration: float, record: bool) -> dict:
         recorder = None
         if record:
             feet = cfg.wpg.feet
-            recorder = Recorder(Path(tmp) / "recording.rrd", "file", sole_half=[feet.sole_half_length,
-                                feet.sole_half_width], com_height=cfg.wpg.model.com_height)
+            recorder = Recorder(
+                Path(tmp) / "recording.rrd",
+                "file",
+                sole_half=[feet.sole_half_length, feet.sole_half_width],
+                com_height=cfg.wpg.model.com_height,
+            )
         episode = Loop(plant, cfg.wpg, cfg.scenario, recorder).run()
         if recorder is not None:
             recorder.close()
@@ -59,27 +61,27 @@ def run(scenario: str, duration: float, record: bool) -> dict:
         "solver": cfg.wpg.solver,
         "default": record,
         "real_time_factor": round(out.duration / out.wall_time, 2),
-        "median_us": round(float(np.median(periods)), 1),
-        "p99_us": round(float(np.percentile(periods, 99)), 1),
+        **timing(periods),
         "fell": out.fell,
         "duration_s": out.duration,
     }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--scenario", default="walk_forward")
-    parser.add_argument("--duration", type=float, default=20.0)
-    args = parser.parse_args()
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--scenario", default="walk_forward")
+    args_parser.add_argument("--duration", type=float, default=20.0)
+    args = args_parser.parse_args()
     results = [run(args.scenario, args.duration, record) for record in (True, False)]
-    out = {"benchmark": "episode", "cores": os.cpu_count(), "results": results}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for r in results:
-            print(f"{r['case']}: {r['real_time_factor']}x real time, period median {r['median_us']} us, "
-                  f"p99 {r['p99_us']} us{' (fell)' if r['fell'] else ''}")
+    emit(
+        "episode",
+        results,
+        args.json,
+        lambda r: (
+            f"{r['case']}: {r['real_time_factor']}x real time, period median {r['median_us']} us, "
+            f"p99 {r['p99_us']} us{' (fell)' if r['fell'] else ''}"
+        ),
+    )
 
 
 if __name__ == "__main__":

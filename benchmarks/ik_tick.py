@@ -8,13 +8,11 @@ largest CoM tracking error [m] over the run.
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+from report import emit, parser, timing
 
 from wholebody.ik import IKTargets, SoleTarget, WholeBodyIK
 from wholebody.model import RobotModel
@@ -33,8 +31,13 @@ def run(robot: RobotModel, solver: str, ticks: int, dt: float = 0.005) -> dict:
     times = np.empty(ticks)
     parts = np.empty((ticks, 3))
     err = 0.0
-    targets = IKTargets(com=c0.copy(), left_sole=SoleTarget(left0.copy()), right_sole=start.right_sole,
-                        left_hand=hands[0].copy(), right_hand=hands[1].copy())
+    targets = IKTargets(
+        com=c0.copy(),
+        left_sole=SoleTarget(left0.copy()),
+        right_sole=start.right_sole,
+        left_hand=hands[0].copy(),
+        right_hand=hands[1].copy(),
+    )
     for k in range(ticks):
         t = (k % 140) * dt  # 0.7 s swing, repeated
         targets.com = c0 + np.array([0.1 * t, 0.02 * np.sin(2 * np.pi * t / 0.7), 0.0])
@@ -49,26 +52,33 @@ def run(robot: RobotModel, solver: str, ticks: int, dt: float = 0.005) -> dict:
             err = max(err, float(np.linalg.norm(ik.com() - targets.com)))
     times = times[50:] * 1e6
     build_us, solve_us, integrate_us = (round(float(v), 1) for v in np.median(parts[50:], axis=0) * 1e6)
-    return {"case": "ik", "solver": solver, "default": solver == "daqp",
-            "median_us": round(float(np.median(times)), 1),
-            "p99_us": round(float(np.percentile(times, 99)), 1),
-            "max_error": err, "build_us": build_us, "solve_us": solve_us, "integrate_us": integrate_us}
+    return {
+        "case": "ik",
+        "solver": solver,
+        "default": solver == "daqp",
+        **timing(times),
+        "max_error": err,
+        "build_us": build_us,
+        "solve_us": solve_us,
+        "integrate_us": integrate_us,
+    }
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--ticks", type=int, default=3000)
-    args = parser.parse_args()
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--ticks", type=int, default=3000)
+    args = args_parser.parse_args()
     robot = RobotModel(SCENE)
     results = [run(robot, s, args.ticks) for s in ("daqp", "mink:daqp", "mink:proxqp")]
-    out = {"benchmark": "ik_tick", "cores": os.cpu_count(), "results": results}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for r in results:
-            print(f"{r['solver']:12s} median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us  "
-                  f"CoM error {r['max_error']:.2e} m")
+    emit(
+        "ik_tick",
+        results,
+        args.json,
+        lambda r: (
+            f"{r['solver']:12s} median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us  "
+            f"CoM error {r['max_error']:.2e} m"
+        ),
+    )
 
 
 if __name__ == "__main__":

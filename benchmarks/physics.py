@@ -10,29 +10,28 @@ Usage: ``python benchmarks/physics.py --json`` prints one JSON object; without `
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import time
 
 import mujoco
 import numpy as np
+from report import emit, parser, timing
 
 from sim.world import World
 from sim.wrenches import WrenchEvent, WrenchSchedule
 
 
 def _stats(ns: np.ndarray) -> dict[str, float]:
-    us = ns / 1e3
-    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)), "steps": int(us.size)}
+    return {**timing(ns / 1e3), "steps": int(ns.size)}
 
 
 def time_world(steps: int, warmup: int) -> dict[str, float]:
     """Per-step time of World.step() with wrenches applied."""
-    schedule = WrenchSchedule([
-        WrenchEvent("com", [10.0, 0.0, 0.0], start=0.0, ramp=1.0),
-        WrenchEvent("left_hand", [0.0, 0.0, -5.0], start=0.0, ramp=1.0),
-    ])
+    schedule = WrenchSchedule(
+        [
+            WrenchEvent("com", [10.0, 0.0, 0.0], start=0.0, ramp=1.0),
+            WrenchEvent("left_hand", [0.0, 0.0, -5.0], start=0.0, ramp=1.0),
+        ]
+    )
     world = World(schedule=schedule)
     world.step(warmup)
     out = np.empty(steps, dtype=np.int64)
@@ -64,22 +63,20 @@ def time_raw(steps: int, warmup: int) -> dict[str, float]:
 
 def main() -> None:
     """Run both cases and print the results."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--steps", type=int, default=5000, help="timed steps per case")
-    parser.add_argument("--warmup", type=int, default=500, help="untimed steps first")
-    args = parser.parse_args()
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--steps", type=int, default=5000, help="timed steps per case")
+    args_parser.add_argument("--warmup", type=int, default=500, help="untimed steps first")
+    args = args_parser.parse_args()
     results = [
         {"case": "physics", "solver": "mujoco", "default": True, **time_world(args.steps, args.warmup)},
         {"case": "raw_mj_step", "solver": "mujoco", "default": False, **time_raw(args.steps, args.warmup)},
     ]
-    report = {"benchmark": "physics", "cores": os.cpu_count(), "results": results}
-    if args.json:
-        print(json.dumps(report))
-    else:
-        for r in results:
-            print(f"{r['case']:12s} median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us  "
-                  f"({r['steps']} steps)")
+    emit(
+        "physics",
+        results,
+        args.json,
+        lambda r: f"{r['case']:12s} median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us  ({r['steps']} steps)",
+    )
 
 
 if __name__ == "__main__":

@@ -9,12 +9,10 @@ exact solve of the KKT system on the active set of a tight reference answer.
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import time
 
 import numpy as np
+from report import emit, parser, timing
 
 from wpg.lipm_plant import LipmPlant
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
@@ -56,8 +54,7 @@ def run(solver: str, ticks: int, formulation: str) -> dict:
         "case": formulation,
         "solver": solver,
         "default": solver == WpgConfig().solver,
-        "median_us": round(float(np.median(warm)), 1),
-        "p99_us": round(float(np.percentile(warm, 99)), 1),
+        **timing(warm),
         "max_error": float(max(errors)),
         "build_median_us": round(float(np.median(build[20:])), 1),
         "solve_median_us": round(float(np.median(solve[20:])), 1),
@@ -66,19 +63,20 @@ def run(solver: str, ticks: int, formulation: str) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--ticks", type=int, default=400)
-    parser.add_argument("--formulation", default="standard")
-    args = parser.parse_args()
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--ticks", type=int, default=400)
+    args_parser.add_argument("--formulation", default="standard")
+    args = args_parser.parse_args()
     results = [run(solver, args.ticks, args.formulation) for solver in ("proxsuite", "daqp")]
-    out = {"benchmark": "wpg_tick", "cores": os.cpu_count(), "results": results}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for r in results:
-            print(f"{r['case']:>10} {r['solver']:>10}: median {r['median_us']} us, p99 {r['p99_us']} us, "
-                  f"max error {r['max_error']:.2e} (build {r['build_median_us']}, solve {r['solve_median_us']})")
+    emit(
+        "wpg_tick",
+        results,
+        args.json,
+        lambda r: (
+            f"{r['case']:>10} {r['solver']:>10}: median {r['median_us']} us, p99 {r['p99_us']} us, "
+            f"max error {r['max_error']:.2e} (build {r['build_median_us']}, solve {r['solve_median_us']})"
+        ),
+    )
 
 
 if __name__ == "__main__":
