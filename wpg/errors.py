@@ -46,3 +46,13 @@ def require_positive(name: str, value: float) -> None:
     require_finite(name, value)
     if not value > 0.0:
         raise ModelError(f"{name} must be > 0, got {value!r}")
+
+
+def require_nonnegative_fields(section: str, obj) -> None:
+    """Raise ConfigError naming ``section.field`` for the first field of dataclass ``obj`` that is not a
+    finite value >= 0."""
+    import math
+
+    for name, value in vars(obj).items():
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ConfigError(f"{section}.{name} must be a finite value >= 0, got {value!r}")

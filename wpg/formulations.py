@@ -8,10 +8,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from .errors import ConfigError
+from .errors import ConfigError, require_nonnegative_fields
 from .gait import FootGeometry
 from .terms import (
     ComVelocityTracking,
@@ -45,9 +44,7 @@ class Weights:
     velocity_window: int = 16
 
     def __post_init__(self):
-        for name, value in vars(self).items():
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"weights.{name} must be a finite value >= 0, got {value!r}")
+        require_nonnegative_fields("weights", self)
         if self.jerk <= 0.0:
             raise ConfigError("weights.jerk must be > 0: it keeps the QP strictly convex")
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, require_nonnegative_fields
 
 SIDES = ("left", "right")
 
@@ -172,9 +172,7 @@ class FootGeometry:
     reach_y: float = 0.25
 
     def __post_init__(self):
-        for name, value in vars(self).items():
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"feet.{name} must be a finite value >= 0, got {value!r}")
+        require_nonnegative_fields("feet", self)
         if self.margin_x >= self.sole_half_length or self.margin_y >= self.sole_half_width:
             raise ConfigError("feet margins must be smaller than the sole half-size")
         if not 0.0 < self.lateral_min < self.lateral_max:
