@@ -11,8 +11,8 @@ What the controller sees (never the simulator's state): joint encoders, the IMU,
 and the base pose of a named estimator (``plant.estimator``: ``ground_truth`` is an explicit, privileged
 choice; ``kinematic`` uses the stance sole and the IMU). From them:
 
-- CoM position and velocity (Pinocchio, :class:`wholebody.estimation.ComEstimator`); the WPG state takes
-  them, with the acceleration of the plan being played (see :meth:`MujocoPlant.measure`);
+- CoM position and velocity (Pinocchio, :class:`wholebody.estimation.ComEstimator`): the stabiliser's
+  feedback at every control step, and a 10 % correction of the WPG's state (see :meth:`MujocoPlant.measure`);
 - the external wrench at the CoM for the WPG: the wrist F/T sensors (quasi-static transformation, paper
   IV-A) for hand wrenches, plus, for pushes at the CoM, the applied schedule as a known wrench
   (``plant.known_wrench``), since no sensor sees a push at the CoM;
@@ -266,11 +266,13 @@ class MujocoPlant(Plant):
         return m
 
     def measure(self, t: float) -> Measurement:
-        """CoM state for the WPG: measured position and velocity, the playing plan's acceleration.
+        """CoM state for the WPG: the playing plan's state at t, its position and velocity corrected by
+        ``state_feedback`` (0.1) times the measured error; the acceleration is the plan's.
 
-        Re-initialising position and velocity closes the loop on what the robot does; the acceleration
-        is not measured (the joint-level signal is too noisy) and is taken from the plan, so the WPG's
-        state stays continuous in c'' and the jerk it plans stays bounded.
+        Re-initialising fully from the measurement restarted the WPG from a CoM that lags its reference and
+        drifted (positive feedback through the tracking lag); no correction leaves the WPG blind to errors it
+        could step against. The fast loop is the stabiliser's; the acceleration is not measured (too noisy),
+        so the WPG's state stays continuous in c'' and the jerk it plans stays bounded.
         """
         self._estimate()
         com = self._com_state()
