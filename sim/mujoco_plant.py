@@ -36,7 +36,7 @@ from wholebody.estimation import (
     make_base_estimator,
 )
 from wholebody.ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
-from wholebody.model import RobotModel
+from wholebody.model import RobotModel, fast_index
 from wholebody.stabilizer import ComZmpStabilizer, StabilizerGains
 from wholebody.swing import RetargetedSwing, SwingTrajectory
 from wpg.gait import Footprint
@@ -50,49 +50,23 @@ from .world import World
 SOLES = {"left": "left_sole", "right": "right_sole"}
 
 
+def _xyzw_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a b of wxyz quaternions a (..., 4) and b (broadcast), as xyzw (rerun's order)."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
 def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(rotation[1, 0], rotation[0, 0])
-
-
-# mju_mat2Quat ends with mju_normalize4, which rescales only when |norm - 1| > mjMINVAL (1e-15). Its compiled
-# norm may differ from numpy's by a few ulp (fused multiply-adds): below this deviation of numpy's norm from 1,
-# both leave the quaternion as computed; above it, the row goes to mju_mat2Quat itself.
-_NORM_SURELY_ONE = mujoco.mjMINVAL - 7e-16
-
-
-def _quaternions_xyzw(mats: np.ndarray) -> np.ndarray:
-    """(k, 4) xyzw quaternions of (k, 9) row-major rotation matrices (MuJoCo's xmat), batched.
-
-    ``mujoco.mju_mat2Quat`` vectorised, with the same values: the same branches (on the largest
-    quaternion component) and the same operations in the same order. The final normalisation is a no-op
-    for the rows whose norm is 1 to within a few ulp (most of them); the others (their norm rounds
-    differently in MuJoCo's compiled code) are converted by ``mju_mat2Quat`` one by one.
-    """
-    m = np.asarray(mats, dtype=float).reshape(-1, 9)
-    m0, m1, m2, m3, m4, m5, m6, m7, m8 = m.T
-    q = np.empty((len(m), 4))  # wxyz while computing
-    c0 = m0 + m4 + m8 > 0.0
-    c1 = ~c0 & (m0 > m4) & (m0 > m8)
-    c2 = ~(c0 | c1) & (m4 > m8)
-    c3 = ~(c0 | c1 | c2)
-    # (rows, largest component, 4 x its square, then the other three as (component, 4 x (it x largest)))
-    cases = (
-        (c0, 0, 1 + m0 + m4 + m8, ((1, m7 - m5), (2, m2 - m6), (3, m3 - m1))),
-        (c1, 1, 1 + m0 - m4 - m8, ((0, m7 - m5), (2, m1 + m3), (3, m2 + m6))),
-        (c2, 2, 1 - m0 + m4 - m8, ((0, m2 - m6), (1, m1 + m3), (3, m5 + m7))),
-        (c3, 3, 1 - m0 - m4 + m8, ((0, m3 - m1), (1, m2 + m6), (2, m5 + m7))),
-    )
-    for rows, k, radicand, others in cases:
-        if not rows.any():
-            continue
-        largest = 0.5 * np.sqrt(radicand[rows])
-        q[rows, k] = largest
-        for j, numerator in others:
-            q[rows, j] = 0.25 * numerator[rows] / largest
-    norm = np.sqrt(q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1] + q[:, 2] * q[:, 2] + q[:, 3] * q[:, 3])
-    for i in np.flatnonzero(~(np.abs(norm - 1.0) <= _NORM_SURELY_ONE)):
-        mujoco.mju_mat2Quat(q[i], m[i])
-    return q[:, [1, 2, 3, 0]]
 
 
 _SHAPES = {
@@ -179,6 +153,8 @@ class MujocoPlant(Plant):
         # Static sag of the position actuators at the stand pose, fed forward (see the model README).
         self._ctrl_offset = m.key_ctrl[key] - m.key_qpos[key][self.robot.actuator_qpos_adr]
         self._sag = np.zeros(m.nu)
+        self._joint_qpos = fast_index(self.robot.actuator_qpos_adr)  # encoders -> controller qpos / qvel
+        self._joint_dofs = fast_index(self.robot.actuator_dof_adr)
         self._qpos = np.zeros(m.nq)
         self._qvel = np.zeros(m.nv)
         self._sensors = None
@@ -188,7 +164,6 @@ class MujocoPlant(Plant):
         self._cause: str | None = None
         self._stance = "left"
         self._zmp_measured: np.ndarray | None = None
-        self._com: ComState | None = None  # CoM estimate at the last _estimate(), computed on first use
         # The robot's visual geoms, for the recording (poses logged at the control rate).
         self._geoms = [
             g
@@ -198,20 +173,22 @@ class MujocoPlant(Plant):
             and m.geom_conaffinity[g] == 0
             and int(m.geom_type[g]) in _SHAPES
         ]
+        self._geom_quat = m.geom_quat[self._geoms].copy()  # wxyz, in the body frame
 
     # ---- estimation -----------------------------------------------------------------------------------
     def _estimate(self) -> None:
-        """Controller-side configuration (qpos, qvel) from encoders + the base estimator."""
+        """Controller-side configuration (qpos, qvel) from encoders + the base estimator, and its kinematics
+        (the controller model's site poses and CoM position, which the estimators and the stabiliser read)."""
         s = self.world.read_sensors(self._sensors)
         self._sensors = s
         q, dq = self._qpos, self._qvel
-        q[self.robot.actuator_qpos_adr] = s.q
-        dq[self.robot.actuator_dof_adr] = s.dq
+        q[self._joint_qpos] = s.q
+        dq[self._joint_dofs] = s.dq
         if self.estimator_name == "ground_truth":
-            root_q, root_v = self.base.estimate(q[7:])
+            q[:7], dq[:6] = self.base.estimate(q[7:])
         else:
             stance = self._stance_footprint()
-            root_q, root_v = self.base.estimate(
+            q[:7], dq[:6] = self.base.estimate(
                 q[7:],
                 imu_quat=s.quat,
                 stance=stance.side,
@@ -219,15 +196,11 @@ class MujocoPlant(Plant):
                 stance_yaw=stance.yaw,
                 t=s.time,
             )
-        q[:7], dq[:6] = root_q, root_v
         self.robot.update(q)
-        self._com = None
 
     def _com_state(self) -> ComState:
-        """Controller-side CoM estimate at the configuration of the last :meth:`_estimate`, computed once."""
-        if self._com is None:
-            self._com = self.com_estimator.estimate(self._qpos, self._qvel)
-        return self._com
+        """CoM position and velocity of the last :meth:`_estimate`'s configuration (Pinocchio)."""
+        return self.com_estimator.estimate(self._qpos, self._qvel)
 
     def _stance_footprint(self) -> Footprint:
         if self._plan is None:
@@ -304,38 +277,55 @@ class MujocoPlant(Plant):
                 feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
         return feet
 
-    def _sole_target(self, plan: Plan, side: str, t: float) -> SoleTarget:
-        """The ``side`` sole's pose at t [s]: its footprint in stance, its swing trajectory in the air."""
-        kind, where = plan.foot(side, t)
-        if kind == "stance":
-            return SoleTarget(np.array([*where.position, self._sole_z]), where.yaw)
-        swing = self._swings.get(where.index)
-        target = np.array([*where.target.position, self._sole_z])
+    def _swing(self, plan: Plan, step) -> RetargetedSwing:
+        """The swing trajectory of a planned step: made at its first sample in the air, then re-targeted
+        from each new plan's t0 to that plan's landing spot."""
+        target = np.array([*step.target.position, self._sole_z])
+        swing = self._swings.get(step.index)
         if swing is None:
             swing = RetargetedSwing(
                 SwingTrajectory(
-                    where.liftoff_time,
-                    np.array([*where.start.position, self._sole_z]),
-                    where.start.yaw,
-                    where.landing_time,
+                    step.liftoff_time,
+                    np.array([*step.start.position, self._sole_z]),
+                    step.start.yaw,
+                    step.landing_time,
                     target,
-                    where.target.yaw,
+                    step.target.yaw,
                     height=self.swing_height,
                 )
             )
-            self._swings = {where.index: swing, **{k: v for k, v in self._swings.items() if k > where.index - 2}}
+            self._swings = {step.index: swing, **{k: v for k, v in self._swings.items() if k > step.index - 2}}
         else:
-            swing.retarget(plan.t0, target, where.target.yaw)
-        position, yaw = swing.sample(t)
-        return SoleTarget(position, float(yaw))
+            swing.retarget(plan.t0, target, step.target.yaw)
+        return swing
+
+    def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the times (n,) [s], SIDES order: the
+        footprint in stance, the swing trajectory in the air."""
+        n = len(times)
+        positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
+        positions[:, :, 2] = self._sole_z
+        for j, side in enumerate(SIDES):
+            swinging: dict[int, tuple] = {}  # step index -> (step, rows)
+            for i, t in enumerate(times.tolist()):
+                kind, where = plan.foot(side, t)
+                if kind == "stance":
+                    positions[i, j, :2] = where.position
+                    yaws[i, j] = where.yaw
+                else:
+                    swinging.setdefault(where.index, (where, []))[1].append(i)
+            for step, rows in swinging.values():
+                positions[rows, j], yaws[rows, j] = self._swing(plan, step).sample(times[rows])
+        return positions, yaws
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each.
 
-        Per control step: plan sample, stabiliser (on the CoM estimate of the previous step's configuration),
-        sole targets, IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP)
-        and the log. The log only copies arrays (ground-truth CoM, sole site poses, geom poses); what is
-        derived from them (yaws, quaternions) is computed once for the whole period.
+        What depends on the plan only (CoM and ZMP references, sole targets, torso yaw) is sampled for the whole
+        period at once. Per control step: stabiliser (on the CoM estimate of the previous step's configuration),
+        IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP) and the log. The
+        log only copies arrays (ground-truth CoM, sole site poses, geom poses); what is derived from them (sole
+        yaws, geom quaternions) is computed once for the whole period.
         """
         self._plan = plan
         n = max(1, round((t1 - t0) / self.dt))
@@ -344,33 +334,43 @@ class MujocoPlant(Plant):
         rows = Rows.zeros(t)
         rows.ik_ms = ik_ms = np.zeros(n)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
-        com_planned, zmp_planned, contact = rows.com_planned, rows.zmp_planned, rows.contact
+        contact = rows.contact
         sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
-        translation, rotation = np.zeros((n, ng, 3)), np.zeros((n, ng, 9))
+        translation, body_quat = np.zeros((n, ng, 3)), np.zeros((n, ng, 4))
+        states, planned_zmps = plan.sample_many(t)
+        rows.com_planned[:] = states[:, :, 0]
+        rows.zmp_planned[:] = planned_zmps
+        soles, sole_yaws = self._sole_paths(plan, t)
+        yaws = sole_yaws.tolist()
         target_com = np.array([0.0, 0.0, self.com_height])
         sole_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])
         geoms = np.asarray(self._geoms, dtype=int)
+        geom_bodies = self.world.model.geom_bodyid[geoms]
         log_wrench = self.com_events or self.hand_events
         d = self.world.data
         sensordata = self._sensor_vector()
-        for i, tau in enumerate(t):
-            state, planned_zmp = plan.sample(tau)
-            target_com[:2] = state[:, 0]
+        measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
+        references = np.concatenate([states[:, :, :2].reshape(n, 4), planned_zmps], axis=1).tolist()
+        for i, tau in enumerate(t.tolist()):
+            x, vx, y, vy, zx, zy = references[i]
+            target_com[0], target_com[1] = x, y
             if self.stabilizer is not None:
-                measured = self._com_state().position
                 target_com[:2] = self.stabilizer.step(
-                    self.dt, state[:, 0], state[:, 1], planned_zmp, measured[:2], self._zmp_measured
+                    self.dt, (x, y), (vx, vy), (zx, zy), measured_com.tolist(), self._zmp_measured
                 )
-            left = self._sole_target(plan, "left", tau)
-            right = self._sole_target(plan, "right", tau)
-            yaw = left.yaw + 0.5 * math.remainder(right.yaw - left.yaw, math.tau)
+            left_yaw, right_yaw = yaws[i]
+            targets = IKTargets(
+                target_com,
+                SoleTarget(soles[i, 0], left_yaw),
+                SoleTarget(soles[i, 1], right_yaw),
+                torso_yaw=left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau),
+            )
             start = time.perf_counter()
-            q = self.ik.step(IKTargets(target_com, left, right, torso_yaw=yaw), self.dt)
+            q = self.ik.step(targets, self.dt)
             ik_ms[i] = (time.perf_counter() - start) * 1e3
             if self.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
                 self._sag += self.sag_gain * self.dt * (q - self._sensors.q)
-                if np.abs(self._sag).max() > self.sag_limit:
-                    np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
+                np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
             self.world.set_joint_targets(q + self._ctrl_offset + self._sag)
             self.world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)
@@ -380,16 +380,14 @@ class MujocoPlant(Plant):
             true_com, true_vel = self.world.com_state()  # also refreshes the kinematics read below
             com[i] = true_com
             vel[i] = true_vel[:2]
-            com_planned[i] = state[:, 0]
-            zmp[i] = est.zmp if est.valid else np.nan
-            zmp_planned[i] = planned_zmp
+            zmp[i] = est.zmp
             if log_wrench:
                 wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
             d.site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             d.site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = est.left_contact, est.right_contact
             d.geom_xpos.take(geoms, axis=0, out=translation[i])
-            d.geom_xmat.take(geoms, axis=0, out=rotation[i])
+            d.xquat.take(geom_bodies, axis=0, out=body_quat[i])
         self._cause = self.world.fall_cause()
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
@@ -404,7 +402,7 @@ class MujocoPlant(Plant):
         rows.feet_z[:] = sole_xpos[:, :, 2]
         rows.extra = {
             "body_translation": translation,
-            "body_quaternion": _quaternions_xyzw(rotation.reshape(-1, 9)).reshape(n, -1, 4),
+            "body_quaternion": _xyzw_products(body_quat, self._geom_quat),  # geom = body frame x geom offset
         }
         return rows
 

@@ -1,8 +1,8 @@
 """Rerun recording of an episode, batched: rows accumulate and go out with ``send_columns`` in chunks.
 
 Entity paths (timeline ``time``, seconds):
-- ``sim/com``, ``sim/zmp_measured``, ``sim/support_polygon``, ``sim/wrench`` (force and torque arrows at the
-  CoM): what the plant did;
+- ``sim/com``, ``sim/zmp_measured``, ``sim/wrench`` (force and torque arrows at the CoM): what the plant did;
+  ``sim/support_polygon``: the hull of the soles on the ground, logged when it changes;
 - ``wpg/com``, ``wpg/zmp_planned``: the plan sampled at the same rows; ``wpg/footsteps``: the planned steps
   of each WPG tick;
 - ``sim/robot/<body>``: the robot's geometry (static, :meth:`Recorder.log_bodies`) moved by per-row
@@ -28,6 +28,7 @@ TIME = "time"
 FORCE_SCALE = 0.002  # arrow length per newton [m/N]
 TORQUE_SCALE = 0.004  # arrow length per newton metre [m/(N m)]
 CHUNK_ROWS = 4000  # rows kept before a flush
+POLYGON_RESOLUTION = 1e-3  # sole motion [m, rad] that redraws the support polygon
 
 SERIES = {  # plots/<name>: (Rows attribute, column, colour)
     "com_x": ("com", 0, (230, 120, 40)),
@@ -95,6 +96,7 @@ class Recorder:
         self.bodies: tuple[str, ...] = ()
         self._rows: list[Rows] = []
         self._steps: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, centres (k, 2), yaws (k,))
+        self._polygon_key: np.ndarray | None = None  # contacts and rounded soles of the last polygon sent
         self.rec: rr.RecordingStream | None = None
         if mode == "none":
             return
@@ -190,16 +192,7 @@ class Recorder:
         points("wpg/com", np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]), 0.02, (60, 90, 220))
         points("sim/zmp_measured", np.hstack([rows.zmp_measured, ground]), 0.015, (40, 160, 60))
         points("wpg/zmp_planned", np.hstack([rows.zmp_planned, ground]), 0.015, (60, 90, 220))
-        strips = []
-        for feet, contact in zip(rows.feet, rows.contact, strict=True):
-            poly = support_polygon(feet, contact, self.sole_half)
-            poly = np.vstack([poly, poly[:1]]) if len(poly) else np.zeros((0, 2))
-            strips.append(np.hstack([poly, np.full((len(poly), 1), 0.002)]))
-        send(
-            "sim/support_polygon",
-            indexes=index,
-            columns=rr.LineStrips3D.columns(strips=strips).partition(np.ones(n, dtype=int)),
-        )
+        self._send_support_polygons(rows)
         vectors = np.stack([rows.wrench[:, :3] * FORCE_SCALE, rows.wrench[:, 3:] * TORQUE_SCALE], axis=1)
         origins = np.repeat(rows.com[:, None, :], 2, axis=1)
         send(
@@ -226,6 +219,30 @@ class Recorder:
                     indexes=index,
                     columns=rr.Transform3D.columns(translation=translation[:, b], quaternion=quaternion[:, b]),
                 )
+
+    def _send_support_polygons(self, rows: Rows) -> None:
+        """The support polygon at the rows where it changes (a sole lands or lifts off, or a sole on the ground
+        moves by POLYGON_RESOLUTION); the viewer shows the latest one in between."""
+        n = len(rows)
+        on_ground = rows.contact[:, :, None]
+        keys = np.concatenate(
+            [rows.contact, np.where(on_ground, np.round(rows.feet / POLYGON_RESOLUTION), 0.0).reshape(n, 6)], axis=1
+        )
+        previous = np.vstack([self._polygon_key if self._polygon_key is not None else np.full(8, np.nan), keys[:-1]])
+        changed = np.flatnonzero((keys != previous).any(axis=1))
+        if len(changed) == 0:
+            return
+        self._polygon_key = keys[-1]
+        strips = []
+        for i in changed:
+            poly = support_polygon(rows.feet[i], rows.contact[i], self.sole_half)
+            poly = np.vstack([poly, poly[:1]]) if len(poly) else np.zeros((0, 2))
+            strips.append(np.hstack([poly, np.full((len(poly), 1), 0.002)]))
+        self.rec.send_columns(
+            "sim/support_polygon",
+            indexes=[rr.TimeColumn(TIME, duration=rows.t[changed])],
+            columns=rr.LineStrips3D.columns(strips=strips).partition(np.ones(len(changed), dtype=int)),
+        )
 
     def _send_steps(self) -> None:
         times = np.array([s[0] for s in self._steps])

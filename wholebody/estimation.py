@@ -98,16 +98,16 @@ _NAN2 = np.array([np.nan, np.nan])
 
 
 def zmp_from_foot_wrenches(
-    left_force: np.ndarray,
-    left_torque_origin: np.ndarray,
-    right_force: np.ndarray,
-    right_torque_origin: np.ndarray,
+    left_force,
+    left_torque_origin,
+    right_force,
+    right_torque_origin,
     min_normal_force: float = 5.0,
 ) -> ZmpEstimate:
     """Combined ZMP of two ground-reaction wrenches (world frame, about the world origin).
 
     Args:
-        left_force: Ground reaction force on the left foot (3,) [N].
+        left_force: Ground reaction force on the left foot (3,) [N] (an array or a sequence of floats).
         left_torque_origin: Its torque about the world origin (3,) [N m].
         right_force: Same for the right foot (3,) [N].
         right_torque_origin: (3,) [N m].
@@ -116,19 +116,19 @@ def zmp_from_foot_wrenches(
     Returns:
         The estimate; NaN fields and False flags where there is no contact.
     """
-    lc = bool(left_force[2] > min_normal_force)
-    rc = bool(right_force[2] > min_normal_force)
-    f = left_force + right_force
-    n = left_torque_origin + right_torque_origin
-    valid = bool(f[2] > min_normal_force)
+    fz_left, fz_right = float(left_force[2]), float(right_force[2])
+    fz = fz_left + fz_right
+    nx = float(left_torque_origin[0]) + float(right_torque_origin[0])
+    ny = float(left_torque_origin[1]) + float(right_torque_origin[1])
+    lc, rc, valid = fz_left > min_normal_force, fz_right > min_normal_force, fz > min_normal_force
     return ZmpEstimate(
-        zmp=cop_on_ground(f, n) if valid else _NAN2.copy(),
+        zmp=np.array([-ny / fz, nx / fz]) if valid else _NAN2.copy(),
         valid=valid,
         left_cop=cop_on_ground(left_force, left_torque_origin) if lc else _NAN2.copy(),
         right_cop=cop_on_ground(right_force, right_torque_origin) if rc else _NAN2.copy(),
         left_contact=lc,
         right_contact=rc,
-        normal_force=float(f[2]),
+        normal_force=fz,
     )
 
 
@@ -213,30 +213,41 @@ class ZmpEstimator:
         self.left = WrenchSensor(model, *left, compensate_weight=compensate_foot_weight)
         self.right = WrenchSensor(model, *right, compensate_weight=compensate_foot_weight)
         self.min_normal_force = min_normal_force
-        # Both feet at once (the same computation as WrenchSensor.environment_wrench, batched).
+        # Both feet at once: the computation of WrenchSensor.environment_wrench, on floats after one matmul.
         pair = (self.left, self.right)
         self._model = model
         self._sites = np.array([w.site for w in pair])
         self._bodies = np.array([w.body for w in pair])
-        self._f = np.array([np.arange(w._f.start, w._f.stop) for w in pair])
-        self._n = np.array([np.arange(w._n.start, w._n.stop) for w in pair])
+        # sensordata indices (2, 3, 2): per foot, per axis, (force, torque)
+        self._readings = np.array([[[w._f.start + i, w._n.start + i] for i in range(3)] for w in pair])
         mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
-        self._weight = mass[:, None] * model.gravity  # (2, 3) [N]
+        self._weight = (mass[:, None] * model.gravity).tolist()  # (2, 3) [N]
 
     def estimate(self, sensordata: np.ndarray) -> ZmpEstimate:
         """ZMP on z = 0 from the current sensor vector.
 
-        Both feet at once on (2, 3) arrays; the cross products are written out (``np.cross`` costs tens of
-        microseconds on such small arrays), with the same operations and so the same values.
+        Per foot, with the sensor rotation R, position p and the weight W of what lies below it at c:
+        f = -R f_s - W, n = -R n_s - (c - p) x W about p, then n + p x f about the world origin. The rotations
+        are applied in one batched matmul; the rest is float arithmetic (numpy costs a microsecond a call).
         """
         d = self._model.mj_data
-        rot = d.site_xmat[self._sites].reshape(2, 3, 3)
-        p = d.site_xpos[self._sites]
-        f = -np.matmul(rot, sensordata[self._f][:, :, None])[:, :, 0] - self._weight
-        n = -np.matmul(rot, sensordata[self._n][:, :, None])[:, :, 0]
-        n -= cross(d.subtree_com[self._bodies] - p, self._weight)
-        n0 = n + cross(p, f)  # about the world origin
-        return zmp_from_foot_wrenches(f[0], n0[0], f[1], n0[1], self.min_normal_force)
+        rotated = np.matmul(d.site_xmat.take(self._sites, 0).reshape(2, 3, 3), sensordata.take(self._readings))
+        wrenches = []
+        for (rf, rn), p, c, w in zip(
+            (r.T.tolist() for r in rotated),
+            d.site_xpos.take(self._sites, 0).tolist(),
+            d.subtree_com.take(self._bodies, 0).tolist(),
+            self._weight,
+            strict=True,
+        ):
+            px, py, pz = p
+            rx, ry, rz = c[0] - px, c[1] - py, c[2] - pz
+            wx, wy, wz = w
+            fx, fy, fz = -rf[0] - wx, -rf[1] - wy, -rf[2] - wz
+            nx = -rn[0] - (ry * wz - rz * wy) + (py * fz - pz * fy)
+            ny = -rn[1] - (rz * wx - rx * wz) + (pz * fx - px * fz)
+            wrenches += [(fx, fy, fz), (nx, ny, 0.0)]  # n^z does not enter the ZMP
+        return zmp_from_foot_wrenches(*wrenches, self.min_normal_force)
 
 
 @dataclass(frozen=True)
@@ -444,6 +455,8 @@ class ComEstimator:
 
     def __init__(self, model: RobotModel) -> None:
         self.model = model
+        self._q = np.zeros(model.pin_model.nq)
+        self._v = np.zeros(model.pin_model.nv)
 
     def estimate(self, qpos: np.ndarray, qvel: np.ndarray) -> ComState:
         """CoM state from a full MuJoCo-layout qpos (nq,) and qvel (nv,).
@@ -451,7 +464,7 @@ class ComEstimator:
         The root part comes from a base estimator, the joints from the encoders.
         """
         pm, pd = self.model.pin_model, self.model.pin_data
-        q = RobotModel.pin_q(qpos)
-        v = RobotModel.pin_v(qpos, qvel)
+        q = RobotModel.pin_q(qpos, out=self._q)
+        v = RobotModel.pin_v(qpos, qvel, out=self._v)
         c = pin.centerOfMass(pm, pd, q, v, False)
-        return ComState(position=np.array(c), velocity=np.array(pd.vcom[0]))
+        return ComState(position=c, velocity=pd.vcom[0].copy())

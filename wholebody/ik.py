@@ -24,9 +24,10 @@ import mink
 import mujoco
 import numpy as np
 import numpy.typing as npt
+from scipy.linalg.lapack import dposv as _posv
 
 from .errors import WholeBodyError, unknown_name
-from .model import RobotModel
+from .model import RobotModel, fast_index
 
 
 class _PyLie:
@@ -64,14 +65,6 @@ except ImportError:  # pragma: no cover
 SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
-
-
-def _index(idx: np.ndarray) -> slice | np.ndarray:
-    """A slice for contiguous indices (cheaper to index with than the array), else idx."""
-    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
-        return slice(int(idx[0]), int(idx[0]) + len(idx))
-    return idx
-
 
 
 @dataclass
@@ -221,8 +214,8 @@ class WholeBodyIK:
         if any(int(m.jnt_type[j]) not in one_dof for j in limited):
             raise WholeBodyError("the IK supports a free root plus hinge/slide joints only")
         limited = [j for j in limited if m.jnt_limited[j]]
-        self._lim_qadr = _index(m.jnt_qposadr[limited])
-        self._lim_dadr = _index(m.jnt_dofadr[limited])
+        self._lim_qadr = fast_index(m.jnt_qposadr[limited])
+        self._lim_dadr = fast_index(m.jnt_dofadr[limited])
         self._lim_lo = m.jnt_range[limited, 0]
         self._lim_hi = m.jnt_range[limited, 1]
         self._limit_gain = limit_gain
@@ -283,8 +276,8 @@ class WholeBodyIK:
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
         joints = [j for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
-        self._joint_qadr = _index(m.jnt_qposadr[joints])
-        self._joint_dadr = _index(m.jnt_dofadr[joints])
+        self._joint_qadr = fast_index(m.jnt_qposadr[joints])
+        self._joint_dadr = fast_index(m.jnt_dofadr[joints])
         self._posture_w2 = float(np.atleast_1d(w.posture)[0]) ** 2
         self._q_stand_joints = self.q_stand[self._joint_qadr].copy()
         self.timing = IKTiming()
@@ -418,9 +411,13 @@ class WholeBodyIK:
             lo[self._lim_dadr] = np.minimum(lo_j, 0.0)
             hi[self._lim_dadr] = np.maximum(hi_j, 0.0)
             t1 = time.perf_counter()
-            dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
-            if exitflag < 1:
-                raise WholeBodyError(f"IK QP failed (daqp exit flag {exitflag})")
+            # The bounds are seldom active: the unconstrained minimiser (Cholesky) when it satisfies them, else daqp.
+            _, dq, info = _posv(hess, grad, lower=False, overwrite_a=False, overwrite_b=False)
+            np.negative(dq, dq)
+            if info != 0 or not ((dq >= lo).all() and (dq <= hi).all()):
+                dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
+                if exitflag < 1:
+                    raise WholeBodyError(f"IK QP failed (daqp exit flag {exitflag})")
         else:
             t1 = time.perf_counter()
             try:

@@ -17,6 +17,13 @@ import pinocchio as pin
 from .errors import WholeBodyError, unknown_name
 
 
+def fast_index(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for contiguous indices (cheaper to index with than the array), else the indices."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or "" for i in range(count)]
 
@@ -137,23 +144,28 @@ class RobotModel:
 
     # MuJoCo <-> Pinocchio conventions ------------------------------------------------------
     @staticmethod
-    def pin_q(qpos: npt.ArrayLike) -> np.ndarray:
-        """Pinocchio configuration from MuJoCo's qpos (root quaternion wxyz -> xyzw)."""
-        q = np.array(qpos, dtype=float)
-        q[3:7] = q[[4, 5, 6, 3]]
+    def pin_q(qpos: npt.ArrayLike, out: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio configuration from MuJoCo's qpos (root quaternion wxyz -> xyzw), into ``out`` if given."""
+        qpos = np.asarray(qpos, dtype=float)
+        q = np.empty_like(qpos) if out is None else out
+        q[:] = qpos
+        q[3:6] = qpos[4:7]
+        q[6] = qpos[3]
         return q
 
     @staticmethod
-    def pin_v(qpos: npt.ArrayLike, qvel: npt.ArrayLike) -> np.ndarray:
-        """Pinocchio velocity from MuJoCo's qvel.
+    def pin_v(qpos: npt.ArrayLike, qvel: npt.ArrayLike, out: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio velocity from MuJoCo's qvel, into ``out`` if given.
 
         MuJoCo's free joint velocity is [linear velocity of the root origin in the world
         frame, angular velocity in the root frame]; Pinocchio's free flyer uses both in the
         root frame.
         """
         qpos = np.asarray(qpos, dtype=float)
-        v = np.array(qvel, dtype=float)
+        v = np.array(qvel, dtype=float) if out is None else out
+        if out is not None:
+            v[:] = qvel
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, qpos[3:7])
-        v[0:3] = rot.reshape(3, 3).T @ v[0:3]
+        np.matmul(v[0:3], rot.reshape(3, 3), out=v[0:3])  # R^T v
         return v

@@ -59,8 +59,8 @@ class ComZmpStabilizer:
 
     def __init__(self, gains: StabilizerGains | None = None):
         self.gains = gains or StabilizerGains()
-        self._reference: np.ndarray | None = None
-        self._zmp: np.ndarray | None = None
+        self._reference: list[float] | None = None  # [x, y] [m]
+        self._zmp: list[float] | None = None  # filtered measured ZMP [x, y] [m]
 
     def reset(self) -> None:
         """Forget the reference and the filter (new episode)."""
@@ -74,23 +74,29 @@ class ComZmpStabilizer:
             com_d, vel_d, zmp_d: the plan's CoM [m], CoM velocity [m/s] and ZMP [m] (2,).
             com_m: measured CoM (2,) [m].
             zmp_m: measured ZMP (2,) [m], or None / NaN when no contact gives one (feedback on the CoM only).
+
+        Two axes of scalar arithmetic: on Python floats (a numpy call per operation would cost more than the
+        arithmetic).
         """
         g = self.gains
-        com_d = np.asarray(com_d, dtype=float)
+        (cx, cy), (vx, vy), (zx, zy) = (float(com_d[0]), float(com_d[1])), vel_d, zmp_d
         if self._reference is None:
-            self._reference = com_d.copy()
+            self._reference = [cx, cy]
         if zmp_m is not None and math.isfinite(zmp_m[0]) and math.isfinite(zmp_m[1]):
             if self._zmp is None:
-                self._zmp = np.array(zmp_m, dtype=float)
+                self._zmp = [float(zmp_m[0]), float(zmp_m[1])]
             else:
                 a = 1.0 - math.exp(-2.0 * math.pi * g.zmp_cutoff * dt)
-                self._zmp += a * (zmp_m - self._zmp)
-        velocity = vel_d + g.k_com * (com_d - com_m)
+                self._zmp = [self._zmp[0] + a * (zmp_m[0] - self._zmp[0]), self._zmp[1] + a * (zmp_m[1] - self._zmp[1])]
+        vx += g.k_com * (cx - com_m[0])
+        vy += g.k_com * (cy - com_m[1])
         if self._zmp is not None:
-            velocity -= g.k_zmp * (zmp_d - self._zmp)
-        self._reference += velocity * dt
-        offset = self._reference - com_d
-        norm = math.hypot(offset[0], offset[1])
+            vx -= g.k_zmp * (zx - self._zmp[0])
+            vy -= g.k_zmp * (zy - self._zmp[1])
+        ox = self._reference[0] + vx * dt - cx  # offset of the new reference from the plan's CoM
+        oy = self._reference[1] + vy * dt - cy
+        norm = math.hypot(ox, oy)
         if norm > g.max_offset:
-            self._reference = com_d + offset * (g.max_offset / norm)
-        return self._reference.copy()
+            ox, oy = ox * (g.max_offset / norm), oy * (g.max_offset / norm)
+        self._reference = [cx + ox, cy + oy]
+        return np.array(self._reference)

@@ -161,13 +161,16 @@ class RetargetedSwing:
             self._corrections.append((float(t_from), dp, dyaw))
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
 
-    def sample(self, t: float) -> tuple[np.ndarray, float]:
-        """Sole position (3,) [m] and yaw [rad] at time t [s]."""
-        p, yaw = self.swing.sample(t)
+    def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
+        """Sole position and yaw at time t [s]: (3,) [m] and [rad] for a scalar t, (n, 3) and (n,) for (n,)."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
         for t_from, dp, dyaw in self._corrections:
-            tau = min(max((t - t_from) / (t_touch - t_from), 0.0), 1.0)
+            tau = np.clip((times - t_from) / (t_touch - t_from), 0.0, 1.0)
             s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-            p = p + s * dp
+            p = p + s[:, None] * dp
             yaw = yaw + s * dyaw
-        return p, float(yaw)
+        if np.ndim(t) == 0:
+            return p[0], float(yaw[0])
+        return p, yaw

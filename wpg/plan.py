@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,32 +76,48 @@ class Plan:
         """End of the horizon [s]."""
         return self.t0 + len(self.jerk) * self.period
 
-    def _interval(self, t: float) -> tuple[int, float]:
-        if not self.t0 - 1e-9 <= t <= self.horizon_end + 1e-9:
+    def _intervals(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Interval index k (n,) of each time (n,) [s] and the time tau (n,) [s] elapsed in it."""
+        if not (np.all(times >= self.t0 - 1e-9) and np.all(times <= self.horizon_end + 1e-9)):
+            bad = float(times[(times < self.t0 - 1e-9) | (times > self.horizon_end + 1e-9)][0])
             raise WpgError(
-                f"plan of t0 = {self.t0:.3f} s covers [{self.t0:.3f}, {self.horizon_end:.3f}] s, not t = {t:.3f} s"
+                f"plan of t0 = {self.t0:.3f} s covers [{self.t0:.3f}, {self.horizon_end:.3f}] s, not t = {bad:.3f} s"
             )
-        k = min(max(int(math.floor((t - self.t0) / self.period + 1e-9)), 0), len(self.jerk) - 1)
-        return k, t - self.t0 - k * self.period
+        k = np.clip(np.floor((times - self.t0) / self.period + 1e-9).astype(int), 0, len(self.jerk) - 1)
+        return k, times - self.t0 - k * self.period
+
+    def sample_many(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """CoM states (n, 2, 3) ``[[x, x', x''], [y, y', y'']]`` and planned ZMPs (n, 2) [m] at the times (n,) [s].
+
+        Constant jerk on each interval (eq. 8); the ZMP by eq. 6 with the interval's wrench; at a sample instant
+        the ZMP belongs to the interval that ends there.
+        """
+        times = np.asarray(times, dtype=float).reshape(-1)
+        k, tau = self._intervals(times)
+        s0, jerk = self._states[k], self.jerk[k]  # (n, 2, 3), (n, 2)
+        tau = tau[:, None]
+        half_tau2 = tau * tau / 2.0
+        sixth_tau3 = half_tau2 * tau / 3.0
+        states = np.empty_like(s0)
+        states[:, :, 0] = s0[:, :, 0] + tau * s0[:, :, 1] + half_tau2 * s0[:, :, 2] + sixth_tau3 * jerk
+        states[:, :, 1] = s0[:, :, 1] + tau * s0[:, :, 2] + half_tau2 * jerk
+        states[:, :, 2] = s0[:, :, 2] + tau * jerk
+        zk = np.where((tau[:, 0] <= 1e-12) & (k > 0), k - 1, k)
+        zmp = states[:, :, 0] - self.zmp_height[zk, None] * states[:, :, 2] + self.zmp_offset[zk]
+        return states, zmp
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """CoM state (2, 3) and planned ZMP (2,) at time t [s] (:meth:`sample_many` at one time)."""
+        states, zmp = self.sample_many(t)
+        return states[0], zmp[0]
 
     def com_state(self, t: float) -> np.ndarray:
         """(2, 3) CoM ``[[x, x', x''], [y, y', y'']]`` at time t [s]."""
-        k, tau = self._interval(t)
-        A, B = triple_integrator(tau)
-        return self._states[k] @ A.T + self.jerk[k][:, None] * B
+        return self.sample(t)[0]
 
     def zmp(self, t: float) -> np.ndarray:
         """Planned ZMP (2,) at time t [s] (eq. 6 with the interval's wrench)."""
         return self.sample(t)[1]
-
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """CoM state (2, 3) and planned ZMP (2,) at time t [s], in one evaluation."""
-        k, tau = self._interval(t)
-        A, B = triple_integrator(tau)
-        s = self._states[k] @ A.T + self.jerk[k][:, None] * B
-        if tau <= 1e-12 and k > 0:  # at a sample instant the ZMP belongs to the interval that ends there
-            k -= 1
-        return s, s[:, 0] - self.zmp_height[k] * s[:, 2] + self.zmp_offset[k]
 
     @property
     def zmp_samples(self) -> np.ndarray:
