@@ -27,9 +27,7 @@ def test_zmp_equals_newton_euler_cop_for_random_states_and_wrenches():
             [rng.uniform(-200, 200, 2), [rng.uniform(-300, 0.9 * MODEL.weight)], rng.uniform(-50, 50, 3)]
         )
         state = np.array([[com[0], rng.normal(), acc[0]], [com[1], rng.normal(), acc[1]]])
-        np.testing.assert_allclose(
-            MODEL.zmp(state, wrench), newton_euler_cop(MODEL, com, acc, wrench), atol=1e-9
-        )
+        np.testing.assert_allclose(MODEL.zmp(state, wrench), newton_euler_cop(MODEL, com, acc, wrench), atol=1e-9)
 
 
 def test_zmp_without_wrench_is_eq7():

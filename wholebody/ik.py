@@ -183,8 +183,13 @@ class WholeBodyIK:
         self.weights = weights or IKWeights()
         self.frames = frames or IKFrames()
         m = model.mj_model
-        for name in (self.frames.left_sole, self.frames.right_sole, self.frames.left_hand,
-                     self.frames.right_hand, self.frames.torso):
+        for name in (
+            self.frames.left_sole,
+            self.frames.right_sole,
+            self.frames.left_hand,
+            self.frames.right_hand,
+            self.frames.torso,
+        ):
             model.site_id(name)
         self.q_stand = model.keyframe_qpos(self.frames.keyframe)
         self.configuration = mink.Configuration(m, self.q_stand)
@@ -192,15 +197,16 @@ class WholeBodyIK:
         f = self.frames
         self.com_task = mink.ComTask(cost=w.com)
         self.sole_tasks = {
-            side: mink.FrameTask(name, "site", position_cost=w.sole_position,
-                                 orientation_cost=w.sole_orientation)
+            side: mink.FrameTask(name, "site", position_cost=w.sole_position, orientation_cost=w.sole_orientation)
             for side, name in (("left", f.left_sole), ("right", f.right_sole))
         }
         root_body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, 1)
-        self.pelvis_task = mink.FrameTask(root_body, "body", position_cost=0.0,
-                                          orientation_cost=np.asarray(w.pelvis_orientation))
-        self.torso_task = mink.FrameTask(f.torso, "site", position_cost=0.0,
-                                         orientation_cost=np.asarray(w.torso_orientation))
+        self.pelvis_task = mink.FrameTask(
+            root_body, "body", position_cost=0.0, orientation_cost=np.asarray(w.pelvis_orientation)
+        )
+        self.torso_task = mink.FrameTask(
+            f.torso, "site", position_cost=0.0, orientation_cost=np.asarray(w.torso_orientation)
+        )
         self.hand_tasks = {
             side: mink.FrameTask(name, "site", position_cost=w.hand_position, orientation_cost=0.0)
             for side, name in (("left", f.left_hand), ("right", f.right_hand))
@@ -230,8 +236,14 @@ class WholeBodyIK:
             self.limits.append(mink.VelocityLimit(m, {n: velocity_limit for n in names}))
         # Direct path. Target poses (wxyz_xyz) of the frames of _FRAMES, shared with mink's
         # tasks (their targets are views of it: both paths read the same targets).
-        self._frame_tasks = [self.pelvis_task, self.torso_task, self.sole_tasks["left"],
-                             self.sole_tasks["right"], self.hand_tasks["left"], self.hand_tasks["right"]]
+        self._frame_tasks = [
+            self.pelvis_task,
+            self.torso_task,
+            self.sole_tasks["left"],
+            self.sole_tasks["right"],
+            self.hand_tasks["left"],
+            self.hand_tasks["right"],
+        ]
         self._target = np.zeros((6, 7))
         self._target[:, 0] = 1.0
         for k, task in enumerate(self._frame_tasks):
@@ -246,10 +258,19 @@ class WholeBodyIK:
         nv = m.nv
         self._jac = np.zeros((6, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
         self._frame_args = [  # per frame: Jacobian function, id, its outputs, xmat, xpos, target
-            (mujoco.mj_jacBody, root, self._jac[0, :3], self._jac[0, 3:], d.xmat[root], d.xpos[root],
-             self._target[0]),
-            *((mujoco.mj_jacSite, i, self._jac[k, :3], self._jac[k, 3:], d.site_xmat[i], d.site_xpos[i],
-               self._target[k]) for k, i in enumerate(site_ids, start=1)),
+            (mujoco.mj_jacBody, root, self._jac[0, :3], self._jac[0, 3:], d.xmat[root], d.xpos[root], self._target[0]),
+            *(
+                (
+                    mujoco.mj_jacSite,
+                    i,
+                    self._jac[k, :3],
+                    self._jac[k, 3:],
+                    d.site_xmat[i],
+                    d.site_xpos[i],
+                    self._target[k],
+                )
+                for k, i in enumerate(site_ids, start=1)
+            ),
         ]
         self._root_xmat, self._site_xmat, self._site_ids = d.xmat[root], d.site_xmat, np.array(site_ids)
         rot = np.zeros((6, 3, 3))  # frame rotations R_0b
@@ -271,7 +292,7 @@ class WholeBodyIK:
             sel = [np.arange(36, 39), *(6 * k + np.flatnonzero(frame_cost[k]) for k in (2, 3, 0, 1, *hands))]
             rows = np.concatenate(sel)
             weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[3:]]])
-            self._rows[hands] = rows, weight[:, None], weight, w_act[:len(rows)], e_act[:len(rows)]
+            self._rows[hands] = rows, weight[:, None], weight, w_act[: len(rows)], e_act[: len(rows)]
         self._active = (0, 1, 2, 3)  # frames with a task this tick (indices in _FRAMES)
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
@@ -421,8 +442,9 @@ class WholeBodyIK:
         else:
             t1 = time.perf_counter()
             try:
-                v = mink.solve_ik(cfg, tasks, dt, self.solver.split(":", 1)[1],
-                                  damping=self.weights.damping, limits=self.limits)
+                v = mink.solve_ik(
+                    cfg, tasks, dt, self.solver.split(":", 1)[1], damping=self.weights.damping, limits=self.limits
+                )
             except mink.NoSolutionFound as exc:
                 raise WholeBodyError(f"IK QP failed ({self.solver}): {exc}") from exc
             dq = v * dt
@@ -455,5 +477,6 @@ class WholeBodyIK:
             r = d.site_xmat[sid].reshape(3, 3)
             out.append(SoleTarget(d.site_xpos[sid].copy(), math.atan2(r[1, 0], r[0, 0])))
         r_root = d.xmat[1].reshape(3, 3)
-        return IKTargets(com=self.com(), left_sole=out[0], right_sole=out[1],
-                         torso_yaw=math.atan2(r_root[1, 0], r_root[0, 0]))
+        return IKTargets(
+            com=self.com(), left_sole=out[0], right_sole=out[1], torso_yaw=math.atan2(r_root[1, 0], r_root[0, 0])
+        )

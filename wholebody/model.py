@@ -87,8 +87,7 @@ class RobotModel:
         pin_model = _build_pin_model(path)
         if pin_model.nq != m.nq or pin_model.nv != m.nv:
             raise WholeBodyError(
-                f"Pinocchio model (nq={pin_model.nq}, nv={pin_model.nv}) does not match MuJoCo's "
-                f"(nq={m.nq}, nv={m.nv})"
+                f"Pinocchio model (nq={pin_model.nq}, nv={pin_model.nv}) does not match MuJoCo's (nq={m.nq}, nv={m.nv})"
             )
         self.pin_model = pin_model
         self.pin_data = pin_model.createData()

@@ -55,8 +55,7 @@ class SwingTrajectory:
                 raise WholeBodyError(f"{name} must be a finite 3-vector [m], got {p!r}")
         if not (math.isfinite(t_lift) and math.isfinite(t_touch)) or t_touch <= t_lift:
             raise WholeBodyError(
-                f"touch-down time must be later than lift-off time, got t_lift={t_lift}, "
-                f"t_touch={t_touch}"
+                f"touch-down time must be later than lift-off time, got t_lift={t_lift}, t_touch={t_touch}"
             )
         if not math.isfinite(height) or height < 0.0:
             raise WholeBodyError(f"swing height must be >= 0 [m], got {height}")

@@ -25,8 +25,11 @@ HERE = Path(__file__).resolve().parent
 COM_HEIGHT = 0.72  # [m]
 FOOT_Y = 0.09  # [m], lateral distance between sole centres 2 * FOOT_Y
 ARMS = {"left_shoulder_roll": 0.1, "right_shoulder_roll": -0.1, "left_elbow": -0.3, "right_elbow": -0.3}
-LEG = [f"{s}_{j}" for s in ("left", "right")
-       for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")]
+LEG = [
+    f"{s}_{j}"
+    for s in ("left", "right")
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+]
 
 
 def _residual(model: mujoco.MjModel, data: mujoco.MjData, x: np.ndarray, sink: float) -> np.ndarray:
@@ -134,8 +137,10 @@ def main() -> None:
     data.qpos[:] = qpos
     mujoco.mj_forward(model, data)
     offset = ctrl - joint_positions(model, qpos)
-    print(f"sink {sink * 1e3:.3f} mm, CoM {data.subtree_com[1]}, base z {qpos[2]:.4f} m, "
-          f"largest ctrl offset {np.abs(offset).max():.4f} rad")
+    print(
+        f"sink {sink * 1e3:.3f} mm, CoM {data.subtree_com[1]}, base z {qpos[2]:.4f} m, "
+        f"largest ctrl offset {np.abs(offset).max():.4f} rad"
+    )
 
 
 if __name__ == "__main__":
