@@ -164,3 +164,18 @@ def test_python_lie_fallback_matches_mink(robot, monkeypatch):
         ik.step(t, 0.005)
         out[solver] = ik.last_dq
     np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
+
+
+def test_held_joints_keep_their_configuration(robot):
+    """The fingers (held by default) do not move while the CoM moves 5 cm; a held joint must exist."""
+    ik = WholeBodyIK(robot)
+    m = robot.mj_model
+    fingers = [m.jnt_qposadr[m.joint(n).id] for n in ("left_finger", "right_finger")]
+    before = ik.qpos[fingers].copy()
+    t = ik.current_targets()
+    t.com = t.com + np.array([0.0, 0.05, 0.0])
+    ik.solve(t, iterations=50)
+    assert np.linalg.norm(ik.com() - t.com) < 1e-3
+    np.testing.assert_array_equal(ik.qpos[fingers], before)
+    with pytest.raises(WholeBodyError, match="unknown held joint 'thumb'"):
+        WholeBodyIK(robot, held_joints=("thumb",))

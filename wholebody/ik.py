@@ -160,6 +160,9 @@ class WholeBodyIK:
         frames: Frame names.
         limit_gain: Fraction in (0, 1] of the distance to a joint limit allowed per tick.
         velocity_limit: Joint speed bound [rad/s] (scalar, all joints), or None.
+        held_joints: Joints the IK does not move (no task needs them; default the fingers, whose stand
+            posture lies on their joint limit): they keep their configuration, and the other joints solve the
+            problem without them (mink's DofFreezingTask as a constraint on the mink path).
 
     Raises:
         WholeBodyError: On an unknown solver, frame or keyframe.
@@ -173,6 +176,7 @@ class WholeBodyIK:
         frames: IKFrames | None = None,
         limit_gain: float = 0.95,
         velocity_limit: float | None = None,
+        held_joints: tuple[str, ...] = ("left_finger", "right_finger"),
     ) -> None:
         if solver not in SOLVERS:
             raise unknown_name("IK solver", solver, SOLVERS)
@@ -229,6 +233,12 @@ class WholeBodyIK:
         self._upper = np.full(m.nv, _INF)
         self._empty_a = np.zeros((0, m.nv))
         self.velocity_limit = velocity_limit
+        joint_names = [m.joint(j).name for j in range(m.njnt)]
+        for name in held_joints:
+            if name not in joint_names:
+                raise unknown_name("held joint", name, joint_names)
+        self._held = np.array([m.jnt_dofadr[m.joint(n).id] for n in held_joints], dtype=int)
+        self._constraints = [mink.DofFreezingTask(m, dof_indices=self._held.tolist())] if len(self._held) else []
         if velocity_limit is not None:
             if velocity_limit <= 0.0:
                 raise WholeBodyError(f"velocity_limit must be > 0 [rad/s], got {velocity_limit}")
@@ -363,7 +373,9 @@ class WholeBodyIK:
         (identity Jacobian on the joints) and the damping on the diagonal. Kinematics are
         those of the last :meth:`reset` or :meth:`step` (``mink.Configuration.update``).
         The operations and the row order are mink's, so the rounding is too: the same
-        (H, c), bit for bit, as the mink-built objective this replaces.
+        (H, c), bit for bit, as the mink-built objective this replaces; then the held dofs are
+        decoupled (identity rows and columns of H, zero c), which gives the solution of mink's
+        DofFreezingTask constraint.
 
         Returns:
             H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
@@ -398,6 +410,12 @@ class WholeBodyIK:
         w2, jd = self._posture_w2, self._joint_dadr
         self._hess_diag[jd] += w2
         grad[jd] += w2 * (self._qpos[self._joint_qadr] - self._q_stand_joints)
+        if len(self._held):  # held dofs decoupled: identity rows and columns, zero gradient -> dq = 0 there
+            held = self._held
+            hess[held] = 0.0
+            hess[:, held] = 0.0
+            hess[held, held] = 1.0
+            grad[held] = 0.0
         return hess, grad
 
     def step(self, targets: IKTargets, dt: float) -> np.ndarray:
@@ -443,7 +461,13 @@ class WholeBodyIK:
             t1 = time.perf_counter()
             try:
                 v = mink.solve_ik(
-                    cfg, tasks, dt, self.solver.split(":", 1)[1], damping=self.weights.damping, limits=self.limits
+                    cfg,
+                    tasks,
+                    dt,
+                    self.solver.split(":", 1)[1],
+                    damping=self.weights.damping,
+                    limits=self.limits,
+                    constraints=self._constraints,
                 )
             except mink.NoSolutionFound as exc:
                 raise WholeBodyError(f"IK QP failed ({self.solver}): {exc}") from exc
