@@ -141,6 +141,7 @@ class MujocoPlant(Plant):
         self.com_estimator = ComEstimator(self.robot)
         self.zmp_estimator = ZmpEstimator(self.robot, min_normal_force=self.contact_force)
         self.hand_estimator = HandWrenchEstimator(self.robot)
+        self._sole_site = {side: self.robot.site_id(site) for side, site in SOLES.items()}
         try:
             if self.estimator_name == "ground_truth":
                 self.base = make_base_estimator("ground_truth", sim_data=self.world.data)
@@ -174,6 +175,9 @@ class MujocoPlant(Plant):
             and int(m.geom_type[g]) in _SHAPES
         ]
         self._geom_quat = m.geom_quat[self._geoms].copy()  # wxyz, in the body frame
+        self._logged_geoms = np.asarray(self._geoms, dtype=int)
+        self._logged_bodies = m.geom_bodyid[self._logged_geoms]
+        self._logged_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])  # simulator's soles
 
     # ---- estimation -----------------------------------------------------------------------------------
     def _estimate(self) -> None:
@@ -273,7 +277,7 @@ class MujocoPlant(Plant):
         d = self.robot.mj_data
         for step in self._plan.steps:
             if t - self._plan.period < step.landing_time <= t + 1e-9:
-                sid = self.robot.site_id(SOLES[step.side])
+                sid = self._sole_site[step.side]
                 feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
         return feet
 
@@ -343,9 +347,7 @@ class MujocoPlant(Plant):
         soles, sole_yaws = self._sole_paths(plan, t)
         yaws = sole_yaws.tolist()
         target_com = np.array([0.0, 0.0, self.com_height])
-        sole_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])
-        geoms = np.asarray(self._geoms, dtype=int)
-        geom_bodies = self.world.model.geom_bodyid[geoms]
+        sole_sites, geoms, geom_bodies = self._logged_sites, self._logged_geoms, self._logged_bodies
         log_wrench = self.com_events or self.hand_events
         d = self.world.data
         sensordata = self._sensor_vector()

@@ -46,6 +46,9 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or "" for i in range(count)]
 
 
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
 class Sensors:
     """One reading of what a real robot measures; every field is a view into one buffer.
 
@@ -253,17 +256,29 @@ class World:
     def step(self, n: int = 1) -> None:
         """Advance n physics steps, applying the scheduled wrenches at each.
 
-        Without scheduled wrenches, the n steps go to MuJoCo in one ``mj_step`` call (the loop runs in C):
-        for every integrator but RK4, ``mj_step`` is ``mj_step1`` + ``mj_step2``, and ``qfrc_applied``
-        stays zero between the steps, so the state is the same as with the split steps.
+        The sensors are evaluated at the last step only (MuJoCo evaluates them at the start of a step, from
+        its state; nothing reads them in between, and they do not act on the physics): ``sensordata`` after
+        ``step(n)`` is what it is after n plain ``mj_step`` calls. Without scheduled wrenches, the first n - 1
+        steps go to MuJoCo in one ``mj_step`` call (the loop runs in C): for every integrator but RK4,
+        ``mj_step`` is ``mj_step1`` + ``mj_step2``, and ``qfrc_applied`` stays zero between the steps, so the
+        state is the same as with the split steps.
         """
         m, d = self.model, self.data
+        opt = m.opt
         if not self._targets and not self._rk4:
             d.qfrc_applied[:] = 0.0
-            mujoco.mj_step(m, d, n)
+            if n > 1:
+                opt.disableflags |= _NO_SENSORS
+                mujoco.mj_step(m, d, n - 1)
+                opt.disableflags &= ~_NO_SENSORS
+            mujoco.mj_step(m, d)
             self._gt_fresh = False
             return
-        for _ in range(n):
+        for k in range(n):
+            if k == 0 and n > 1:
+                opt.disableflags |= _NO_SENSORS
+            elif k == n - 1:
+                opt.disableflags &= ~_NO_SENSORS
             mujoco.mj_step1(m, d)
             d.qfrc_applied[:] = 0.0
             if self._targets:

@@ -344,3 +344,27 @@ def test_assets_prefer_packaged_data(tmp_path, monkeypatch):
     with pytest.raises(SimError) as err:
         assets.scene_path("hrp4like")
     assert str(err.value) == "unknown robot 'hrp4like'; valid robots: toy"
+
+
+@pytest.mark.parametrize("pushed", [False, True])
+def test_batched_steps_match_plain_mj_steps_sensors_included(pushed):
+    """World.step(5) evaluates the sensors at its last step only: state and sensordata are those of five
+    plain mj_step calls (with the push applied by hand at each), bit for bit."""
+    events = [WrenchEvent("com", [30.0, 0.0, 0.0], start=0.0, ramp=0.0)] if pushed else []
+    world = World(schedule=WrenchSchedule(events))
+    world.reset("stand")
+    m, d = world.model, world.data
+    ref = mujoco.MjData(m)
+    ref.qpos[:], ref.qvel[:], ref.ctrl[:], ref.time = d.qpos, d.qvel, d.ctrl, d.time
+    mujoco.mj_forward(m, ref)
+    for _ in range(3):
+        world.step(5)
+        for _ in range(5):
+            mujoco.mj_step1(m, ref)
+            ref.qfrc_applied[:] = 0.0
+            if pushed:
+                mujoco.mj_applyFT(m, ref, [30.0, 0, 0], np.zeros(3), ref.subtree_com[1], 1, ref.qfrc_applied)
+            mujoco.mj_step2(m, ref)
+    np.testing.assert_array_equal(d.qpos, ref.qpos)
+    np.testing.assert_array_equal(d.sensordata, ref.sensordata)
+    assert not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR

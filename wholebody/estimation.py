@@ -15,6 +15,7 @@ w_env = -w_sensor - w_gravity(beyond the sensor).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -71,9 +72,8 @@ def cop_on_ground(force: np.ndarray, torque_origin: np.ndarray) -> np.ndarray:
     return np.array([-torque_origin[1] / force[2], torque_origin[0] / force[2]])
 
 
-@dataclass(frozen=True)
-class ZmpEstimate:
-    """Measured ZMP and per-foot CoPs on the ground plane z = 0.
+class ZmpEstimate(NamedTuple):
+    """Measured ZMP and per-foot CoPs on the ground plane z = 0 (a named tuple: made at every control step).
 
     Attributes:
         zmp: Combined ZMP (2,) [m]; NaN when `valid` is False.

@@ -78,12 +78,14 @@ class Plan:
 
     def _intervals(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Interval index k (n,) of each time (n,) [s] and the time tau (n,) [s] elapsed in it."""
-        if not (np.all(times >= self.t0 - 1e-9) and np.all(times <= self.horizon_end + 1e-9)):
-            bad = float(times[(times < self.t0 - 1e-9) | (times > self.horizon_end + 1e-9)][0])
+        first, last = float(times.min()), float(times.max())
+        if first < self.t0 - 1e-9 or last > self.horizon_end + 1e-9:
+            bad = first if first < self.t0 - 1e-9 else last
             raise WpgError(
                 f"plan of t0 = {self.t0:.3f} s covers [{self.t0:.3f}, {self.horizon_end:.3f}] s, not t = {bad:.3f} s"
             )
-        k = np.clip(np.floor((times - self.t0) / self.period + 1e-9).astype(int), 0, len(self.jerk) - 1)
+        k = ((times - self.t0) / self.period + 1e-9).astype(int)  # floor, as the quotient is > -1
+        np.minimum(k, len(self.jerk) - 1, out=k)
         return k, times - self.t0 - k * self.period
 
     def sample_many(self, times) -> tuple[np.ndarray, np.ndarray]:
