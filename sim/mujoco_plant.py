@@ -352,6 +352,7 @@ class MujocoPlant(Plant):
         d = self.world.data
         sensordata = self._sensor_vector()
         measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
+        sag = self._sag
         references = np.concatenate([states[:, :, :2].reshape(n, 4), planned_zmps], axis=1).tolist()
         for i, tau in enumerate(t.tolist()):
             x, vx, y, vy, zx, zy = references[i]
@@ -371,9 +372,14 @@ class MujocoPlant(Plant):
             q = self.ik.step(targets, self.dt)
             ik_ms[i] = (time.perf_counter() - start) * 1e3
             if self.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
-                self._sag += self.sag_gain * self.dt * (q - self._sensors.q)
-                np.clip(self._sag, -self.sag_limit, self.sag_limit, out=self._sag)
-            self.world.set_joint_targets(q + self._ctrl_offset + self._sag)
+                error = q - self._sensors.q
+                error *= self.sag_gain * self.dt
+                sag += error
+                np.minimum(sag, self.sag_limit, out=sag)
+                np.maximum(sag, -self.sag_limit, out=sag)
+            q += self._ctrl_offset
+            q += sag
+            self.world.set_joint_targets(q)
             self.world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)
             self._estimate()

@@ -218,8 +218,7 @@ class ZmpEstimator:
         self._model = model
         self._sites = np.array([w.site for w in pair])
         self._bodies = np.array([w.body for w in pair])
-        # sensordata indices (2, 3, 2): per foot, per axis, (force, torque)
-        self._readings = np.array([[[w._f.start + i, w._n.start + i] for i in range(3)] for w in pair])
+        self._readings = np.array([[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in pair])
         mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
         self._weight = (mass[:, None] * model.gravity).tolist()  # (2, 3) [N]
 
@@ -227,25 +226,25 @@ class ZmpEstimator:
         """ZMP on z = 0 from the current sensor vector.
 
         Per foot, with the sensor rotation R, position p and the weight W of what lies below it at c:
-        f = -R f_s - W, n = -R n_s - (c - p) x W about p, then n + p x f about the world origin. The rotations
-        are applied in one batched matmul; the rest is float arithmetic (numpy costs a microsecond a call).
+        f = -R f_s - W, n = -R n_s - (c - p) x W about p, then n + p x f about the world origin; on Python floats
+        (a few dozen operations: a numpy call each would cost more than the arithmetic).
         """
         d = self._model.mj_data
-        rotated = np.matmul(d.site_xmat.take(self._sites, 0).reshape(2, 3, 3), sensordata.take(self._readings))
         wrenches = []
-        for (rf, rn), p, c, w in zip(
-            (r.T.tolist() for r in rotated),
+        for (r0, r1, r2, r3, r4, r5, r6, r7, r8), (sfx, sfy, sfz, snx, sny, snz), (px, py, pz), c, (wx, wy, wz) in zip(
+            d.site_xmat.take(self._sites, 0).tolist(),
+            sensordata.take(self._readings).tolist(),
             d.site_xpos.take(self._sites, 0).tolist(),
             d.subtree_com.take(self._bodies, 0).tolist(),
             self._weight,
             strict=True,
         ):
-            px, py, pz = p
             rx, ry, rz = c[0] - px, c[1] - py, c[2] - pz
-            wx, wy, wz = w
-            fx, fy, fz = -rf[0] - wx, -rf[1] - wy, -rf[2] - wz
-            nx = -rn[0] - (ry * wz - rz * wy) + (py * fz - pz * fy)
-            ny = -rn[1] - (rz * wx - rx * wz) + (pz * fx - px * fz)
+            fx = -(r0 * sfx + r1 * sfy + r2 * sfz) - wx
+            fy = -(r3 * sfx + r4 * sfy + r5 * sfz) - wy
+            fz = -(r6 * sfx + r7 * sfy + r8 * sfz) - wz
+            nx = -(r0 * snx + r1 * sny + r2 * snz) - (ry * wz - rz * wy) + (py * fz - pz * fy)
+            ny = -(r3 * snx + r4 * sny + r5 * snz) - (rz * wx - rx * wz) + (pz * fx - px * fz)
             wrenches += [(fx, fy, fz), (nx, ny, 0.0)]  # n^z does not enter the ZMP
         return zmp_from_foot_wrenches(*wrenches, self.min_normal_force)
 
