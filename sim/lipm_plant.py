@@ -130,9 +130,14 @@ class LipmPlantAdapter(Plant):
 
     def log_geometry(self, recorder) -> None:
         """A sphere for the point mass, the soles as boxes."""
-        half = [*self.sole, 0.01]
+        from .recording import Shape
+
+        half = (*self.sole, 0.01)
+        com, left, right = self.BODIES
         recorder.log_bodies(
-            self.BODIES,
-            [("sphere", [0.06]), ("box", half), ("box", half)],
-            colors=[(230, 120, 40), (60, 120, 220), (220, 60, 60)],
+            {
+                com: [Shape(com, "sphere", (0.06,), (230, 120, 40))],
+                left: [Shape(left, "box", half, (60, 120, 220))],
+                right: [Shape(right, "box", half, (220, 60, 60))],
+            }
         )

@@ -50,30 +50,15 @@ from .world import World
 SOLES = {"left": "left_sole", "right": "right_sole"}
 
 
-def _xyzw_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products a b of wxyz quaternions a (..., 4) and b (broadcast), as xyzw (rerun's order)."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
-
-
 def _yaw(rotation: np.ndarray) -> float:
     return math.atan2(rotation[1, 0], rotation[0, 0])
 
 
-_SHAPES = {
-    int(mujoco.mjtGeom.mjGEOM_SPHERE): lambda s: ("sphere", [s[0]]),
-    int(mujoco.mjtGeom.mjGEOM_BOX): lambda s: ("box", list(s[:3])),
-    int(mujoco.mjtGeom.mjGEOM_CAPSULE): lambda s: ("capsule", [2.0 * s[1], s[0]]),
-    int(mujoco.mjtGeom.mjGEOM_CYLINDER): lambda s: ("cylinder", [2.0 * s[1], s[0]]),
+_SHAPES = {  # MuJoCo geom type -> the recording's (kind, size) from geom_size
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): lambda s: ("sphere", (s[0],)),
+    int(mujoco.mjtGeom.mjGEOM_BOX): lambda s: ("box", tuple(s[:3])),
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): lambda s: ("capsule", (2.0 * s[1], s[0])),
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): lambda s: ("cylinder", (2.0 * s[1], s[0])),
 }
 
 
@@ -165,7 +150,7 @@ class MujocoPlant(Plant):
         self._cause: str | None = None
         self._stance = "left"
         self._zmp_measured: np.ndarray | None = None
-        # The robot's visual geoms, for the recording (poses logged at the control rate).
+        # The robot's visual geoms, for the recording (their bodies' poses logged at the control rate).
         self._geoms = [
             g
             for g in range(m.ngeom)
@@ -174,9 +159,7 @@ class MujocoPlant(Plant):
             and m.geom_conaffinity[g] == 0
             and int(m.geom_type[g]) in _SHAPES
         ]
-        self._geom_quat = m.geom_quat[self._geoms].copy()  # wxyz, in the body frame
-        self._logged_geoms = np.asarray(self._geoms, dtype=int)
-        self._logged_bodies = m.geom_bodyid[self._logged_geoms]
+        self._logged_bodies = np.unique(m.geom_bodyid[self._geoms])  # the bodies that carry them
         self._logged_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])  # simulator's soles
 
     # ---- estimation -----------------------------------------------------------------------------------
@@ -328,26 +311,26 @@ class MujocoPlant(Plant):
         What depends on the plan only (CoM and ZMP references, sole targets, torso yaw) is sampled for the whole
         period at once. Per control step: stabiliser (on the CoM estimate of the previous step's configuration),
         IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP) and the log. The
-        log only copies arrays (ground-truth CoM, sole site poses, geom poses); what is derived from them (sole
-        yaws, geom quaternions) is computed once for the whole period.
+        log only copies arrays (ground-truth CoM, sole site poses, body poses); what is derived from them (sole
+        yaws) is computed once for the whole period.
         """
         self._plan = plan
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
-        ng = len(self._geoms)
+        nb = len(self._logged_bodies)
         rows = Rows.zeros(t)
         rows.ik_ms = ik_ms = np.zeros(n)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
         contact = rows.contact
         sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
-        translation, body_quat = np.zeros((n, ng, 3)), np.zeros((n, ng, 4))
+        translation, body_quat = np.zeros((n, nb, 3)), np.zeros((n, nb, 4))
         states, planned_zmps = plan.sample_many(t)
         rows.com_planned[:] = states[:, :, 0]
         rows.zmp_planned[:] = planned_zmps
         soles, sole_yaws = self._sole_paths(plan, t)
         yaws = sole_yaws.tolist()
         target_com = np.array([0.0, 0.0, self.com_height])
-        sole_sites, geoms, geom_bodies = self._logged_sites, self._logged_geoms, self._logged_bodies
+        sole_sites, bodies = self._logged_sites, self._logged_bodies
         log_wrench = self.com_events or self.hand_events
         d = self.world.data
         sensordata = self._sensor_vector()
@@ -394,8 +377,8 @@ class MujocoPlant(Plant):
             d.site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             d.site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = est.left_contact, est.right_contact
-            d.geom_xpos.take(geoms, axis=0, out=translation[i])
-            d.xquat.take(geom_bodies, axis=0, out=body_quat[i])
+            d.xpos.take(bodies, axis=0, out=translation[i])
+            d.xquat.take(bodies, axis=0, out=body_quat[i])
         self._cause = self.world.fall_cause()
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
@@ -410,7 +393,7 @@ class MujocoPlant(Plant):
         rows.feet_z[:] = sole_xpos[:, :, 2]
         rows.extra = {
             "body_translation": translation,
-            "body_quaternion": _xyzw_products(body_quat, self._geom_quat),  # geom = body frame x geom offset
+            "body_quaternion": body_quat[:, :, [1, 2, 3, 0]],  # MuJoCo's wxyz -> xyzw
         }
         return rows
 
@@ -418,12 +401,23 @@ class MujocoPlant(Plant):
         return self._cause
 
     def log_geometry(self, recorder) -> None:
-        """The robot's visual geoms, once; their poses follow in every period's rows."""
+        """The robot's visual geoms, once, on their bodies; the bodies' poses follow in every period's rows."""
+        from .recording import Shape
+
         m = self.world.model
-        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}" for g in self._geoms]
-        shapes = [_SHAPES[int(m.geom_type[g])](m.geom_size[g]) for g in self._geoms]
-        colors = [tuple(int(255 * c) for c in m.geom_rgba[g][:3]) for g in self._geoms]
-        recorder.log_bodies(names, shapes, colors)
+        bodies: dict[str, list[Shape]] = {self.world.body_names[b]: [] for b in self._logged_bodies}
+        for g in self._geoms:
+            w, x, y, z = m.geom_quat[g].tolist()
+            bodies[self.world.body_names[m.geom_bodyid[g]]].append(
+                Shape(
+                    mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
+                    *_SHAPES[int(m.geom_type[g])](m.geom_size[g]),
+                    colour=tuple(int(255 * c) for c in m.geom_rgba[g][:3]),
+                    position=tuple(m.geom_pos[g].tolist()),
+                    quaternion=(x, y, z, w),
+                )
+            )
+        recorder.log_bodies(bodies)
 
     def snapshot(self, path) -> bool:
         import logging

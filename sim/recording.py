@@ -5,8 +5,9 @@ Entity paths (timeline ``time``, seconds):
   ``sim/support_polygon``: the hull of the soles on the ground, logged when it changes;
 - ``wpg/com``, ``wpg/zmp_planned``: the plan sampled at the same rows; ``wpg/footsteps``: the planned steps
   of each WPG tick;
-- ``sim/robot/<body>``: the robot's geometry (static, :meth:`Recorder.log_bodies`) moved by per-row
-  transforms (``Rows.extra["body_translation"]`` (n, b, 3) and ``["body_quaternion"]`` (n, b, 4) xyzw);
+- ``sim/robot/<body>``: the robot's bodies, moved by per-row transforms (``Rows.extra["body_translation"]``
+  (n, b, 3) and ``["body_quaternion"]`` (n, b, 4) xyzw), carrying their shapes ``sim/robot/<body>/<shape>``
+  (static, :meth:`Recorder.log_bodies`);
 - ``plots/<quantity>``: time series (com_x, zmp_measured_x, zmp_planned_x, ..., force_x, torque_y, ...).
 
 Sinks: ``file`` writes the .rrd; ``live`` also hosts a gRPC server bound to 127.0.0.1 (never all
@@ -15,6 +16,7 @@ interfaces); ``none`` records nothing.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +67,47 @@ def default_blueprint() -> rrb.Blueprint:
         ),
         collapse_panels=True,
     )
+
+
+SHAPES = ("sphere", "box", "capsule", "cylinder")
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A solid shape carried by a body, for the recording.
+
+    Attributes:
+        name: its name under the body's entity.
+        kind: one of SHAPES.
+        size: ("sphere") [radius], ("box") [hx, hy, hz], ("capsule", "cylinder") [length, radius] [m], along z.
+        colour: RGB (0-255), or None for the viewer's default.
+        position: (3,) [m] and ``quaternion`` (4,) xyzw: its pose in the body frame; None: the body frame.
+    """
+
+    name: str
+    kind: str
+    size: tuple[float, ...]
+    colour: tuple[int, int, int] | None = None
+    position: tuple[float, float, float] | None = None
+    quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    def __post_init__(self):
+        if self.kind not in SHAPES:
+            raise ValueError(f"unknown body shape {self.kind!r}; valid shapes: {', '.join(SHAPES)}")
+
+    def archetype(self):
+        """The rerun archetype that draws it."""
+        colour = None if self.colour is None else [self.colour]
+        size = list(self.size)
+        if self.kind == "sphere":
+            return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=colour, fill_mode="solid")
+        if self.kind == "box":
+            return rr.Boxes3D(half_sizes=[size], colors=colour, fill_mode="solid")
+        if self.kind == "capsule":
+            return rr.Capsules3D(
+                lengths=[size[0]], radii=[size[1]], colors=colour, translations=[[0.0, 0.0, -size[0] / 2.0]]
+            )
+        return rr.Cylinders3D(lengths=[size[0]], radii=[size[1]], colors=colour, fill_mode="solid")
 
 
 class Recorder:
@@ -118,36 +161,23 @@ class Recorder:
         return self.rec is not None
 
     # --- geometry hook ---------------------------------------------------------------------------
-    def log_bodies(self, names, shapes, colors=None) -> None:
-        """Log the robot's bodies once, as static geometry under ``sim/robot/<name>``.
+    def log_bodies(self, bodies: dict[str, list[Shape]]) -> None:
+        """Log the moving bodies' shapes once, as static geometry under ``sim/robot/<body>/<shape>``.
 
         Args:
-            names: body names, in the order of the per-row transforms.
-            shapes: per body ("sphere", [radius]), ("box", [hx, hy, hz]), ("capsule", [length, radius]) or
-                ("cylinder", [length, radius]) [m], in the body frame (capsule/cylinder along z).
-            colors: per body RGB (0-255).
+            bodies: per body name, in the order of the per-row transforms, the shapes it carries.
         """
-        self.bodies = tuple(names)
+        self.bodies = tuple(bodies)
         if not self.enabled:
             return
-        for i, (name, (kind, size)) in enumerate(zip(names, shapes, strict=True)):
-            colour = None if colors is None else [colors[i]]
-            if kind == "sphere":
-                archetype = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=colour, fill_mode="solid")
-            elif kind == "box":
-                archetype = rr.Boxes3D(half_sizes=[size], colors=colour, fill_mode="solid")
-            elif kind == "capsule":
-                archetype = rr.Capsules3D(
-                    lengths=[size[0]],
-                    radii=[size[1]],
-                    colors=colour,
-                    translations=[[0.0, 0.0, -size[0] / 2.0]],
-                )
-            elif kind == "cylinder":
-                archetype = rr.Cylinders3D(lengths=[size[0]], radii=[size[1]], colors=colour, fill_mode="solid")
-            else:
-                raise ValueError(f"unknown body shape {kind!r}; valid shapes: sphere, box, capsule, cylinder")
-            self.rec.log(f"sim/robot/{name}", archetype, static=True)
+        for body, shapes in bodies.items():
+            for shape in shapes:
+                path = f"sim/robot/{body}/{shape.name}"
+                self.rec.log(path, shape.archetype(), static=True)
+                if shape.position is not None:
+                    self.rec.log(
+                        path, rr.Transform3D(translation=shape.position, quaternion=shape.quaternion), static=True
+                    )
 
     # --- accumulation ----------------------------------------------------------------------------
     def add_rows(self, rows: Rows) -> None:

@@ -9,7 +9,7 @@ from rerun.chunk import RrdReader
 from sim.config import compose_run
 from sim.loop import Loop
 from sim.plant import make_plant
-from sim.recording import SERIES, Recorder
+from sim.recording import SERIES, Recorder, Shape
 
 ENTITIES = {
     "/sim/com",
@@ -69,7 +69,7 @@ def test_batched_chunks(recording):
 
 def test_none_mode_records_nothing(tmp_path):
     recorder = Recorder(tmp_path / "x.rrd", "none")
-    recorder.log_bodies(["com"], [("sphere", [0.05])])
+    recorder.log_bodies({"com": [Shape("com", "sphere", (0.05,))]})
     recorder.close()
     assert not recorder.enabled and not (tmp_path / "x.rrd").exists()
 
@@ -115,8 +115,50 @@ def test_mujoco_cli_run_writes_the_robot_the_metrics_and_a_still(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["plant"] == "mujoco" and not metrics["fell"] and metrics["duration_s"] == pytest.approx(2.0)
     assert metrics["ik_tick_ms"]["median"] > 0.0
-    robot = {p for p in RrdReader(out / "recording.rrd").store().schema().entity_paths() if p.startswith("/sim/robot/")}
-    assert len(robot) >= 20  # the visual geoms of models/hrp4like
-    t = _times(out / "recording.rrd", sorted(robot)[0])
-    assert len(t) == 400 and t[-1] == pytest.approx(1.995)  # poses at the 5 ms control period
+    paths = RrdReader(out / "recording.rrd").store().schema().entity_paths()
+    bodies = [p for p in paths if p.startswith("/sim/robot/") and p.count("/") == 3]
+    shapes = [p for p in paths if p.startswith("/sim/robot/") and p.count("/") == 4]
+    assert len(shapes) >= 20 and len(bodies) >= 10  # the visual geoms of models/hrp4like, on their bodies
+    for body in (bodies[0], bodies[-1]):
+        t = _times(out / "recording.rrd", body)
+        assert len(t) == 400 and t[-1] == pytest.approx(1.995)  # poses at the 5 ms control period
     assert (out / "plots" / "robot.png").stat().st_size > 10_000
+
+
+def test_mujoco_shapes_composed_with_their_bodies_are_the_geoms():
+    """What the viewer draws: each shape's pose in its body frame, composed with the body pose the rows carry
+    (MuJoCo's xpos, xquat), is the geom's pose in the simulator."""
+    import mujoco
+
+    class Shapes:
+        def log_bodies(self, bodies):
+            self.bodies = bodies
+
+    plant = make_plant(compose_run(["scenario=walk_forward"]))
+    plant.start()
+    shapes = Shapes()
+    plant.log_geometry(shapes)
+    m, d = plant.world.model, plant.world.data
+    d.qpos[3:7] = [0.9, 0.1, -0.2, 0.3] / np.linalg.norm([0.9, 0.1, -0.2, 0.3])
+    d.qpos[7:] += 0.1
+    mujoco.mj_kinematics(m, d)
+    names = list(shapes.bodies)
+    assert [plant.world.body_names[b] for b in plant._logged_bodies] == names  # the rows' body order
+    checked = 0
+    for body, carried in shapes.bodies.items():
+        b = names.index(body)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, d.xquat[plant._logged_bodies[b]])
+        for shape in carried:
+            g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, shape.name)
+            if g < 0:
+                g = int(shape.name.removeprefix("geom"))
+            x, y, z, w = shape.quaternion
+            local = np.empty(9)
+            mujoco.mju_quat2Mat(local, np.array([w, x, y, z]))
+            position = d.xpos[plant._logged_bodies[b]] + rot.reshape(3, 3) @ np.array(shape.position)
+            np.testing.assert_allclose(position, d.geom_xpos[g], atol=1e-12)
+            orientation = rot.reshape(3, 3) @ local.reshape(3, 3)
+            np.testing.assert_allclose(orientation, d.geom_xmat[g].reshape(3, 3), atol=1e-12)
+            checked += 1
+    assert checked >= 20
