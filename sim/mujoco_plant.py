@@ -147,6 +147,7 @@ class MujocoPlant(Plant):
         self._swings: dict[int, RetargetedSwing] = {}
         self._sole_z = 0.0
         self._plan: Plan | None = None
+        self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
         self._cause: str | None = None
         self._stance = "left"
         self._zmp_measured: np.ndarray | None = None
@@ -240,7 +241,8 @@ class MujocoPlant(Plant):
         if self._plan is None:
             state = measured
         else:
-            state = self._plan.com_state(t)
+            end, state = self._plan_end
+            state = (state if abs(t - end) < 1e-9 else self._plan.com_state(t)).copy()
             state[:, :2] += self.state_feedback * (measured[:, :2] - state[:, :2])
         wrench = np.zeros(6)
         if self.hand_events:
@@ -287,22 +289,23 @@ class MujocoPlant(Plant):
         return swing
 
     def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the times (n,) [s], SIDES order: the
-        footprint in stance, the swing trajectory in the air."""
+        """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the increasing times (n,) [s], SIDES order: the
+        footprint in stance, the swing trajectory in the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
         n = len(times)
         positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
         positions[:, :, 2] = self._sole_z
         for j, side in enumerate(SIDES):
-            swinging: dict[int, tuple] = {}  # step index -> (step, rows)
-            for i, t in enumerate(times.tolist()):
-                kind, where = plan.foot(side, t)
-                if kind == "stance":
-                    positions[i, j, :2] = where.position
-                    yaws[i, j] = where.yaw
-                else:
-                    swinging.setdefault(where.index, (where, []))[1].append(i)
-            for step, rows in swinging.values():
-                positions[rows, j], yaws[rows, j] = self._swing(plan, step).sample(times[rows])
+            positions[:, j, :2], yaws[:, j] = plan.feet[side].position, plan.feet[side].yaw
+            for step in plan.steps:
+                if step.side != side:
+                    continue
+                if step.liftoff_time > times[-1]:
+                    break
+                landed = times >= step.landing_time
+                positions[landed, j, :2], yaws[landed, j] = step.target.position, step.target.yaw
+                air = (times >= step.liftoff_time) & ~landed
+                if air.any():
+                    positions[air, j], yaws[air, j] = self._swing(plan, step).sample(times[air])
         return positions, yaws
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
@@ -324,9 +327,10 @@ class MujocoPlant(Plant):
         contact = rows.contact
         sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
         translation, body_quat = np.zeros((n, nb, 3)), np.zeros((n, nb, 4))
-        states, planned_zmps = plan.sample_many(t)
-        rows.com_planned[:] = states[:, :, 0]
-        rows.zmp_planned[:] = planned_zmps
+        states, planned_zmps = plan.sample_many(np.append(t, t0 + n * self.dt))
+        self._plan_end = (float(t0 + n * self.dt), states[n])  # where the next measure() starts from
+        rows.com_planned[:] = states[:n, :, 0]
+        rows.zmp_planned[:] = planned_zmps[:n]
         soles, sole_yaws = self._sole_paths(plan, t)
         yaws = sole_yaws.tolist()
         target_com = np.array([0.0, 0.0, self.com_height])
@@ -336,7 +340,7 @@ class MujocoPlant(Plant):
         sensordata = self._sensor_vector()
         measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
         sag = self._sag
-        references = np.concatenate([states[:, :, :2].reshape(n, 4), planned_zmps], axis=1).tolist()
+        references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
         for i, tau in enumerate(t.tolist()):
             x, vx, y, vy, zx, zy = references[i]
             target_com[0], target_com[1] = x, y

@@ -341,9 +341,9 @@ class WholeBodyIK:
         return self.configuration.data.site_xmat[self.model.site_id(name)].reshape(3, 3).copy()
 
     # Targets ------------------------------------------------------------------------------
-    def _tasks(self, targets: IKTargets) -> list[mink.Task]:
-        """Write the targets into the target buffers; return mink's tasks of this tick."""
-        if np.shape(targets.com) != (3,):
+    def _tasks(self, targets: IKTargets) -> None:
+        """Write the targets into the target buffers (shared by mink's tasks and the direct path)."""
+        if getattr(targets.com, "shape", None) != (3,):
             self.com_task.set_target(np.asarray(targets.com, dtype=float))  # mink's shape error
         self.com_task.target_com[:] = targets.com
         quat, pos = self._target_quat, self._target_pos
@@ -359,8 +359,11 @@ class WholeBodyIK:
                 pos[k][:] = target  # identity orientation (zero cost)
                 hands.append(k)
         self._active = (0, 1, 2, 3, *hands)
+
+    def _mink_tasks(self) -> list[mink.Task]:
+        """mink's tasks of this tick (after :meth:`_tasks`), in the order of the direct path's rows."""
         f = self._frame_tasks
-        return [self.com_task, f[2], f[3], f[0], f[1], self.posture_task, *(f[k] for k in hands)]
+        return [self.com_task, f[2], f[3], f[0], f[1], self.posture_task, *(f[k] for k in self._active[4:])]
 
     # One tick -----------------------------------------------------------------------------
     def _objective(self) -> tuple[np.ndarray, np.ndarray]:
@@ -373,9 +376,9 @@ class WholeBodyIK:
         (identity Jacobian on the joints) and the damping on the diagonal. Kinematics are
         those of the last :meth:`reset` or :meth:`step` (``mink.Configuration.update``).
         The operations and the row order are mink's, so the rounding is too: the same
-        (H, c), bit for bit, as the mink-built objective this replaces; then the held dofs are
-        decoupled (identity rows and columns of H, zero c), which gives the solution of mink's
-        DofFreezingTask constraint.
+        (H, c), bit for bit, as the mink-built objective this replaces, but for the held dofs:
+        their Jacobian columns and their c are zero (H diagonal there), which gives the solution
+        of mink's DofFreezingTask constraint.
 
         Returns:
             H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
@@ -399,6 +402,7 @@ class WholeBodyIK:
         rows, weight_col, weight, w_act, e_act = self._rows[self._active[4:]]
         self._w.take(rows, 0, w_act, "clip")
         w_act *= weight_col
+        w_act[:, self._held] = 0.0  # no task moves the held dofs
         self._e.take(rows, 0, e_act, "clip")
         e_act *= weight
         hess, grad = self._hess, self._grad
@@ -410,12 +414,8 @@ class WholeBodyIK:
         w2, jd = self._posture_w2, self._joint_dadr
         self._hess_diag[jd] += w2
         grad[jd] += w2 * (self._qpos[self._joint_qadr] - self._q_stand_joints)
-        if len(self._held):  # held dofs decoupled: identity rows and columns, zero gradient -> dq = 0 there
-            held = self._held
-            hess[held] = 0.0
-            hess[:, held] = 0.0
-            hess[held, held] = 1.0
-            grad[held] = 0.0
+        if len(self._held):  # held dofs decoupled: diagonal rows and columns, zero gradient -> dq = 0 there
+            grad[self._held] = 0.0
         return hess, grad
 
     def step(self, targets: IKTargets, dt: float) -> np.ndarray:
@@ -434,7 +434,7 @@ class WholeBodyIK:
         if not dt > 0.0:
             raise WholeBodyError(f"dt must be > 0 [s], got {dt}")
         t0 = time.perf_counter()
-        tasks = self._tasks(targets)
+        self._tasks(targets)
         cfg = self.configuration
         if self.solver == "daqp":
             hess, grad = self._objective()
@@ -453,7 +453,7 @@ class WholeBodyIK:
             # The bounds are seldom active: the unconstrained minimiser (Cholesky) when it satisfies them, else daqp.
             _, dq, info = _posv(hess, grad, lower=False, overwrite_a=False, overwrite_b=False)
             np.negative(dq, dq)
-            if info != 0 or not ((dq >= lo).all() and (dq <= hi).all()):
+            if info != 0 or (dq - lo).min() < 0.0 or (hi - dq).min() < 0.0:
                 dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
                 if exitflag < 1:
                     raise WholeBodyError(f"IK QP failed (daqp exit flag {exitflag})")
@@ -462,7 +462,7 @@ class WholeBodyIK:
             try:
                 v = mink.solve_ik(
                     cfg,
-                    tasks,
+                    self._mink_tasks(),
                     dt,
                     self.solver.split(":", 1)[1],
                     damping=self.weights.damping,
