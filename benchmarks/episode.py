@@ -1,10 +1,13 @@
 """Real-time factor of a whole closed-loop episode on MuJoCo, recording on.
 
-Usage: python benchmarks/episode.py --json [--scenario walk_forward] [--duration 20]
+Usage: python benchmarks/episode.py --json [--scenario walk_forward] [--duration 20] [--repeats 3]
 
 Physics at 1 kHz, whole-body IK at 200 Hz, WPG at 10 Hz, rerun recording written to a temporary
-folder (the default ``viz=file``). ``real_time_factor`` = simulated time / wall time of the loop;
-``median_us`` / ``p99_us`` are those of one WPG period of the loop (tick + 20 control steps + physics).
+folder (the default ``viz=file``), and the same episode without recording. ``real_time_factor`` = simulated
+time / wall time of the loop, the median over ``--repeats`` episodes (run alternately with and without the
+recording; each episode's figure in ``real_time_factor_runs``: the machine's speed varies from run to run);
+``median_us`` / ``p99_us`` are those of the plant's part of one WPG period (20 control steps with their physics),
+over all the episodes.
 """
 
 from __future__ import annotations
@@ -38,7 +41,8 @@ class TimedPlant:
         return rows
 
 
-def run(scenario: str, duration: float, record: bool) -> dict:
+def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float], bool, float]:
+    """One episode: its real-time factor, the plant's period timings [us], whether it fell, its duration [s]."""
     cfg = compose_run([f"scenario={scenario}", f"scenario.duration={duration}", "plant=mujoco"])
     plant = TimedPlant(make_plant(cfg))
     with tempfile.TemporaryDirectory() as tmp:
@@ -55,15 +59,21 @@ def run(scenario: str, duration: float, record: bool) -> dict:
         if recorder is not None:
             recorder.close()
     out = episode.outcome
-    periods = np.array(plant.periods)
+    return out.duration / out.wall_time, plant.periods, out.fell, out.duration
+
+
+def summary(scenario: str, solver: str, record: bool, episodes: list[tuple[float, list[float], bool, float]]) -> dict:
+    """The contract's result object of the episodes of one case."""
+    factors = [e[0] for e in episodes]
     return {
         "case": scenario + ("" if record else "_no_recording"),
-        "solver": cfg.wpg.solver,
+        "solver": solver,
         "default": record,
-        "real_time_factor": round(out.duration / out.wall_time, 2),
-        **timing(periods),
-        "fell": out.fell,
-        "duration_s": out.duration,
+        "real_time_factor": round(float(np.median(factors)), 2),
+        "real_time_factor_runs": [round(f, 2) for f in factors],
+        **timing(np.concatenate([e[1] for e in episodes])),
+        "fell": any(e[2] for e in episodes),
+        "duration_s": episodes[0][3],
     }
 
 
@@ -71,8 +81,14 @@ def main() -> None:
     args_parser = parser(__doc__)
     args_parser.add_argument("--scenario", default="walk_forward")
     args_parser.add_argument("--duration", type=float, default=20.0)
+    args_parser.add_argument("--repeats", type=int, default=3)
     args = args_parser.parse_args()
-    results = [run(args.scenario, args.duration, record) for record in (True, False)]
+    episodes: dict[bool, list] = {True: [], False: []}
+    for _ in range(args.repeats):
+        for record in (True, False):
+            episodes[record].append(run(args.scenario, args.duration, record))
+    solver = compose_run([f"scenario={args.scenario}"]).wpg.solver
+    results = [summary(args.scenario, solver, record, episodes[record]) for record in (True, False)]
     emit(
         "episode",
         results,

@@ -313,9 +313,9 @@ class World:
         if out is None:
             out = Sensors(self.model.nu)
         d, nu = self.data, self.model.nu
-        np.take(d.qpos, self._qadr, out=out.q)
-        np.take(d.qvel, self._dadr, out=out.dq)
-        np.take(d.sensordata, self._sensor_adr, out=out.buffer[2 * nu :])
+        d.qpos.take(self._qadr, out=out.q)  # the methods: np.take adds a Python wrapper
+        d.qvel.take(self._dadr, out=out.dq)
+        d.sensordata.take(self._sensor_adr, out=out.buffer[2 * nu :])
         out.time = float(d.time)
         return out
 

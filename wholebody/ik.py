@@ -63,6 +63,7 @@ except ImportError:  # pragma: no cover
     _lie = _PyLie
 
 SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
+_least = np.minimum.reduce  # ndarray.min() goes through a Python wrapper
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
 
@@ -453,7 +454,7 @@ class WholeBodyIK:
             # The bounds are seldom active: the unconstrained minimiser (Cholesky) when it satisfies them, else daqp.
             _, dq, info = _posv(hess, grad, lower=False, overwrite_a=False, overwrite_b=False)
             np.negative(dq, dq)
-            if info != 0 or (dq - lo).min() < 0.0 or (hi - dq).min() < 0.0:
+            if info != 0 or _least(dq - lo) < 0.0 or _least(hi - dq) < 0.0:
                 dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
                 if exitflag < 1:
                     raise WholeBodyError(f"IK QP failed (daqp exit flag {exitflag})")

@@ -16,6 +16,11 @@ import numpy.typing as npt
 from .errors import WholeBodyError
 
 
+def _unit(x: np.ndarray) -> np.ndarray:
+    """x clipped to [0, 1] (np.clip, without its Python-level dispatch)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
 def _wrap(angle: float) -> float:
     """Wrap an angle [rad] to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
@@ -76,7 +81,7 @@ class SwingTrajectory:
         return self.t_touch - self.t_lift
 
     def _phase(self, t: npt.ArrayLike) -> np.ndarray:
-        return np.clip((np.asarray(t, dtype=float) - self.t_lift) * self._inv_duration, 0.0, 1.0)
+        return _unit((np.asarray(t, dtype=float) - self.t_lift) * self._inv_duration)
 
     def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
         """Sole position and yaw at time t (clamped to [t_lift, t_touch]).
@@ -166,7 +171,7 @@ class RetargetedSwing:
         p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
         for t_from, dp, dyaw in self._corrections:
-            tau = np.clip((times - t_from) / (t_touch - t_from), 0.0, 1.0)
+            tau = _unit((times - t_from) / (t_touch - t_from))
             s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
             p = p + s[:, None] * dp
             yaw = yaw + s * dyaw

@@ -78,7 +78,7 @@ class Plan:
 
     def _intervals(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Interval index k (n,) of each time (n,) [s] and the time tau (n,) [s] elapsed in it."""
-        first, last = float(times.min()), float(times.max())
+        first, last = float(np.minimum.reduce(times)), float(np.maximum.reduce(times))
         if first < self.t0 - 1e-9 or last > self.horizon_end + 1e-9:
             bad = first if first < self.t0 - 1e-9 else last
             raise WpgError(
