@@ -162,3 +162,27 @@ def test_mujoco_shapes_composed_with_their_bodies_are_the_geoms():
             np.testing.assert_allclose(orientation, d.geom_xmat[g].reshape(3, 3), atol=1e-12)
             checked += 1
     assert checked >= 20
+
+
+def test_support_polygon_is_logged_where_it_changes(tmp_path):
+    """Double support, the left sole lifts off at 0.05 s, a 0.5 mm slip of the right sole (below the 1 mm
+    resolution) at 0.09 s, the left sole lands 0.2 m ahead at 0.125 s: the polygon is logged at the first row
+    and at the two changes, across two flushes."""
+    from sim.plant import Rows
+
+    def rows(t: np.ndarray) -> Rows:
+        r = Rows.zeros(t)
+        r.feet[:, 0] = [0.0, 0.09, 0.0]
+        r.feet[:, 1] = [0.0, -0.09, 0.0]
+        r.feet[t >= 0.09, 1, 0] = 0.0005
+        r.feet[t >= 0.125, 0, 0] = 0.2
+        r.contact[:] = True
+        r.contact[(t >= 0.05) & (t < 0.125), 0] = False
+        return r
+
+    recorder = Recorder(tmp_path / "p.rrd", "file")
+    for part in (np.arange(0, 20), np.arange(20, 40)):
+        recorder.add_rows(rows(0.005 * part))
+        recorder.flush()
+    recorder.close()
+    np.testing.assert_allclose(_times(tmp_path / "p.rrd", "/sim/support_polygon"), [0.0, 0.05, 0.125])

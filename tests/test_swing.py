@@ -96,3 +96,25 @@ def test_bad_input(kwargs, match):
     args.update(kwargs)
     with pytest.raises(WholeBodyError, match=match):
         SwingTrajectory(**args)
+
+
+def test_retargeted_swing_lands_on_the_new_target_continuously_and_samples_arrays_like_scalars():
+    """Re-targeted mid-swing, the foot lands on the new target, does not jump at the re-target, and the
+    array sampling (the plant's, once a period) equals the scalar one."""
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make())
+    before, _ = sw.sample(1.3)
+    new = P1 + np.array([0.05, -0.02, 0.0])
+    sw.retarget(1.3, new, 0.5)
+    after, _ = sw.sample(1.3)
+    np.testing.assert_allclose(after, before, atol=1e-15)  # no jump
+    p_end, yaw_end = sw.sample(1.7)
+    np.testing.assert_allclose(p_end, new, atol=1e-15)
+    assert yaw_end == pytest.approx(0.5, abs=1e-15)
+    times = np.linspace(0.9, 1.8, 37)
+    positions, yaws = sw.sample(times)
+    for t, p, yaw in zip(times, positions, yaws, strict=True):
+        p_t, yaw_t = sw.sample(float(t))
+        np.testing.assert_array_equal(p, p_t)
+        assert yaw == yaw_t

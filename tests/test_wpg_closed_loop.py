@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from wpg.gait import DOUBLE, INITIAL_DS, SINGLE, double_support_box, rotation
+from wpg.errors import WpgError
 from wpg.lipm_plant import run_lipm
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 
@@ -146,3 +147,29 @@ def test_baseline_true_zmp_leaves_the_support_under_the_fig1a_push():
     assert 0.15 < excursion < 0.30
     wpg, log = walk((-0.1, 0.0, 0.0), wrench_at=ramp(force=(150.0, 0, 0)))
     assert support_excursion(wpg, log) < 0.03  # the standard WPG keeps it on the sole (ramp transients only)
+
+
+def test_plan_sampling_follows_eq8_and_eq6_at_any_time():
+    """A plan sampled between its samples: at the sample instants the states of eq. (8)'s step-by-step
+    rollout, between them a constant jerk (x''' = u), the ZMP by eq. (6) with the interval's wrench; the
+    array sampling equals the one-time sampling."""
+    wpg, _ = walk((0.2, 0.0, 0.0), duration=3.0, wrench_at=ramp(force=(40, 0, 0), start=0.0, duration=1.0))
+    plan = wpg.plan
+    T = plan.period
+    samples, zmps = plan.sample_many(plan.t0 + T * np.arange(len(plan.jerk) + 1))
+    np.testing.assert_allclose(samples, plan.sample_states, atol=1e-12)
+    np.testing.assert_allclose(zmps[1:], plan.zmp_samples, atol=1e-12)
+    k, tau = 3, 0.4 * T  # inside interval k: x(tau) = x_k + tau x'_k + tau^2/2 x''_k + tau^3/6 u_k
+    s, zmp = plan.sample(plan.t0 + k * T + tau)
+    x = plan.sample_states[k]
+    expected = x[:, 0] + tau * x[:, 1] + tau**2 / 2 * x[:, 2] + tau**3 / 6 * plan.jerk[k]
+    np.testing.assert_allclose(s[:, 0], expected, atol=1e-14)
+    np.testing.assert_allclose(zmp, s[:, 0] - plan.zmp_height[k] * s[:, 2] + plan.zmp_offset[k], atol=1e-14)
+    times = plan.t0 + np.linspace(0.0, len(plan.jerk) * T, 53)
+    states, zmps = plan.sample_many(times)
+    for t, state, z in zip(times, states, zmps, strict=True):
+        one_state, one_zmp = plan.sample(float(t))
+        np.testing.assert_array_equal(state, one_state)
+        np.testing.assert_array_equal(z, one_zmp)
+    with pytest.raises(WpgError, match="covers"):
+        plan.sample(plan.t0 - 0.01)
