@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from wpg.gait import DOUBLE, INITIAL_DS, SINGLE, double_support_box, rotation
 from wpg.errors import WpgError
+from wpg.gait import DOUBLE, INITIAL_DS, SINGLE, double_support_box, rotation
 from wpg.lipm_plant import run_lipm
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 
