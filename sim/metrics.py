@@ -45,6 +45,8 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
 def support_polygon(feet: np.ndarray, contact: np.ndarray, half: np.ndarray) -> np.ndarray:
     """(k, 2) support polygon: the hull of the soles on the ground (unshrunk); empty when none is."""
     corners = [sole_corners(pose, half) for pose, on in zip(feet, contact, strict=True) if on]
+    if len(corners) == 1:
+        return corners[0]  # a rectangle, counter-clockwise: its own hull
     return convex_hull(np.vstack(corners)) if corners else np.zeros((0, 2))
 
 

@@ -138,6 +138,7 @@ class Recorder:
         self.uri: str | None = None
         self.bodies: tuple[str, ...] = ()
         self._rows: list[Rows] = []
+        self._queued = 0  # rows in self._rows
         self._steps: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, centres (k, 2), yaws (k,))
         self._polygon_key: np.ndarray | None = None  # contacts and rounded soles of the last polygon sent
         self.rec: rr.RecordingStream | None = None
@@ -185,7 +186,8 @@ class Recorder:
         if not self.enabled:
             return
         self._rows.append(rows)
-        if sum(len(r) for r in self._rows) >= CHUNK_ROWS:
+        self._queued += len(rows)
+        if self._queued >= CHUNK_ROWS:
             self.flush()
 
     def add_plan(self, t: float, plan) -> None:
@@ -203,7 +205,7 @@ class Recorder:
             return
         if self._rows:
             self._send_rows(Rows.concatenate(self._rows))
-            self._rows = []
+            self._rows, self._queued = [], 0
         if self._steps:
             self._send_steps()
             self._steps = []
