@@ -5,7 +5,9 @@ Usage: python benchmarks/episode.py --json [--scenario walk_forward] [--duration
 Physics at 1 kHz, whole-body IK at 200 Hz, WPG at 10 Hz, rerun recording written to a temporary
 folder (the default ``viz=file``), and the same episode without recording. ``real_time_factor`` = simulated
 time / wall time of the loop, the median over ``--repeats`` episodes (run alternately with and without the
-recording; each episode's figure in ``real_time_factor_runs``: the machine's speed varies from run to run);
+recording, after a first recorded episode that warms the process up (first allocations, rerun's threads: its
+figure is ``first_episode_real_time_factor``, what a ``cowalk`` run sees); each episode's figure in
+``real_time_factor_runs``: the machine's speed varies from run to run);
 ``median_us`` / ``p99_us`` are those of the plant's part of one WPG period (20 control steps with their physics),
 over all the episodes.
 """
@@ -83,12 +85,14 @@ def main() -> None:
     args_parser.add_argument("--duration", type=float, default=20.0)
     args_parser.add_argument("--repeats", type=int, default=3)
     args = args_parser.parse_args()
+    first = run(args.scenario, args.duration, True)  # the process's first episode, as the CLI runs it
     episodes: dict[bool, list] = {True: [], False: []}
     for _ in range(args.repeats):
         for record in (True, False):
             episodes[record].append(run(args.scenario, args.duration, record))
     solver = compose_run([f"scenario={args.scenario}"]).wpg.solver
     results = [summary(args.scenario, solver, record, episodes[record]) for record in (True, False)]
+    results[0]["first_episode_real_time_factor"] = round(first[0], 2)
     emit(
         "episode",
         results,

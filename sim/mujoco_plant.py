@@ -150,7 +150,7 @@ class MujocoPlant(Plant):
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
         self._cause: str | None = None
         self._stance = "left"
-        self._zmp_measured: np.ndarray | None = None
+        self._zmp_measured: tuple[float, float] | None = None
         # The robot's visual geoms, for the recording (their bodies' poses logged at the control rate).
         self._geoms = [
             g

@@ -8,7 +8,6 @@ import pytest
 
 from wholebody.errors import WholeBodyError
 from wholebody.estimation import (
-    cop_on_ground,
     transport_wrench,
     zmp_from_foot_wrenches,
 )
@@ -55,7 +54,9 @@ def test_zmp_single_support_and_no_contact_flags():
 def test_cop_formula_signs():
     # A force at (0.1, -0.2, 0) about the origin: n^y = -p^x f^z, n^x = p^y f^z.
     f, n = point_wrench([0.0, 0.0, 100.0], np.array([0.1, -0.2, 0.0]))
-    np.testing.assert_allclose(cop_on_ground(f, n), [0.1, -0.2], atol=1e-14)
+    est = zmp_from_foot_wrenches(f, n, np.zeros(3), np.zeros(3))
+    np.testing.assert_allclose(est.left_cop, [0.1, -0.2], atol=1e-14)
+    np.testing.assert_allclose(est.zmp, [0.1, -0.2], atol=1e-14)
 
 
 def test_transport_equals_f_and_n_plus_r_cross_f():

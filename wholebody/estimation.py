@@ -14,6 +14,7 @@ w_env = -w_sensor - w_gravity(beyond the sensor).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -57,44 +58,30 @@ def transport_wrench(
     return f.copy(), np.asarray(torque, dtype=float) + cross(r, f)
 
 
-def cop_on_ground(force: np.ndarray, torque_origin: np.ndarray) -> np.ndarray:
-    """CoP on the plane z = 0 of a wrench given about the world origin.
-
-    p^x = -n^y / f^z, p^y = n^x / f^z.
-
-    Args:
-        force: World force (3,) [N], f^z != 0.
-        torque_origin: World torque (3,) [N m] about the world origin.
-
-    Returns:
-        CoP (2,) [m].
-    """
-    return np.array([-torque_origin[1] / force[2], torque_origin[0] / force[2]])
-
-
 class ZmpEstimate(NamedTuple):
-    """Measured ZMP and per-foot CoPs on the ground plane z = 0 (a named tuple: made at every control step).
+    """Measured ZMP and per-foot CoPs on the ground plane z = 0 (a named tuple of floats: made at every control
+    step).
 
     Attributes:
-        zmp: Combined ZMP (2,) [m]; NaN when `valid` is False.
+        zmp: Combined ZMP (x, y) [m]; NaN when `valid` is False.
         valid: True when the total normal force exceeds the contact threshold.
-        left_cop: Left-foot CoP (2,) [m]; NaN without left contact.
-        right_cop: Right-foot CoP (2,) [m]; NaN without right contact.
+        left_cop: Left-foot CoP (x, y) [m]; NaN without left contact.
+        right_cop: Right-foot CoP (x, y) [m]; NaN without right contact.
         left_contact: Left normal force above the threshold.
         right_contact: Right normal force above the threshold.
         normal_force: Total normal force f^z [N].
     """
 
-    zmp: np.ndarray
+    zmp: tuple[float, float]
     valid: bool
-    left_cop: np.ndarray
-    right_cop: np.ndarray
+    left_cop: tuple[float, float]
+    right_cop: tuple[float, float]
     left_contact: bool
     right_contact: bool
     normal_force: float
 
 
-_NAN2 = np.array([np.nan, np.nan])
+_NAN2 = (math.nan, math.nan)
 
 
 def zmp_from_foot_wrenches(
@@ -104,7 +91,7 @@ def zmp_from_foot_wrenches(
     right_torque_origin,
     min_normal_force: float = 5.0,
 ) -> ZmpEstimate:
-    """Combined ZMP of two ground-reaction wrenches (world frame, about the world origin).
+    """Combined ZMP of two ground-reaction wrenches (world frame, about the world origin): p = (-n^y, n^x) / f^z.
 
     Args:
         left_force: Ground reaction force on the left foot (3,) [N] (an array or a sequence of floats).
@@ -116,16 +103,15 @@ def zmp_from_foot_wrenches(
     Returns:
         The estimate; NaN fields and False flags where there is no contact.
     """
+    (lx, ly), (rx, ry) = (float(v) for v in left_torque_origin[:2]), (float(v) for v in right_torque_origin[:2])
     fz_left, fz_right = float(left_force[2]), float(right_force[2])
     fz = fz_left + fz_right
-    nx = float(left_torque_origin[0]) + float(right_torque_origin[0])
-    ny = float(left_torque_origin[1]) + float(right_torque_origin[1])
     lc, rc, valid = fz_left > min_normal_force, fz_right > min_normal_force, fz > min_normal_force
     return ZmpEstimate(
-        zmp=np.array([-ny / fz, nx / fz]) if valid else _NAN2.copy(),
+        zmp=(-(ly + ry) / fz, (lx + rx) / fz) if valid else _NAN2,
         valid=valid,
-        left_cop=cop_on_ground(left_force, left_torque_origin) if lc else _NAN2.copy(),
-        right_cop=cop_on_ground(right_force, right_torque_origin) if rc else _NAN2.copy(),
+        left_cop=(-ly / fz_left, lx / fz_left) if lc else _NAN2,
+        right_cop=(-ry / fz_right, rx / fz_right) if rc else _NAN2,
         left_contact=lc,
         right_contact=rc,
         normal_force=fz,
