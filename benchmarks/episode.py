@@ -9,7 +9,8 @@ recording, after a first recorded episode that warms the process up (first alloc
 figure is ``first_episode_real_time_factor``, what a ``cowalk`` run sees); each episode's figure in
 ``real_time_factor_runs``: the machine's speed varies from run to run);
 ``median_us`` / ``p99_us`` are those of the plant's part of one WPG period (20 control steps with their physics),
-over all the episodes.
+over all the episodes; ``mj_step_us``, the median bare ``mj_step`` time measured before each episode, tells how
+fast the machine was meanwhile (~26 us on a quiet one here).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 from report import emit, parser, timing
 
@@ -43,10 +45,25 @@ class TimedPlant:
         return rows
 
 
-def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float], bool, float]:
-    """One episode: its real-time factor, the plant's period timings [us], whether it fell, its duration [s]."""
+def mj_step_us(plant) -> float:
+    """Median [us] of 500 bare ``mj_step`` calls on a copy of the plant's scene: the machine's speed right now."""
+    data = mujoco.MjData(plant.world.model)
+    data.qpos[:], data.ctrl[:] = plant.world.data.qpos, plant.world.data.ctrl
+    times = np.empty(500)
+    for i in range(500):
+        start = time.perf_counter()
+        mujoco.mj_step(plant.world.model, data)
+        times[i] = time.perf_counter() - start
+    return float(np.median(times)) * 1e6
+
+
+def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float], bool, float, float]:
+    """One episode: its real-time factor, the plant's period timings [us], whether it fell, its duration [s], and
+    the bare ``mj_step`` time [us] measured just before it."""
     cfg = compose_run([f"scenario={scenario}", f"scenario.duration={duration}", "plant=mujoco"])
     plant = TimedPlant(make_plant(cfg))
+    plant.start()
+    step_us = mj_step_us(plant)
     with tempfile.TemporaryDirectory() as tmp:
         recorder = None
         if record:
@@ -61,10 +78,10 @@ def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float
         if recorder is not None:
             recorder.close()
     out = episode.outcome
-    return out.duration / out.wall_time, plant.periods, out.fell, out.duration
+    return out.duration / out.wall_time, plant.periods, out.fell, out.duration, step_us
 
 
-def summary(scenario: str, solver: str, record: bool, episodes: list[tuple[float, list[float], bool, float]]) -> dict:
+def summary(scenario: str, solver: str, record: bool, episodes: list[tuple]) -> dict:
     """The contract's result object of the episodes of one case."""
     factors = [e[0] for e in episodes]
     return {
@@ -76,6 +93,7 @@ def summary(scenario: str, solver: str, record: bool, episodes: list[tuple[float
         **timing(np.concatenate([e[1] for e in episodes])),
         "fell": any(e[2] for e in episodes),
         "duration_s": episodes[0][3],
+        "mj_step_us": round(float(np.median([e[4] for e in episodes])), 1),
     }
 
 

@@ -309,7 +309,8 @@ class MujocoPlant(Plant):
         return positions, yaws
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
-        """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each.
+        """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each: the state at
+        its end (row times t0 + dt .. t1), with the plan sampled at the same times.
 
         What depends on the plan only (CoM and ZMP references, sole targets, torso yaw) is sampled for the whole
         period at once. Per control step: stabiliser (on the CoM estimate of the previous step's configuration),
@@ -321,7 +322,7 @@ class MujocoPlant(Plant):
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
         nb = len(self._logged_bodies)
-        rows = Rows.zeros(t)
+        rows = Rows.zeros(t + self.dt)  # row i: the state after control step i, at t_i + dt
         rows.ik_ms = ik_ms = np.zeros(n)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
         contact = rows.contact
@@ -329,8 +330,8 @@ class MujocoPlant(Plant):
         translation, body_quat = np.zeros((n, nb, 3)), np.zeros((n, nb, 4))
         states, planned_zmps = plan.sample_many(np.append(t, t0 + n * self.dt))
         self._plan_end = (float(t0 + n * self.dt), states[n])  # where the next measure() starts from
-        rows.com_planned[:] = states[:n, :, 0]
-        rows.zmp_planned[:] = planned_zmps[:n]
+        rows.com_planned[:] = states[1:, :, 0]  # the plan at the rows' times
+        rows.zmp_planned[:] = planned_zmps[1:]
         soles, sole_yaws = self._sole_paths(plan, t)
         yaws = sole_yaws.tolist()
         target_com = np.array([0.0, 0.0, self.com_height])
@@ -341,7 +342,7 @@ class MujocoPlant(Plant):
         measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
         sag = self._sag
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
-        for i, tau in enumerate(t.tolist()):
+        for i, t_next in enumerate(rows.t.tolist()):
             x, vx, y, vy, zx, zy = references[i]
             target_com[0], target_com[1] = x, y
             if self.stabilizer is not None:
@@ -377,7 +378,7 @@ class MujocoPlant(Plant):
             vel[i] = true_vel[:2]
             zmp[i] = est.zmp
             if log_wrench:
-                wrench[i] = self.world.scheduled_wrench_at_com(tau + self.dt)
+                wrench[i] = self.world.scheduled_wrench_at_com(t_next)
             d.site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             d.site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = est.left_contact, est.right_contact

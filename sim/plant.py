@@ -43,6 +43,9 @@ class Measurement:
 class Rows:
     """Samples a plant logged over one period, at its logging rate (n rows, columns as arrays).
 
+    Every column of a row is taken at the row's time (the ideal plant logs before each control step, from t0;
+    the MuJoCo plant after each, up to t1).
+
     Attributes:
         t: (n,) time [s].
         com: (n, 3) CoM position [m] (measured / true).

@@ -116,3 +116,24 @@ def test_bad_plant_options_name_the_valid_ones(override, message):
     with pytest.raises(SimError) as err:
         make_plant(run)
     assert str(err.value) == message
+
+
+def test_a_row_holds_the_state_and_the_plan_at_its_time():
+    """Rows of a MuJoCo period: the state after each control step, at t0 + dt .. t1, with the plan sampled at
+    the same times; the last row is the simulator's state at t1."""
+    run = compose_run(["plant=mujoco", "scenario=fig1a"])
+    plant = make_plant(run)
+    from wpg.mpc import WalkingPatternGenerator
+
+    first = plant.start()
+    wpg = WalkingPatternGenerator(run.wpg, run.scenario.formulation, feet=first.feet)
+    plan = wpg.tick(0.0, first.com_state, first.wrench, run.scenario.command)
+    rows = plant.run(plan, 0.0, 0.1)
+    np.testing.assert_allclose(rows.t, 0.005 * np.arange(1, 21), atol=1e-12)
+    states, zmps = plan.sample_many(rows.t)
+    np.testing.assert_allclose(rows.com_planned, states[:, :, 0], atol=1e-15)
+    np.testing.assert_allclose(rows.zmp_planned, zmps, atol=1e-15)
+    com, velocity = plant.world.com_state()
+    np.testing.assert_array_equal(rows.com[-1], com)
+    np.testing.assert_array_equal(rows.com_velocity[-1], velocity[:2])
+    np.testing.assert_allclose(rows.wrench[-1], plant.world.scheduled_wrench_at_com(0.1), atol=1e-12)

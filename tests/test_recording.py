@@ -121,7 +121,7 @@ def test_mujoco_cli_run_writes_the_robot_the_metrics_and_a_still(tmp_path):
     assert len(shapes) >= 20 and len(bodies) >= 10  # the visual geoms of models/hrp4like, on their bodies
     for body in (bodies[0], bodies[-1]):
         t = _times(out / "recording.rrd", body)
-        assert len(t) == 400 and t[-1] == pytest.approx(1.995)  # poses at the 5 ms control period
+        assert len(t) == 400 and t[0] == pytest.approx(0.005) and t[-1] == pytest.approx(2.0)  # after each 5 ms step
     assert (out / "plots" / "robot.png").stat().st_size > 10_000
 
 
