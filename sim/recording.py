@@ -32,6 +32,13 @@ TORQUE_SCALE = 0.004  # arrow length per newton metre [m/(N m)]
 CHUNK_ROWS = 4000  # rows kept before a flush
 POLYGON_RESOLUTION = 1e-3  # sole motion [m, rad] that redraws the support polygon
 
+POINTS = {  # entity: (radius [m], colour) of its point
+    "sim/com": (0.03, (230, 120, 40)),
+    "wpg/com": (0.02, (60, 90, 220)),
+    "sim/zmp_measured": (0.015, (40, 160, 60)),
+    "wpg/zmp_planned": (0.015, (60, 90, 220)),
+}
+
 SERIES = {  # plots/<name>: (Rows attribute, column, colour)
     "com_x": ("com", 0, (230, 120, 40)),
     "com_y": ("com", 1, (230, 120, 40)),
@@ -155,6 +162,10 @@ class Recorder:
         self.rec.set_sinks(*sinks, default_blueprint=default_blueprint())
         for name, (_, _, colour) in SERIES.items():
             self.rec.log(f"plots/{name}", rr.SeriesLines(colors=[colour], names=[name]), static=True)
+        for entity, (radius, colour) in POINTS.items():  # the styles, once; the positions come per row
+            self.rec.log(entity, rr.Points3D.from_fields(radii=[radius], colors=[colour]), static=True)
+        self.rec.log("sim/wrench", rr.Arrows3D.from_fields(colors=[(220, 40, 40), (150, 60, 200)]), static=True)
+        self.rec.log("wpg/footsteps", rr.Boxes3D.from_fields(colors=[(60, 90, 220)]), static=True)
 
     @property
     def enabled(self) -> bool:
@@ -216,25 +227,22 @@ class Recorder:
         index = [rr.TimeColumn(TIME, duration=rows.t)]
         ground = np.zeros((n, 1))
 
-        def points(entity: str, positions: np.ndarray, radius: float, colour: tuple[int, int, int]) -> None:
-            columns = rr.Points3D.columns(positions=positions, radii=np.full(n, radius), colors=[colour] * n)
-            send(entity, indexes=index, columns=columns)
+        def points(entity: str, positions: np.ndarray) -> None:  # their radius and colour are static (POINTS)
+            send(entity, indexes=index, columns=rr.Points3D.columns(positions=positions))
 
-        points("sim/com", rows.com, 0.03, (230, 120, 40))
-        points("wpg/com", np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]), 0.02, (60, 90, 220))
-        points("sim/zmp_measured", np.hstack([rows.zmp_measured, ground]), 0.015, (40, 160, 60))
-        points("wpg/zmp_planned", np.hstack([rows.zmp_planned, ground]), 0.015, (60, 90, 220))
+        points("sim/com", rows.com)
+        points("wpg/com", np.hstack([rows.com_planned, np.full((n, 1), self.com_height)]))
+        points("sim/zmp_measured", np.hstack([rows.zmp_measured, ground]))
+        points("wpg/zmp_planned", np.hstack([rows.zmp_planned, ground]))
         self._send_support_polygons(rows)
         vectors = np.stack([rows.wrench[:, :3] * FORCE_SCALE, rows.wrench[:, 3:] * TORQUE_SCALE], axis=1)
         origins = np.repeat(rows.com[:, None, :], 2, axis=1)
         send(
             "sim/wrench",
             indexes=index,
-            columns=rr.Arrows3D.columns(
-                vectors=vectors.reshape(-1, 3),
-                origins=origins.reshape(-1, 3),
-                colors=[(220, 40, 40), (150, 60, 200)] * n,
-            ).partition(np.full(n, 2)),
+            columns=rr.Arrows3D.columns(vectors=vectors.reshape(-1, 3), origins=origins.reshape(-1, 3)).partition(
+                np.full(n, 2)
+            ),
         )
         for name, (attr, col, _) in SERIES.items():
             send(
@@ -287,12 +295,11 @@ class Recorder:
         self.rec.send_columns(
             "wpg/footsteps",
             indexes=[rr.TimeColumn(TIME, duration=times)],
-            columns=rr.Boxes3D.columns(
+            columns=rr.Boxes3D.columns(  # half sizes, the required component, give the number of boxes
                 centers=np.hstack([centres, np.full((k, 1), 0.005)]),
                 half_sizes=np.tile([*self.sole_half, 0.005], (k, 1)),
                 quaternions=quats,
-                colors=[(60, 90, 220)] * k,
-            ).partition(counts),
+            ).partition(counts),  # colour: static
         )
 
     def close(self) -> None:
