@@ -341,14 +341,17 @@ class MujocoPlant(Plant):
         sensordata = self._sensor_vector()
         measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
         sag = self._sag
+        # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
+        site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
+        ik_step, world, clock, dt = self.ik.step, self.world, time.perf_counter, self.dt
+        stabilize = self.stabilizer.step if self.stabilizer is not None else None
+        estimate_zmp = self.zmp_estimator.estimate
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
         for i, t_next in enumerate(rows.t.tolist()):
             x, vx, y, vy, zx, zy = references[i]
             target_com[0], target_com[1] = x, y
-            if self.stabilizer is not None:
-                target_com[:2] = self.stabilizer.step(
-                    self.dt, (x, y), (vx, vy), (zx, zy), measured_com.tolist(), self._zmp_measured
-                )
+            if stabilize is not None:
+                target_com[:2] = stabilize(dt, (x, y), (vx, vy), (zx, zy), measured_com.tolist(), self._zmp_measured)
             left_yaw, right_yaw = yaws[i]
             targets = IKTargets(
                 target_com,
@@ -356,34 +359,34 @@ class MujocoPlant(Plant):
                 SoleTarget(soles[i, 1], right_yaw),
                 torso_yaw=left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau),
             )
-            start = time.perf_counter()
-            q = self.ik.step(targets, self.dt)
-            ik_ms[i] = (time.perf_counter() - start) * 1e3
+            start = clock()
+            q = ik_step(targets, dt)
+            ik_ms[i] = (clock() - start) * 1e3
             if self.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
                 error = q - self._sensors.q
-                error *= self.sag_gain * self.dt
+                error *= self.sag_gain * dt
                 sag += error
                 np.minimum(sag, self.sag_limit, out=sag)
                 np.maximum(sag, -self.sag_limit, out=sag)
             q += self._ctrl_offset
             q += sag
-            self.world.set_joint_targets(q)
-            self.world.step(self.substeps)
+            world.set_joint_targets(q)
+            world.step(self.substeps)
             # log (ground truth for the CoM and feet, sensors for the ZMP)
             self._estimate()
-            est = self.zmp_estimator.estimate(sensordata)
+            est = estimate_zmp(sensordata)
             self._zmp_measured = est.zmp if est.valid else None
-            true_com, true_vel = self.world.com_state()  # also refreshes the kinematics read below
+            true_com, true_vel = world.com_state()  # also refreshes the kinematics read below
             com[i] = true_com
             vel[i] = true_vel[:2]
             zmp[i] = est.zmp
             if log_wrench:
-                wrench[i] = self.world.scheduled_wrench_at_com(t_next)
-            d.site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
-            d.site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
+                wrench[i] = world.scheduled_wrench_at_com(t_next)
+            site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
+            site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = est.left_contact, est.right_contact
-            d.xpos.take(bodies, axis=0, out=translation[i])
-            d.xquat.take(bodies, axis=0, out=body_quat[i])
+            xpos.take(bodies, axis=0, out=translation[i])
+            xquat.take(bodies, axis=0, out=body_quat[i])
         self._cause = self.world.fall_cause()
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
