@@ -219,8 +219,8 @@ class WholeBodyIK:
         self.posture_task = mink.PostureTask(m, cost=w.posture)
         self.posture_task.set_target(self.q_stand)
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(m, gain=limit_gain)]
-        # Simple bounds for the direct daqp path: 1-dof joints only, the root unbounded.
-        limited = [j for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
+        # Simple bounds for the direct daqp path: 1-dof joints only, the root (joint 0, RobotModel) unbounded.
+        limited = list(range(1, m.njnt))
         one_dof = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
         if any(int(m.jnt_type[j]) not in one_dof for j in limited):
             raise WholeBodyError("the IK supports a free root plus hinge/slide joints only")
@@ -298,20 +298,23 @@ class WholeBodyIK:
         frame_cost = np.array([t.cost for t in self._frame_tasks])  # (6, 6)
         com_cost = np.broadcast_to(self.com_task.cost, (3,))
         w_act, e_act = np.zeros((39, nv)), np.zeros(39)
-        self._rows = {}  # hand frames in use -> rows, their weights, their buffers
+        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, 39), its buffers
         for hands in ((), (4,), (5,), (4, 5)):
             sel = [np.arange(36, 39), *(6 * k + np.flatnonzero(frame_cost[k]) for k in (2, 3, 0, 1, *hands))]
             rows = np.concatenate(sel)
             weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[3:]]])
-            self._rows[hands] = rows, weight[:, None], weight, w_act[: len(rows)], e_act[: len(rows)]
+            select = np.zeros((len(rows), 39))
+            select[np.arange(len(rows)), rows] = weight  # one weight a row: S W is the weighted gather, exactly
+            self._rows[hands] = select, -select, w_act[: len(rows)], e_act[: len(rows)]
         self._active = (0, 1, 2, 3)  # frames with a task this tick (indices in _FRAMES)
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
-        joints = [j for j in range(m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
-        self._joint_qadr = fast_index(m.jnt_qposadr[joints])
-        self._joint_dadr = fast_index(m.jnt_dofadr[joints])
-        self._posture_w2 = float(np.atleast_1d(w.posture)[0]) ** 2
-        self._q_stand_joints = self.q_stand[self._joint_qadr].copy()
+        # The joints after the free root (hinges and slides): qpos[7:], dofs 6: (views, fixed for the data's life).
+        self._posture_w2 = w2 = float(np.atleast_1d(w.posture)[0]) ** 2
+        self._q_stand_joints = self.q_stand[7:].copy()
+        self._qpos_joints, self._grad_joints, self._posture_step = self._qpos[7:], self._grad[6:], np.zeros(nv - 6)
+        self._diag_add = np.full(nv, self.weights.damping)  # damping on every dof, posture cost^2 on the joints
+        self._diag_add[6:] += w2
         self.timing = IKTiming()
         self.last_dq = np.zeros(m.nv)
 
@@ -376,10 +379,9 @@ class WholeBodyIK:
         cost (J dq + e); the CoM rows cost (J_com dq + c - c*); the posture task
         (identity Jacobian on the joints) and the damping on the diagonal. Kinematics are
         those of the last :meth:`reset` or :meth:`step` (``mink.Configuration.update``).
-        The operations and the row order are mink's, so the rounding is too: the same
-        (H, c), bit for bit, as the mink-built objective this replaces, but for the held dofs:
-        their Jacobian columns and their c are zero (H diagonal there), which gives the solution
-        of mink's DofFreezingTask constraint.
+        The row order is mink's: the same (H, c) as the mink-built objective this replaces, to
+        rounding, but for the held dofs: their Jacobian columns and their c are zero (H diagonal
+        there), which gives the solution of mink's DofFreezingTask constraint.
 
         Returns:
             H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
@@ -400,21 +402,18 @@ class WholeBodyIK:
         np.matmul(jlog, self._jac_body6, self._w_frames)
         mujoco.mj_jacSubtreeCom(m, d, self._w_com, 1)
         np.subtract(self.com_task.target_com, self._subtree_com, self._e_com)
-        rows, weight_col, weight, w_act, e_act = self._rows[self._active[4:]]
-        self._w.take(rows, 0, w_act, "clip")
-        w_act *= weight_col
+        select, select_negated, w_act, e_act = self._rows[self._active[4:]]
+        np.matmul(select, self._w, w_act)  # the weighted rows of this tick's tasks
         w_act[:, self._held] = 0.0  # no task moves the held dofs
-        self._e.take(rows, 0, e_act, "clip")
-        e_act *= weight
+        np.matmul(select_negated, self._e, e_act)
         hess, grad = self._hess, self._grad
         np.matmul(w_act.T, w_act, hess)
-        np.matmul(e_act, w_act, grad)
-        np.negative(grad, grad)
-        self._hess_diag += self.weights.damping
+        np.matmul(e_act, w_act, grad)  # -(weighted errors) W
+        self._hess_diag += self._diag_add  # damping, and the posture's cost^2 on the joints
         # Posture: cost^2 ||dq_j + (q_j - q*_j)||^2 on the joint dofs.
-        w2, jd = self._posture_w2, self._joint_dadr
-        self._hess_diag[jd] += w2
-        grad[jd] += w2 * (self._qpos[self._joint_qadr] - self._q_stand_joints)
+        posture = np.subtract(self._qpos_joints, self._q_stand_joints, out=self._posture_step)
+        posture *= self._posture_w2
+        self._grad_joints += posture
         if len(self._held):  # held dofs decoupled: diagonal rows and columns, zero gradient -> dq = 0 there
             grad[self._held] = 0.0
         return hess, grad
