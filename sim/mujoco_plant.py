@@ -428,9 +428,6 @@ class MujocoPlant(Plant):
         recorder.log_bodies(bodies)
 
     def snapshot(self, path) -> bool:
-        import logging
-
-        logging.getLogger("OpenGL").setLevel(logging.WARNING)  # "no OpenGL_accelerate" is not news
         try:
             renderer = mujoco.Renderer(self.world.model, height=480, width=640)
         except Exception:  # no OpenGL context on this machine
