@@ -137,3 +137,13 @@ def test_a_row_holds_the_state_and_the_plan_at_its_time():
     np.testing.assert_array_equal(rows.com[-1], com)
     np.testing.assert_array_equal(rows.com_velocity[-1], velocity[:2])
     np.testing.assert_allclose(rows.wrench[-1], plant.world.scheduled_wrench_at_com(0.1), atol=1e-12)
+
+
+def test_a_finite_gait_stops_and_stands_on_the_robot():
+    """walk_forward with gait.steps = 9 on MuJoCo: nine steps, then standing (it fell at 11.5 s when the
+    velocity reference stayed on after the last landing)."""
+    run, ep, m = episode("scenario=walk_forward", "scenario.duration=12", "wpg.gait.steps=9")
+    assert not m["fell"], m["fall_cause"]
+    assert m["steps"] == 9 and m["qp_failures"] == 0
+    last = ep.rows.t >= 11.0
+    assert np.abs(ep.rows.com_velocity[last]).max() < 0.02

@@ -173,3 +173,18 @@ def test_plan_sampling_follows_eq8_and_eq6_at_any_time():
         np.testing.assert_array_equal(z, one_zmp)
     with pytest.raises(WpgError, match="covers"):
         plan.sample(plan.t0 - 0.01)
+
+
+def test_a_finite_gait_comes_to_rest_between_its_feet():
+    """gait.steps = 9 with a 0.2 m/s command: after the last landing the velocity reference is zero, and the
+    CoM comes to rest between the final footprints (it drifted on to the front sole's edge before)."""
+    from wpg.gait import GaitTiming
+
+    wpg = WalkingPatternGenerator(WpgConfig(solver="daqp", gait=GaitTiming(steps=9)))
+    log = run_lipm(wpg, 12.0, (0.2, 0.0, 0.0))
+    assert log.failures == 0 and wpg.steps_done == 9
+    com = log.com[-1]
+    assert np.all(np.abs(com[:, 1]) < 1e-3) and np.all(np.abs(com[:, 2]) < 1e-3)  # at rest
+    feet = np.array([wpg.feet[side].position for side in ("left", "right")])
+    lo, hi = feet.min(axis=0), feet.max(axis=0)
+    assert np.all(com[:, 0] > lo) and np.all(com[:, 0] < hi), (com[:, 0], feet)

@@ -166,6 +166,9 @@ class WalkingPatternGenerator:
         self._sole_half_flat = self.config.feet.zmp_half_size.repeat(self.config.horizon)
         self._stack_cache: dict[tuple, tuple[list, np.ndarray]] = {}
         self._vref_cache: tuple = ((), None)
+        steps = self.config.gait.steps  # a finite gait: the landing of its last step [s] (or its start); else None
+        last_landing = self.config.gait.landing_time(steps - 1) if steps else 0.0
+        self._stop_time = None if steps is None else self.start_time + last_landing
         self._wrench_cache: tuple = (b"", None)
         self._sole_half = np.tile(self.config.feet.zmp_half_size, (self.config.horizon, 1))
         self.window = max((getattr(t, "window", 1) for t in formulation.objectives), default=1)
@@ -351,12 +354,16 @@ class WalkingPatternGenerator:
         params[-1] = 1.0
         zmp = Affine(J_zmp, c_zmp + zmp_shift, S_zmp, "zmp_shift")
 
-        # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking)
-        vkey = (self.heading, *command.tolist())
+        # velocity reference in the world, samples 2 - w .. N (the past ones for windowed tracking); zero after
+        # the last step of a finite gait has landed: with no step left, the CoM must come to rest over the feet.
+        k = np.arange(2 - self.window, N + 1)
+        walking = len(k) if self._stop_time is None else int(np.count_nonzero(t0 + T * k <= self._stop_time + 1e-9))
+        vkey = (self.heading, *command.tolist(), walking)
         if self._vref_cache[0] != vkey:
-            heading = self.heading + command[2] * T * np.arange(2 - self.window, N + 1)
+            heading = self.heading + command[2] * T * k
             c, s = np.cos(heading), np.sin(heading)
             vref_ext = np.stack([c * command[0] - s * command[1], s * command[0] + c * command[1]], axis=1)
+            vref_ext[walking:] = 0.0
             csum = np.vstack([np.zeros((1, 2)), np.cumsum(vref_ext, axis=0)])
             window_mean = ((csum[self.window :] - csum[: -self.window]) / self.window).T.reshape(-1)
             vref = vref_ext[self.window - 1 :].T.reshape(-1)
