@@ -4,7 +4,8 @@ Timeline from the start of the walk (t = 0): an initial double support ``first_d
 ``j = 0, 1, ..``: single support ``[s_j, s_j + single_support)`` with ``s_j = first_ds + j P``
 (``P = single_support + double_support``), during which the swing foot of step j travels, then a
 transitional double support until ``s_j + P``. Step j lands at ``L_j = s_j + single_support``. After
-``steps`` steps (if set), the robot stays in a final double support.
+``steps`` steps (if set), the robot stays in a final double support (where the WPG's velocity reference is
+zero: the CoM comes to rest between the feet, see ``WalkingPatternGenerator._build``).
 
 A preview sample ``k`` (time ``t_k``) takes the support of the interval ``(t_{k-1}, t_k]``: the last
 single-support sample of a step still lies on the old foot, the transitional double-support sample
