@@ -231,6 +231,7 @@ class WholeBodyIK:
         self._lim_hi = m.jnt_range[limited, 1]
         self._limit_gain = limit_gain
         self._lower = np.full(m.nv, -_INF)
+        self._bounds_active = False  # at the last tick's answer (daqp's)
         self._upper = np.full(m.nv, _INF)
         self._empty_a = np.zeros((0, m.nv))
         self.velocity_limit = velocity_limit
@@ -322,6 +323,7 @@ class WholeBodyIK:
     def reset(self, qpos: npt.ArrayLike | None = None) -> None:
         """Set the IK configuration (MuJoCo qpos layout); default: the stand keyframe."""
         self.configuration.update(np.array(self.q_stand if qpos is None else qpos, dtype=float))
+        self._bounds_active = False
 
     @property
     def qpos(self) -> np.ndarray:
@@ -450,13 +452,19 @@ class WholeBodyIK:
             lo[self._lim_dadr] = np.minimum(lo_j, 0.0)
             hi[self._lim_dadr] = np.maximum(hi_j, 0.0)
             t1 = time.perf_counter()
-            # The bounds are seldom active: the unconstrained minimiser (Cholesky) when it satisfies them, else daqp.
-            _, dq, info = _posv(hess, grad, lower=False, overwrite_a=False, overwrite_b=False)
-            np.negative(dq, dq)
-            if info != 0 or _least(dq - lo) < 0.0 or _least(hi - dq) < 0.0:
-                dq, _, exitflag, _ = daqp.solve(hess, grad, self._empty_a, hi, lo)
+            # While no bound is active, the unconstrained minimiser (a Cholesky solve) is the answer; daqp
+            # otherwise, and at the next tick again, as long as its answer has active bounds (they tend to stay).
+            dq = None
+            if not self._bounds_active:
+                _, dq, info = _posv(hess, grad, lower=False, overwrite_a=False, overwrite_b=False)
+                np.negative(dq, dq)
+                if info != 0 or _least(dq - lo) < 0.0 or _least(hi - dq) < 0.0:
+                    dq = None
+            if dq is None:
+                dq, _, exitflag, details = daqp.solve(hess, grad, self._empty_a, hi, lo)
                 if exitflag < 1:
                     raise WholeBodyError(f"IK QP failed (daqp exit flag {exitflag})")
+                self._bounds_active = bool(np.any(details["lam"]))
         else:
             t1 = time.perf_counter()
             try:
