@@ -94,16 +94,15 @@ class LipmPlantAdapter(Plant):
         t = t0 + self.dt * np.arange(n)
         rows = Rows.zeros(t)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
-        com_planned, zmp_planned = rows.com_planned, rows.zmp_planned
         feet, feet_z, contact = rows.feet, rows.feet_z, rows.contact
+        states, zmps = plan.sample_many(t)
+        rows.com_planned[:], rows.zmp_planned[:] = states[:, :, 0], zmps
         for i, tau in enumerate(t):
             state = self.plant.state
             com[i] = self._com3()
             vel[i] = state[:, 1]
             wrench[i] = self._wrench(tau)
             zmp[i] = self.plant.zmp(wrench[i])
-            com_planned[i] = plan.com_state(tau)[:, 0]
-            zmp_planned[i] = plan.zmp(tau)
             feet[i], feet_z[i], contact[i] = self._feet_at(plan, tau)
             k = min(int((tau - plan.t0) / plan.period + 1e-9), len(plan.jerk) - 1)
             self.plant.advance(plan.jerk[k], self.dt)

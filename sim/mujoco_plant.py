@@ -213,6 +213,7 @@ class MujocoPlant(Plant):
         self._plan = None
         self._cause = None
         self._swings.clear()
+        self._zmp_measured, self._stance = None, "left"
         if self.stabilizer is not None:
             self.stabilizer.reset()
         feet = {}
@@ -312,7 +313,7 @@ class MujocoPlant(Plant):
         """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each: the state at
         its end (row times t0 + dt .. t1), with the plan sampled at the same times.
 
-        What depends on the plan only (CoM and ZMP references, sole targets, torso yaw) is sampled for the whole
+        What depends on the plan only (CoM and ZMP references, sole targets and yaws) is sampled for the whole
         period at once. Per control step: stabiliser (on the CoM estimate of the previous step's configuration),
         IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP) and the log. The
         log only copies arrays (ground-truth CoM, sole site poses, body poses); what is derived from them (sole
@@ -329,7 +330,8 @@ class MujocoPlant(Plant):
         sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
         translation, body_quat = np.zeros((n, nb, 3)), np.zeros((n, nb, 4))
         states, planned_zmps = plan.sample_many(np.append(t, t0 + n * self.dt))
-        self._plan_end = (float(t0 + n * self.dt), states[n])  # where the next measure() starts from
+        # where the next measure() starts from: sampled here with the rest (a lone sample costs as much as 21)
+        self._plan_end = (float(t0 + n * self.dt), states[n])
         rows.com_planned[:] = states[1:, :, 0]  # the plan at the rows' times
         rows.zmp_planned[:] = planned_zmps[1:]
         soles, sole_yaws = self._sole_paths(plan, t)
@@ -346,6 +348,7 @@ class MujocoPlant(Plant):
         ik_step, world, clock, dt = self.ik.step, self.world, time.perf_counter, self.dt
         stabilize = self.stabilizer.step if self.stabilizer is not None else None
         estimate_zmp = self.zmp_estimator.estimate
+        # The per-step scalars as Python floats (cheaper to compute with than numpy scalars).
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
         for i, t_next in enumerate(rows.t.tolist()):
             x, vx, y, vy, zx, zy = references[i]
@@ -366,7 +369,7 @@ class MujocoPlant(Plant):
                 error = q - self._sensors.q
                 error *= self.sag_gain * dt
                 sag += error
-                np.minimum(sag, self.sag_limit, out=sag)
+                np.minimum(sag, self.sag_limit, out=sag)  # a clip (np.clip adds a Python-level dispatch)
                 np.maximum(sag, -self.sag_limit, out=sag)
             q += self._ctrl_offset
             q += sag
@@ -413,10 +416,11 @@ class MujocoPlant(Plant):
         from .recording import Shape
 
         m = self.world.model
-        bodies: dict[str, list[Shape]] = {self.world.body_names[b]: [] for b in self._logged_bodies}
+        names = {b: self.world.body_names[b] or f"body{b}" for b in self._logged_bodies.tolist()}
+        bodies: dict[str, list[Shape]] = {names[b]: [] for b in self._logged_bodies.tolist()}
         for g in self._geoms:
             w, x, y, z = m.geom_quat[g].tolist()
-            bodies[self.world.body_names[m.geom_bodyid[g]]].append(
+            bodies[names[int(m.geom_bodyid[g])]].append(
                 Shape(
                     mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}",
                     *_SHAPES[int(m.geom_type[g])](m.geom_size[g]),

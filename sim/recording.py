@@ -30,7 +30,7 @@ TIME = "time"
 FORCE_SCALE = 0.002  # arrow length per newton [m/N]
 TORQUE_SCALE = 0.004  # arrow length per newton metre [m/(N m)]
 CHUNK_ROWS = 4000  # rows kept before a flush
-POLYGON_RESOLUTION = 1e-3  # sole motion [m, rad] that redraws the support polygon
+POLYGON_RESOLUTION = 1e-3  # grid [m, rad] on which sole poses are compared to redraw the support polygon
 
 POINTS = {  # entity: (radius [m], colour) of its point
     "sim/com": (0.03, (230, 120, 40)),
@@ -261,8 +261,9 @@ class Recorder:
                 )
 
     def _send_support_polygons(self, rows: Rows) -> None:
-        """The support polygon at the rows where it changes (a sole lands or lifts off, or a sole on the ground
-        moves by POLYGON_RESOLUTION); the viewer shows the latest one in between."""
+        """The support polygon at the rows where it changes: a sole lands or lifts off, or the pose of a sole on
+        the ground, rounded to POLYGON_RESOLUTION, changes (so a drift of less than that may or may not redraw
+        it); the viewer shows the latest one in between."""
         n = len(rows)
         on_ground = rows.contact[:, :, None]
         keys = np.concatenate(

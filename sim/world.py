@@ -254,7 +254,7 @@ class World:
 
     # ---- stepping -------------------------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps, applying the scheduled wrenches at each.
+        """Advance n physics steps (none for n < 1), applying the scheduled wrenches at each.
 
         The sensors are evaluated at the last step only (MuJoCo evaluates them at the start of a step, from
         its state; nothing reads them in between, and they do not act on the physics): ``sensordata`` after
@@ -263,44 +263,51 @@ class World:
         ``mj_step`` is ``mj_step1`` + ``mj_step2``, and ``qfrc_applied`` stays zero between the steps, so the
         state is the same as with the split steps.
         """
+        if n < 1:
+            return
         m, d = self.model, self.data
         opt = m.opt
-        if not self._targets and not self._rk4:
-            d.qfrc_applied[:] = 0.0
-            if n > 1:
-                opt.disableflags |= _NO_SENSORS
-                mujoco.mj_step(m, d, n - 1)
-                opt.disableflags &= ~_NO_SENSORS
-            mujoco.mj_step(m, d)
+        flags = opt.disableflags  # restored below whatever happens (a model may disable its sensors itself)
+        try:
+            if not self._targets and not self._rk4:
+                d.qfrc_applied[:] = 0.0
+                if n > 1:
+                    opt.disableflags = flags | _NO_SENSORS
+                    mujoco.mj_step(m, d, n - 1)
+                    opt.disableflags = flags
+                mujoco.mj_step(m, d)
+                return
+            for k in range(n):
+                opt.disableflags = flags if k == n - 1 else flags | _NO_SENSORS
+                mujoco.mj_step1(m, d)
+                d.qfrc_applied[:] = 0.0
+                if self._targets:
+                    self._apply_wrenches(m, d)
+                mujoco.mj_step2(m, d)
+        finally:
+            opt.disableflags = flags
             self._gt_fresh = False
-            return
-        for k in range(n):
-            if k == 0 and n > 1:
-                opt.disableflags |= _NO_SENSORS
-            elif k == n - 1:
-                opt.disableflags &= ~_NO_SENSORS
-            mujoco.mj_step1(m, d)
-            d.qfrc_applied[:] = 0.0
-            if self._targets:
-                scales = self.schedule.scales(d.time)
-                if scales != self._scales:  # ramps: recompute; constant phases: keep
-                    self._scales = scales
-                    self.schedule.fill_wrenches(scales, self._wrench)
-                for i, body, site in self._targets:
-                    w = self._wrench[i]
-                    if site < 0:
-                        mujoco.mj_applyFT(m, d, w[:3], w[3:], d.subtree_com[body], body, d.qfrc_applied)
-                    else:
-                        fx, fy, fz = w[0], w[1], w[2]
-                        p, c = d.site_xpos[site], d.xipos[body]
-                        rx, ry, rz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-                        xf = d.xfrc_applied[body]
-                        xf[0], xf[1], xf[2] = fx, fy, fz
-                        xf[3] = w[3] + ry * fz - rz * fy
-                        xf[4] = w[4] + rz * fx - rx * fz
-                        xf[5] = w[5] + rx * fy - ry * fx
-            mujoco.mj_step2(m, d)
-        self._gt_fresh = False
+
+    def _apply_wrenches(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """The scheduled wrenches of this step: at the CoM through qfrc_applied, at the hands through
+        xfrc_applied (the wrist sensors see those; the torque moved to the body's CoM)."""
+        scales = self.schedule.scales(d.time)
+        if scales != self._scales:  # ramps: recompute; constant phases: keep
+            self._scales = scales
+            self.schedule.fill_wrenches(scales, self._wrench)
+        for i, body, site in self._targets:
+            w = self._wrench[i]
+            if site < 0:
+                mujoco.mj_applyFT(m, d, w[:3], w[3:], d.subtree_com[body], body, d.qfrc_applied)
+            else:
+                fx, fy, fz = w[0], w[1], w[2]
+                p, c = d.site_xpos[site], d.xipos[body]
+                rx, ry, rz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+                xf = d.xfrc_applied[body]
+                xf[0], xf[1], xf[2] = fx, fy, fz
+                xf[3] = w[3] + ry * fz - rz * fy
+                xf[4] = w[4] + rz * fx - rx * fz
+                xf[5] = w[5] + rx * fy - ry * fx
 
     @property
     def applied_wrenches(self) -> np.ndarray:

@@ -239,3 +239,42 @@ def test_kinematic_base_estimator_recovers_the_root_pose(robot):
         )
         np.testing.assert_allclose(root[:3], q[:3], atol=1e-9)
         assert abs(abs(root[3:7] @ q[3:7]) - 1.0) < 1e-9
+
+
+@needs_model
+def test_zmp_estimator_per_foot_cops_equal_the_wrench_sensor_path(robot):
+    """The ZMP estimator's float arithmetic (both feet at once) against the general path: each sole's
+    environment wrench (WrenchSensor: sensor reading, rotation, foot weight), moved to the world origin, then
+    the CoP p = (-n^y, n^x) / f^z; on states of a robot shaken by noisy joint targets (soles loaded, unloaded)."""
+    from sim.world import World
+    from wholebody.estimation import WrenchSensor, ZmpEstimator
+
+    world = World()
+    world.reset("stand")
+    estimator = ZmpEstimator(robot)
+    sensors = [WrenchSensor(robot, f"{s}_sole_force", f"{s}_sole_torque") for s in ("left", "right")]
+    rng = np.random.default_rng(3)
+    d = world.data
+    seen = set()
+    for _ in range(30):
+        d.ctrl[:] = world.keyframe_ctrl() + rng.normal(0.0, 0.03, world.model.nu)
+        world.step(10)
+        robot.update(d.qpos)  # the controller's kinematics at the simulator's configuration
+        est = estimator.estimate(d.sensordata)
+        cops = []
+        for sensor in sensors:
+            f, n, p = sensor.environment_wrench(d.sensordata)
+            f0, n0 = transport_wrench(f, n, p, np.zeros(3))
+            cops.append((np.array([-n0[1], n0[0]]) / f0[2], f0, n0))
+        for cop, contact, (expected, f0, _) in zip(
+            (est.left_cop, est.right_cop), (est.left_contact, est.right_contact), cops, strict=True
+        ):
+            assert contact == (f0[2] > estimator.min_normal_force)
+            np.testing.assert_allclose(cop, expected if contact else [np.nan, np.nan], atol=1e-12)
+            seen.add(contact)
+        f_tot, n_tot = cops[0][1] + cops[1][1], cops[0][2] + cops[1][2]
+        assert est.valid == (f_tot[2] > estimator.min_normal_force)
+        expected = [-n_tot[1] / f_tot[2], n_tot[0] / f_tot[2]] if est.valid else [np.nan, np.nan]
+        np.testing.assert_allclose(est.zmp, expected, atol=1e-12)
+        assert est.normal_force == pytest.approx(f_tot[2], abs=1e-9)
+    assert seen == {True, False}  # loaded and unloaded soles both met

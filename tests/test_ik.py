@@ -181,19 +181,26 @@ def test_held_joints_keep_their_configuration(robot):
         WholeBodyIK(robot, held_joints=("thumb",))
 
 
-def test_ticks_with_bounds_becoming_active_then_inactive_match_mink(robot):
+def test_ticks_with_bounds_becoming_active_then_inactive_match_mink(robot, monkeypatch):
     """A CoM target 2 cm away under a 1 rad/s joint speed bound: the bounds are active for the first ticks
     (30 here), then inactive as the CoM arrives; every tick of the direct path (Cholesky, or daqp while bounds
     are active) equals mink's."""
+    from wholebody import ik as ik_module
+
+    cholesky = []  # ticks answered by the Cholesky solve
+    posv = ik_module._posv
+    monkeypatch.setattr(ik_module, "_posv", lambda *a, **k: (cholesky.append(tick), posv(*a, **k))[1])
     iks = {solver: WholeBodyIK(robot, solver=solver, velocity_limit=1.0) for solver in ("daqp", "mink:daqp")}
     targets = {solver: ik.current_targets() for solver, ik in iks.items()}
     goal = targets["daqp"].com + np.array([0.02, 0.0, -0.01])
     active = []
-    for _ in range(60):
+    for tick in range(60):
         for solver, ik in iks.items():
             targets[solver].com = goal
             ik.step(targets[solver], 0.005)
         np.testing.assert_allclose(iks["daqp"].last_dq, iks["mink:daqp"].last_dq, atol=1e-8)
         active.append(iks["daqp"]._bounds_active)
-    assert active[0] and not active[-1], active
+    first_free = active.index(False)
+    assert first_free > 10 and not any(active[first_free:]), active
+    assert cholesky[0] == 0 and set(range(first_free + 1, 60)) <= set(cholesky) and len(cholesky) < 60 - 10
     assert np.linalg.norm(iks["daqp"].com() - goal) < 1e-3

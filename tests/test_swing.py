@@ -99,8 +99,8 @@ def test_bad_input(kwargs, match):
 
 
 def test_retargeted_swing_lands_on_the_new_target_continuously_and_samples_arrays_like_scalars():
-    """Re-targeted mid-swing, the foot lands on the new target, does not jump at the re-target, and the
-    array sampling (the plant's, once a period) equals the scalar one."""
+    """Re-targeted mid-swing, the foot lands on the new target, does not jump at the re-target, and follows
+    the planned swing plus the correction blended in with a minimum-jerk profile from the re-target on."""
     from wholebody.swing import RetargetedSwing
 
     sw = RetargetedSwing(make())
@@ -112,9 +112,10 @@ def test_retargeted_swing_lands_on_the_new_target_continuously_and_samples_array
     p_end, yaw_end = sw.sample(1.7)
     np.testing.assert_allclose(p_end, new, atol=1e-15)
     assert yaw_end == pytest.approx(0.5, abs=1e-15)
-    times = np.linspace(0.9, 1.8, 37)
+    times = np.linspace(0.9, 1.8, 37)  # the planned swing plus the correction blended in from 1.3 s
     positions, yaws = sw.sample(times)
-    for t, p, yaw in zip(times, positions, yaws, strict=True):
-        p_t, yaw_t = sw.sample(float(t))
-        np.testing.assert_array_equal(p, p_t)
-        assert yaw == yaw_t
+    base, base_yaw = make().sample(times)
+    tau = np.clip((times - 1.3) / (1.7 - 1.3), 0.0, 1.0)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    np.testing.assert_allclose(positions, base + s[:, None] * (new - P1), atol=1e-15)
+    np.testing.assert_allclose(yaws, base_yaw + s * 0.1, atol=1e-15)

@@ -347,9 +347,10 @@ def test_assets_prefer_packaged_data(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("pushed", [False, True])
-def test_batched_steps_match_plain_mj_steps_sensors_included(pushed):
-    """World.step(5) evaluates the sensors at its last step only: state and sensordata are those of five
-    plain mj_step calls (with the push applied by hand at each), bit for bit."""
+@pytest.mark.parametrize("n", [0, 1, 5])
+def test_batched_steps_match_plain_mj_steps_sensors_included(pushed, n):
+    """World.step(n) evaluates the sensors at its last step only: state and sensordata are those of n plain
+    mj_step calls (with the push applied by hand at each), bit for bit; n = 0 steps nothing."""
     events = [WrenchEvent("com", [30.0, 0.0, 0.0], start=0.0, ramp=0.0)] if pushed else []
     world = World(schedule=WrenchSchedule(events))
     world.reset("stand")
@@ -357,14 +358,34 @@ def test_batched_steps_match_plain_mj_steps_sensors_included(pushed):
     ref = mujoco.MjData(m)
     ref.qpos[:], ref.qvel[:], ref.ctrl[:], ref.time = d.qpos, d.qvel, d.ctrl, d.time
     mujoco.mj_forward(m, ref)
+    ref.sensordata[:] = d.sensordata
     for _ in range(3):
-        world.step(5)
-        for _ in range(5):
+        world.step(n)
+        for _ in range(n):
             mujoco.mj_step1(m, ref)
             ref.qfrc_applied[:] = 0.0
             if pushed:
                 mujoco.mj_applyFT(m, ref, [30.0, 0, 0], np.zeros(3), ref.subtree_com[1], 1, ref.qfrc_applied)
             mujoco.mj_step2(m, ref)
-    np.testing.assert_array_equal(d.qpos, ref.qpos)
-    np.testing.assert_array_equal(d.sensordata, ref.sensordata)
+    for name in ("time", "qpos", "qvel", "sensordata"):
+        np.testing.assert_array_equal(getattr(d, name), getattr(ref, name), err_msg=name)
     assert not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+
+
+def test_steps_keep_the_models_own_flags_even_when_they_fail(monkeypatch):
+    """A model that disables its sensors keeps them disabled; a failing step restores the flags."""
+    world = World()
+    world.reset("stand")
+    opt = world.model.opt
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    world.step(5)
+    assert opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+    opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+    def failing(*args):
+        raise RuntimeError("mj_step failed")
+
+    monkeypatch.setattr(mujoco, "mj_step", failing)
+    with pytest.raises(RuntimeError, match="mj_step failed"):
+        world.step(5)
+    assert not opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR

@@ -103,7 +103,8 @@ def zmp_from_foot_wrenches(
     Returns:
         The estimate; NaN fields and False flags where there is no contact.
     """
-    (lx, ly), (rx, ry) = (float(v) for v in left_torque_origin[:2]), (float(v) for v in right_torque_origin[:2])
+    lx, ly = float(left_torque_origin[0]), float(left_torque_origin[1])
+    rx, ry = float(right_torque_origin[0]), float(right_torque_origin[1])
     fz_left, fz_right = float(left_force[2]), float(right_force[2])
     fz = fz_left + fz_right
     lc, rc, valid = fz_left > min_normal_force, fz_right > min_normal_force, fz > min_normal_force
@@ -199,7 +200,7 @@ class ZmpEstimator:
         self.left = WrenchSensor(model, *left, compensate_weight=compensate_foot_weight)
         self.right = WrenchSensor(model, *right, compensate_weight=compensate_foot_weight)
         self.min_normal_force = min_normal_force
-        # Both feet at once: the computation of WrenchSensor.environment_wrench, on floats after one matmul.
+        # Both feet at once: the computation of WrenchSensor.environment_wrench, on Python floats.
         pair = (self.left, self.right)
         self._model = model
         self._sites = np.array([w.site for w in pair])

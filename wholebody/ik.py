@@ -8,9 +8,10 @@ position (and optional velocity) limits.
 
 Default solver ``daqp``: the objective of mink's tasks is rebuilt here from MuJoCo's C
 Jacobians with preallocated buffers (same errors and Jacobians as mink's ComTask and
-FrameTask, see :meth:`WholeBodyIK._objective`) and daqp is called directly with the joint
-limits as simple bounds. ``mink:<solver>`` (e.g. ``mink:daqp``, ``mink:proxqp``) goes
-through :func:`mink.solve_ik` and qpsolvers: the reference.
+FrameTask, see :meth:`WholeBodyIK._objective`), with the joint limits as simple bounds: the
+unconstrained minimiser (a Cholesky solve) when it satisfies them, daqp called directly
+otherwise. ``mink:<solver>`` (e.g. ``mink:daqp``, ``mink:proxqp``) goes through
+:func:`mink.solve_ik` and qpsolvers: the reference.
 """
 
 from __future__ import annotations
@@ -236,9 +237,10 @@ class WholeBodyIK:
         self._empty_a = np.zeros((0, m.nv))
         self.velocity_limit = velocity_limit
         joint_names = [m.joint(j).name for j in range(m.njnt)]
+        one_dof_names = joint_names[1:]  # the hinges and slides after the root
         for name in held_joints:
-            if name not in joint_names:
-                raise unknown_name("held joint", name, joint_names)
+            if name not in one_dof_names:
+                raise unknown_name("held joint", name, one_dof_names)
         self._held = np.array([m.jnt_dofadr[m.joint(n).id] for n in held_joints], dtype=int)
         self._constraints = [mink.DofFreezingTask(m, dof_indices=self._held.tolist())] if len(self._held) else []
         if velocity_limit is not None:
@@ -399,15 +401,16 @@ class WholeBodyIK:
             jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
         self._rot9[0] = self._root_xmat
         self._site_xmat.take(self._site_ids, 0, self._rot9[1:], "clip")
-        # The same operations (and so the same rounding) as mink's, in mink's row order.
+        # Body-frame Jacobians [R^T 0; 0 R^T] J, then jlog times them: mink's operations, in mink's row order.
         np.matmul(self._rot_t, self._jac_split, self._jac_body)
         np.matmul(jlog, self._jac_body6, self._w_frames)
         mujoco.mj_jacSubtreeCom(m, d, self._w_com, 1)
         np.subtract(self.com_task.target_com, self._subtree_com, self._e_com)
         select, select_negated, w_act, e_act = self._rows[self._active[4:]]
-        np.matmul(select, self._w, w_act)  # the weighted rows of this tick's tasks
+        # The weighted rows of this tick's tasks (the rows of inactive hands are multiplied by 0: kept finite).
+        np.matmul(select, self._w, w_act)
         w_act[:, self._held] = 0.0  # no task moves the held dofs
-        np.matmul(select_negated, self._e, e_act)
+        np.matmul(select_negated, self._e, e_act)  # negated weights: the gradient comes out with its sign
         hess, grad = self._hess, self._grad
         np.matmul(w_act.T, w_act, hess)
         np.matmul(e_act, w_act, grad)  # -(weighted errors) W
@@ -428,7 +431,7 @@ class WholeBodyIK:
             dt: Control period [s] (> 0; scales the velocity limits).
 
         Returns:
-            Joint position targets (nu,) [rad] in actuator order.
+            Joint position targets (nu,) [rad] in actuator order: a new array, the caller's to modify.
 
         Raises:
             WholeBodyError: If dt <= 0 or the QP has no solution.

@@ -146,10 +146,11 @@ class RobotModel:
     def pin_q(qpos: npt.ArrayLike, out: np.ndarray | None = None) -> np.ndarray:
         """Pinocchio configuration from MuJoCo's qpos (root quaternion wxyz -> xyzw), into ``out`` if given."""
         qpos = np.asarray(qpos, dtype=float)
+        w = float(qpos[3])  # read before writing: out may be qpos itself
         q = np.empty_like(qpos) if out is None else out
         q[:] = qpos
-        q[3:6] = qpos[4:7]
-        q[6] = qpos[3]
+        q[3:6] = q[4:7]
+        q[6] = w
         return q
 
     @staticmethod
@@ -161,9 +162,8 @@ class RobotModel:
         root frame.
         """
         qpos = np.asarray(qpos, dtype=float)
-        v = np.array(qvel, dtype=float) if out is None else out
-        if out is not None:
-            v[:] = qvel
+        v = np.empty(len(qvel)) if out is None else out
+        v[:] = qvel
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, qpos[3:7])
         np.matmul(v[0:3], rot.reshape(3, 3), out=v[0:3])  # R^T v

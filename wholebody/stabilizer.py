@@ -93,10 +93,10 @@ class ComZmpStabilizer:
         if self._zmp is not None:
             vx -= g.k_zmp * (zx - self._zmp[0])
             vy -= g.k_zmp * (zy - self._zmp[1])
-        ox = self._reference[0] + vx * dt - cx  # offset of the new reference from the plan's CoM
-        oy = self._reference[1] + vy * dt - cy
-        norm = math.hypot(ox, oy)
+        rx, ry = self._reference[0] + vx * dt, self._reference[1] + vy * dt
+        norm = math.hypot(rx - cx, ry - cy)  # distance of the new reference from the plan's CoM
         if norm > g.max_offset:
-            ox, oy = ox * (g.max_offset / norm), oy * (g.max_offset / norm)
-        self._reference = [cx + ox, cy + oy]
+            scale = g.max_offset / norm
+            rx, ry = cx + (rx - cx) * scale, cy + (ry - cy) * scale
+        self._reference = [rx, ry]
         return np.array(self._reference)

@@ -93,7 +93,7 @@ class SwingTrajectory:
             (position, yaw): position (3,) [m] and yaw [rad] for a scalar t;
             (n, 3) and (n,) for an array.
         """
-        if isinstance(t, (float, int)):  # the control loop's case: Python floats, no 0-d arrays
+        if isinstance(t, (float, int)):  # one time: Python floats, no 0-d arrays
             tau = min(max((float(t) - self.t_lift) * self._inv_duration, 0.0), 1.0)
             tau3 = tau * tau * tau
             s = tau3 * (10.0 + tau * (-15.0 + 6.0 * tau))

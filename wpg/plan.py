@@ -78,9 +78,9 @@ class Plan:
 
     def _intervals(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Interval index k (n,) of each time (n,) [s] and the time tau (n,) [s] elapsed in it."""
-        first, last = float(np.minimum.reduce(times)), float(np.maximum.reduce(times))
-        if first < self.t0 - 1e-9 or last > self.horizon_end + 1e-9:
-            bad = first if first < self.t0 - 1e-9 else last
+        first, last = float(np.minimum.reduce(times)), float(np.maximum.reduce(times))  # NaN if one is
+        if not (first >= self.t0 - 1e-9 and last <= self.horizon_end + 1e-9):
+            bad = first if not first >= self.t0 - 1e-9 else last
             raise WpgError(
                 f"plan of t0 = {self.t0:.3f} s covers [{self.t0:.3f}, {self.horizon_end:.3f}] s, not t = {bad:.3f} s"
             )
