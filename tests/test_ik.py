@@ -187,20 +187,22 @@ def test_ticks_with_bounds_becoming_active_then_inactive_match_mink(robot, monke
     are active) equals mink's."""
     from wholebody import ik as ik_module
 
-    cholesky = []  # ticks answered by the Cholesky solve
+    solves = []  # Cholesky solves so far
     posv = ik_module._posv
-    monkeypatch.setattr(ik_module, "_posv", lambda *a, **k: (cholesky.append(tick), posv(*a, **k))[1])
+    monkeypatch.setattr(ik_module, "_posv", lambda *a, **k: (solves.append(1), posv(*a, **k))[1])
     iks = {solver: WholeBodyIK(robot, solver=solver, velocity_limit=1.0) for solver in ("daqp", "mink:daqp")}
     targets = {solver: ik.current_targets() for solver, ik in iks.items()}
     goal = targets["daqp"].com + np.array([0.02, 0.0, -0.01])
-    active = []
-    for tick in range(60):
+    active, cholesky = [], []  # per tick: bounds active in the answer, a Cholesky solve tried
+    for _ in range(60):
+        before = len(solves)
         for solver, ik in iks.items():
             targets[solver].com = goal
             ik.step(targets[solver], 0.005)
+        cholesky.append(len(solves) > before)
         np.testing.assert_allclose(iks["daqp"].last_dq, iks["mink:daqp"].last_dq, atol=1e-8)
         active.append(iks["daqp"]._bounds_active)
     first_free = active.index(False)
     assert first_free > 10 and not any(active[first_free:]), active
-    assert cholesky[0] == 0 and set(range(first_free + 1, 60)) <= set(cholesky) and len(cholesky) < 60 - 10
+    assert cholesky[0] and all(cholesky[first_free + 1 :]) and not any(cholesky[1:first_free])
     assert np.linalg.norm(iks["daqp"].com() - goal) < 1e-3

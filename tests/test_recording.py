@@ -166,8 +166,8 @@ def test_mujoco_shapes_composed_with_their_bodies_are_the_geoms():
 
 def test_support_polygon_is_logged_where_it_changes(tmp_path):
     """Double support, the left sole lifts off at 0.05 s, a 0.3 mm slip of the right sole (that stays on the
-    same point of the 1 mm grid) at 0.09 s, the left sole lands 0.2 m ahead at 0.125 s: the polygon is logged at the first row
-    and at the two changes, across two flushes."""
+    same point of the 1 mm grid) at 0.09 s, the left sole lands 0.2 m ahead at 0.125 s: the polygon is logged at
+    the first row and at the two changes, across two flushes."""
     from sim.plant import Rows
 
     def rows(t: np.ndarray) -> Rows:
