@@ -1,5 +1,5 @@
-"""The fast (parametric) assembly of the WPG QP against the term-by-term reference path and against
-closed-loop results recorded before it existed.
+"""The WPG's QP assembly against closed-loop results recorded before it was last rewritten, and its caches
+against a WPG that caches nothing.
 
 ``REFERENCE`` holds the landings (x, y, yaw) and the final CoM state of 20 s closed-loop walks on the
 ideal plant, computed with the term-by-term assembly (commit 2faa400) before the parametric one; but for
@@ -186,44 +186,52 @@ def test_closed_loop_walk_matches_the_recorded_reference(name):
 
 
 @pytest.mark.parametrize("name", ["pushed", "turning", "finite_linear"])
-def test_parametric_assembly_matches_the_term_by_term_one_at_every_tick(name):
-    wpg, s = make(name)
+def test_cached_maps_give_the_qp_of_a_wpg_that_caches_nothing_at_every_tick(name):
+    s = SCENARIOS[name]
+    cached = WalkingPatternGenerator(WpgConfig(solver="daqp", **s["cfg"]), s["form"])
+    fresh = WalkingPatternGenerator(WpgConfig(solver="daqp", **s["cfg"]), s["form"], cache_size=0)
     wrench_at = ramp(s["push"])
-    checked = {False: 0, True: 0}
-    original = wpg._assemble
-
-    def both(data, relax=False):
-        fast = original(data, relax)
-        for relaxed in (relax, not relax):  # the relaxed problem too (the maps of its own structure)
-            for _ in range(2):  # the first tick of a structure is term by term: ask twice
-                a = original(data, relaxed)
-            b = original(data, relaxed, reference=True)
-            assert a.C.shape == b.C.shape
-            np.testing.assert_array_equal(a.H, b.H)
-            np.testing.assert_array_equal(a.C, b.C)
-            for u, v in ((a.g, b.g), (a.lower, b.lower), (a.upper, b.upper)):
-                np.testing.assert_allclose(u, v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()))
-            checked[relaxed] += 1
-        return fast
-
-    wpg._assemble = both
-    log = run_lipm(wpg, 6.0, s["cmd"], wrench_at)
-    assert log.failures == 0
-    assert checked[False] == checked[True] == 60
+    problems = []
+    original = fresh.solver.solve
+    fresh.solver.solve = lambda problem, warm=None: problems.append(problem) or original(problem, warm)
+    log = run_lipm(cached, 6.0, s["cmd"], wrench_at)
+    run_lipm(fresh, 6.0, s["cmd"], wrench_at)
+    assert log.failures == 0 and len(problems) == 60
+    # (the solver's kept workspace and a fresh solve differ by ~1e-11: the walks are equal to 1e-9, not bitwise)
+    np.testing.assert_allclose(cached.plan.jerk, fresh.plan.jerk, rtol=0, atol=1e-9)
+    # the last tick's QP, from cached maps on one side, built afresh on the other
+    for u, v in zip(
+        (cached.last_problem.H, cached.last_problem.C, cached.last_problem.g, cached.last_problem.lower),
+        (problems[-1].H, problems[-1].C, problems[-1].g, problems[-1].lower),
+        strict=True,
+    ):
+        np.testing.assert_allclose(u, v, rtol=0, atol=1e-9 * max(1.0, np.abs(v[np.isfinite(v)]).max()))
 
 
-def test_parametric_maps_are_used_once_a_structure_comes_back():
+def test_a_periodic_walk_reuses_its_qp_matrices():
     wpg, s = make("pushed")
-    calls = []  # (tick time, structure) of every term-by-term assembly
-    original = wpg._assemble_terms
-    wpg._assemble_terms = lambda data, relax=False: (
-        calls.append((wpg._last_tick, data.structure)) or original(data, relax)
-    )
+    seen = []
+    original = wpg.solver.solve
+    wpg.solver.solve = lambda problem, warm=None: seen.append((id(problem.H), id(problem.C))) or original(problem, warm)
     run_lipm(wpg, 20.0, s["cmd"], ramp(s["push"]))
-    # a periodic walk meets each structure again one step later: only the first ticks go term by term
-    assert len(calls) == len({c[1] for c in calls})
-    assert max(c[0] for c in calls) < 1.5
-    assert 0 < len(wpg._maps_cache) <= len(calls)
+    # once the push has ramped in (4 s), each tick of a step (0.8 s = 8 ticks) meets the matrices of the same
+    # tick one step earlier: the solver's workspace is kept (see wpg.solver.DaqpBackend)
+    assert len(set(seen[40:])) <= 8 < len(seen[40:])
+
+
+def test_a_new_formulation_or_weight_on_a_running_wpg_takes_effect():
+    from wpg.formulations import Weights, make_formulation
+
+    state, push, cmd = np.array([[0.01, 0.05, 0.1], [-0.02, 0.1, -0.3]]), [40.0, 0, 0, 0, -10.0, 0], (0.1, 0, 0)
+    running = WalkingPatternGenerator(WpgConfig())
+    before = running.build(0.5, state, push, cmd)[0]
+    heavier = Weights(zmp=5.0, jerk=1e-4)
+    running.set_formulation(make_formulation("standard", heavier))
+    after = running.build(0.5, state, push, cmd)[0]
+    new = WalkingPatternGenerator(WpgConfig(weights=heavier)).build(0.5, state, push, cmd)[0]
+    np.testing.assert_array_equal(after.H, new.H)
+    np.testing.assert_array_equal(after.g, new.g)
+    assert np.abs(after.H - before.H).max() > 1.0
 
 
 def test_daqp_workspace_answers_like_a_one_off_solve():

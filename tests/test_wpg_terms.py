@@ -1,49 +1,73 @@
-"""Cost terms: identities (unit weight -> H = J^T J, zero weight == term off) and finite differences."""
+"""Cost terms: identities (zero weight == term off, unit weight -> H = J^T J) and the QP's gradient against
+finite differences of the paper's objective computed from a rollout of the model, not from the terms."""
 
 import numpy as np
 
-from wpg.formulations import Weights
+from wpg.formulations import Weights, make_formulation
+from wpg.gait import GaitTiming
+from wpg.model import LipmModel, triple_integrator
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 from wpg.terms import ZmpCentring
 
 STATE = np.array([[0.01, 0.05, 0.1], [-0.02, 0.1, -0.3]])
+PUSH = np.array([40.0, 0, 0, 0, -10.0, 0])
 
 
-def tick_data(weights: Weights):
-    wpg = WalkingPatternGenerator(WpgConfig(weights=weights))
-    data, _, _ = wpg._build(0.5, STATE, np.array([40.0, 0, 0, 0, -10.0, 0]), np.array([0.1, 0.0, 0.0]))
-    return wpg, data
+def build(weights: Weights, **config):
+    wpg = WalkingPatternGenerator(WpgConfig(weights=weights, **config))
+    problem, data = wpg.build(0.5, STATE, PUSH, np.array([0.1, 0.0, 0.0]))
+    return wpg, problem, data
 
 
-def test_unit_weight_gives_jt_j():
-    _, data = tick_data(Weights())
-    term = ZmpCentring(1.0)
-    J, r = term.residual(data)
-    np.testing.assert_allclose(term.hessian(data), J.T @ J, atol=1e-14)
-    np.testing.assert_allclose(term.gradient(data), -J.T @ r, atol=1e-14)
+def test_zero_weight_is_the_term_off_and_unit_weight_gives_jt_j():
+    _, off, _ = build(Weights(zmp=0.0))
+    _, on, data = build(Weights(zmp=1.0))
+    J, r = ZmpCentring(1.0).evaluate(data, data.p)
+    np.testing.assert_allclose(on.H - off.H, J.T @ J, atol=1e-12)
+    np.testing.assert_allclose(on.g - off.g, -J.T @ r, atol=1e-12)
 
 
-def test_zero_weight_is_the_term_off():
-    wpg, data = tick_data(Weights(zmp=0.0))
-    H0 = wpg._assemble(data).H
-    wpg1, data1 = tick_data(Weights(zmp=1.0))
-    H1 = wpg1._assemble(data1).H
-    J, _ = ZmpCentring(1.0).residual(data1)
-    np.testing.assert_allclose(H1 - H0, J.T @ J, atol=1e-12)
+def rollout(wpg, x):
+    """CoM states (N, 2, 3) at the samples, by the triple integrator (eq. 8) from STATE."""
+    N = wpg.config.horizon
+    A, B = triple_integrator(wpg.config.period)
+    jerk = x[: 2 * N].reshape(2, N)
+    s, out = STATE.copy(), []
+    for k in range(N):
+        s = s @ A.T + jerk[:, k : k + 1] * B
+        out.append(s)
+    return np.array(out)
 
 
-def test_gradient_matches_finite_differences_of_the_cost():
-    wpg, data = tick_data(Weights())
-    problem = wpg._assemble(data)
-    rng = np.random.default_rng(0)
-    x = rng.normal(size=problem.size[0])
+def test_the_qp_gradient_is_that_of_eq_20_on_a_rollout():
+    """Standing (no step): every ZMP region is centred between the feet, so eq. (20) can be written from the
+    model alone: windowed velocity tracking (reference 0 once the finite gait is over), jerk, ZMP centring
+    with the ZMP of eq. (6)."""
+    weights = Weights(velocity=1.0, jerk=1e-3, zmp=2.0, velocity_window=4)
+    wpg, problem, _ = build(weights, gait=GaitTiming(steps=0))
+    model, N, T, w = LipmModel(), wpg.config.horizon, wpg.config.period, 4
+    load = model.mass * model.gravity - PUSH[2]
+    offset = np.array([PUSH[4] + model.com_height * PUSH[0], -PUSH[3] + model.com_height * PUSH[1]]) / load
+    h = model.mass * model.com_height / load
+    centre = (wpg.feet["left"].position + wpg.feet["right"].position) / 2.0
 
-    def cost(v):  # 1/2 sum_i w_i ||J_i v - r_i||^2, from the terms themselves
-        return sum(
-            0.5 * t.weight * np.sum((t.jacobian(data) @ v - t.target(data)) ** 2) for t in wpg.formulation.objectives
+    def cost(x):
+        s = rollout(wpg, x)
+        positions = np.vstack([np.tile(STATE[:, 0], (w, 1)), s[:, :, 0]])  # history: standing at STATE
+        mean_velocity = (positions[w:] - positions[:-w]) / (w * T)
+        zmp = s[:, :, 0] - h * s[:, :, 2] + offset
+        return 0.5 * (
+            weights.velocity * np.sum(mean_velocity**2)
+            + weights.jerk * np.sum(x[: 2 * N] ** 2)
+            + weights.zmp * np.sum((zmp - centre) ** 2)
         )
 
-    grad = problem.H @ x + problem.g
-    eps = 1e-6
+    x = np.random.default_rng(0).normal(size=problem.size[0])
+    eps = 1e-5
     numeric = np.array([(cost(x + eps * e) - cost(x - eps * e)) / (2 * eps) for e in np.eye(len(x))])
-    np.testing.assert_allclose(grad, numeric, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric, rtol=1e-6, atol=1e-6)
+    # and the Hessian: the cost is quadratic, so its second differences are exact
+    e0, e1 = np.eye(len(x))[0], np.eye(len(x))[N + 3]
+    second = (cost(x + e0 + e1) - cost(x + e0) - cost(x + e1) + cost(x)) / 1.0
+    np.testing.assert_allclose(problem.H[0, N + 3], second, atol=1e-8)
+    assert make_formulation("standard", weights).key == wpg.formulation.key

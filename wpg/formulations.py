@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from .errors import ConfigError, require_nonnegative_fields
 from .gait import FootGeometry
@@ -26,7 +27,10 @@ from .terms import (
 
 @dataclass(frozen=True)
 class Weights:
-    """Objective weights (the paper's alpha, beta, gamma, delta; wpg03's defaults).
+    """Objective weights: the paper's alpha, beta, gamma, delta (eq. 20, 24, 30).
+
+    wpg03, the paper's own code, uses 1 : 1e-6 : 50 (velocity : jerk : ZMP) and delta = 0.01. Here gamma is 1:
+    with the windowed velocity term (``velocity_window``), gamma = 50 widened the first steps to 0.4 m.
 
     Attributes:
         velocity: alpha, CoM velocity / impedance / trajectory tracking.
@@ -49,6 +53,9 @@ class Weights:
             raise ConfigError("weights.jerk must be > 0: it keeps the QP strictly convex")
 
 
+_KEYS: dict[tuple, int] = {}  # formulation contents -> a small integer, so that cache keys hash fast
+
+
 @dataclass(frozen=True)
 class Formulation:
     """A WPG variant.
@@ -58,14 +65,31 @@ class Formulation:
         objectives: cost terms.
         constraints: constraints.
         sees_wrench: False when the model ignores the external wrench (baseline).
-        wrench_variable: True when the wrench is a decision variable (leader, eq. 27).
     """
 
     name: str
     objectives: tuple[Term, ...]
     constraints: tuple[Constraint, ...]
     sees_wrench: bool = True
-    wrench_variable: bool = False
+
+    @cached_property
+    def key(self) -> int:
+        """Equal for formulations with the same terms, weights and constraints (what the WPG's caches need)."""
+        return _KEYS.setdefault((self.name, self.objectives, self.constraints, self.sees_wrench), len(_KEYS))
+
+    @cached_property
+    def active_objectives(self) -> tuple[Term, ...]:
+        """The objectives of non-zero weight (a zero weight is the term removed)."""
+        return tuple(t for t in self.objectives if t.weight != 0.0)
+
+    @property
+    def window(self) -> int:
+        """Past CoM positions the objectives read [ticks]."""
+        return max((getattr(t, "window", 1) for t in self.objectives), default=1)
+
+    @property
+    def relaxable(self) -> bool:
+        return any(c.relaxable for c in self.constraints)
 
 
 def _standard(weights: Weights, feet: FootGeometry, name: str, sees_wrench: bool) -> Formulation:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -225,3 +226,107 @@ def double_support_box(a: Footprint, b: Footprint, geometry: FootGeometry) -> tu
         return b.position, b.yaw, geometry.zmp_half_size
     half = np.array([h[0] - abs(d[0]) / 2.0, h[1] + abs(d[1]) / 2.0])
     return (a.position + b.position) / 2.0, yaw, half
+
+
+@dataclass(frozen=True)
+class SupportPattern:
+    """Which foot carries each preview sample, relative to the next step to land.
+
+    Attributes:
+        signature: (phase kinds, steps relative to the steps landed, free steps): what it depends on.
+        foot: (N,) ``j - steps_done`` of the sole holding each sample's ZMP (-2, -1: the feet on the
+            ground; >= 0: a free step).
+        double: ((k, a, b), ...) samples whose ZMP region is the double-support box of the known feet
+            ``steps_done + a`` and ``steps_done + b`` (``foot[k]`` is then -1).
+        contact_sample, contact_foot: (K,) every sole on the ground at every sample, and which foot it is
+            (numbered as ``foot``).
+    """
+
+    signature: tuple
+    foot: np.ndarray
+    double: tuple
+    contact_sample: np.ndarray
+    contact_foot: np.ndarray
+
+    @cached_property
+    def centre_var(self) -> np.ndarray:
+        """Free step holding each sample's ZMP, -1 for a known region."""
+        return np.maximum(self.foot, -1)
+
+    @cached_property
+    def contact_free(self) -> np.ndarray:
+        """Free step of each contact, -1 for a known foot."""
+        return np.maximum(self.contact_foot, -1)
+
+    @cached_property
+    def rows(self) -> np.ndarray:
+        """Rows of ``foot`` then ``contact_foot`` in the (feet on the ground, free steps) arrays."""
+        return np.concatenate([self.foot, self.contact_foot]) + 2
+
+
+def support_pattern(kinds: np.ndarray, rel: np.ndarray, free: int) -> SupportPattern:
+    """The support of each sample from its phase kind (index in PHASES) and step index relative to the
+    steps landed (see :meth:`GaitTiming.sample_phases`), with ``free`` free steps in the horizon."""
+    foot = np.empty(len(kinds), dtype=int)
+    double = []
+    contacts = []
+    for k, (kind, j) in enumerate(zip(kinds.tolist(), rel.tolist(), strict=True)):
+        if kind == 1:  # single support: the foot that landed before step j
+            foot[k] = j - 1
+            contacts.append((k, j - 1))
+            continue
+        if kind == 0:
+            foot[k] = -1
+            double.append((k, -2, -1))
+            contacts += [(k, -2), (k, -1)]
+            continue
+        if kind == 3 and j < 0:  # final double support, both feet down
+            foot[k] = -1
+            double.append((k, j - 1, j))
+        else:  # transitional double support, or the final one with the last step free: landing sole
+            foot[k] = j
+        contacts += [(k, j - 1), (k, j)]
+    contact_sample, contact_foot = (np.array(c, dtype=int) for c in zip(*contacts, strict=True))
+    return SupportPattern((kinds.tobytes(), rel.tobytes(), free), foot, tuple(double), contact_sample, contact_foot)
+
+
+class SupportSchedule:
+    """The support pattern of every tick of a walk, cached: a periodic walk meets the same pattern every step.
+
+    Args:
+        timing: the gait timing.
+        period: WPG period T [s].
+        horizon: N samples.
+        start_time: the gait's t = 0 [s].
+    """
+
+    def __init__(self, timing: GaitTiming, period: float, horizon: int, start_time: float = 0.0):
+        from .cache import BoundedCache
+
+        self.timing, self.period, self.horizon, self.start_time = timing, period, horizon, start_time
+        self._first = round(timing.first_ds / period)
+        self._step = round(timing.step_period / period)
+        self._phases: BoundedCache = BoundedCache(256)
+        self._patterns: BoundedCache = BoundedCache(256)
+
+    def _tick(self, t0: float) -> tuple[int, int]:
+        """(tick within the pattern's period, steps the gait has done before it)."""
+        tick = round((t0 - self.start_time) / self.period)
+        if self.timing.steps is None and tick >= self._first:  # periodic walk: same pattern every step
+            base, tick = divmod(tick - self._first, self._step)
+            return tick + self._first, base
+        return tick, 0
+
+    def pattern(self, t0: float, steps_done: int, free: int) -> SupportPattern:
+        """The support pattern of the tick at t0 [s], with ``steps_done`` steps landed and ``free`` free steps."""
+        tick, base = self._tick(t0)
+
+        def phases():
+            times = self.period * (tick + np.arange(1, self.horizon + 1))
+            return self.timing.sample_phases(times, self.period)
+
+        def build():
+            kinds, js = self._phases.get(tick, phases)
+            return support_pattern(kinds, js + base - steps_done, free)
+
+        return self._patterns.get((tick, base - steps_done, free), build)

@@ -78,36 +78,30 @@ class LipmModel:
         require_positive("com_height", np.min(c_z))
         return self.mass * c_z / self.support_force(f_z)
 
-    def zmp_offset(self, wrench, com_height=None) -> np.ndarray:
-        """ZMP shift caused by the external wrench, ``G_k f_k`` of eq. (8) [m].
+    def zmp_terms(self, wrench, com_height=None) -> tuple[np.ndarray, np.ndarray]:
+        """Both wrench-dependent parts of eq. (6), the one place they are written.
 
         Args:
             wrench: (..., 6) ``[f^x, f^y, f^z, n^x, n^y, n^z]`` at the CoM.
             com_height: c^z [m], scalar or (...,); the model's by default.
 
         Returns:
-            (..., 2): ``[(n^y + c^z f^x), (-n^x + c^z f^y)] / (m g^z - f^z)`` (eq. 6).
+            h (...,) = ``m c^z / (m g^z - f^z)`` [m] and the offset (..., 2) =
+            ``[(n^y + c^z f^x), (-n^x + c^z f^y)] / (m g^z - f^z)`` = ``G_k f_k`` of eq. (8) [m].
         """
         w = np.asarray(wrench, dtype=float)
+        load = self.support_force(w[..., 2])  # validates f^z and finiteness of that column
         require_finite("wrench", w)
         c_z = self.com_height if com_height is None else np.asarray(com_height, dtype=float)
-        load = self.support_force(w[..., 2])
-        return np.stack([w[..., 4] + c_z * w[..., 0], -w[..., 3] + c_z * w[..., 1]], axis=-1) / load[..., None]
-
-    def zmp_terms(self, wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Both wrench-dependent parts of eq. (8) for (N, 6) wrenches at the nominal CoM height.
-
-        Returns:
-            h (N,) = ``m c^z / (m g - f^z)`` [m] and the offset (N, 2) = ``G_k f_k`` [m].
-        """
-        w = np.asarray(wrench, dtype=float)
-        load = self.support_force(w[:, 2])  # validates f^z and finiteness of that column
-        require_finite("wrench", w)
-        c_z = self.com_height
-        offset = np.empty((len(w), 2))
-        offset[:, 0] = (w[:, 4] + c_z * w[:, 0]) / load
-        offset[:, 1] = (c_z * w[:, 1] - w[:, 3]) / load
+        require_positive("com_height", np.min(c_z))
+        offset = np.empty((*w.shape[:-1], 2))
+        offset[..., 0] = (w[..., 4] + c_z * w[..., 0]) / load
+        offset[..., 1] = (c_z * w[..., 1] - w[..., 3]) / load
         return self.mass * c_z / load, offset
+
+    def zmp_offset(self, wrench, com_height=None) -> np.ndarray:
+        """ZMP shift (..., 2) caused by the external wrench, ``G_k f_k`` of eq. (8) [m] (see :meth:`zmp_terms`)."""
+        return self.zmp_terms(wrench, com_height)[1]
 
     def zmp(self, state, wrench=None, com_height=None) -> np.ndarray:
         """ZMP of a CoM state under an external wrench, eq. (6) [m].
@@ -122,12 +116,8 @@ class LipmModel:
         """
         s = np.asarray(state, dtype=float)
         require_finite("state", s)
-        f_z = 0.0 if wrench is None else np.asarray(wrench, dtype=float)[..., 2]
-        h = self.zmp_height(f_z, com_height)
-        z = s[..., 0] - np.asarray(h)[..., None] * s[..., 2]
-        if wrench is not None:
-            z = z + self.zmp_offset(wrench, com_height)
-        return z
+        h, offset = self.zmp_terms(np.zeros(6) if wrench is None else wrench, com_height)
+        return zmp_of(s[..., 0], s[..., 2], h, offset)
 
     def D(self, f_z=0.0, com_height=None) -> np.ndarray:
         """Output matrix D_k (2, 6) of eq. (8) acting on ``c_hat``."""
@@ -139,6 +129,13 @@ class LipmModel:
         c_z = self.com_height if com_height is None else float(com_height)
         load = float(self.support_force(f_z))
         return np.array([[1.0, c_z, 0.0, 0.0], [0.0, 0.0, -1.0, c_z]]) / load
+
+
+def zmp_of(position, acceleration, zmp_height, zmp_offset) -> np.ndarray:
+    """Eq. (6): ``z = c - h c'' + offset`` per horizontal axis, from the CoM position and acceleration
+    (..., 2) [m, m/s^2], the pendulum height h (...,) [m] and the wrench's ZMP offset (..., 2) [m] (both
+    from :meth:`LipmModel.zmp_terms`)."""
+    return position - np.asarray(zmp_height)[..., None] * acceleration + zmp_offset
 
 
 def discrete_matrices(period: float) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import WpgError
 from .gait import Footprint, GaitTiming
-from .model import LipmModel, triple_integrator
+from .model import LipmModel, triple_integrator, zmp_of
 from .solver import QpSolution
 
 
@@ -105,8 +105,7 @@ class Plan:
         states[:, :, 1] = s0[:, :, 1] + tau * s0[:, :, 2] + half_tau2 * jerk
         states[:, :, 2] = s0[:, :, 2] + tau * jerk
         zk = np.where((tau[:, 0] <= 1e-12) & (k > 0), k - 1, k)
-        zmp = states[:, :, 0] - self.zmp_height[zk, None] * states[:, :, 2] + self.zmp_offset[zk]
-        return states, zmp
+        return states, zmp_of(states[:, :, 0], states[:, :, 2], self.zmp_height[zk], self.zmp_offset[zk])
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM state (2, 3) and planned ZMP (2,) at time t [s] (:meth:`sample_many` at one time)."""
@@ -125,7 +124,7 @@ class Plan:
     def zmp_samples(self) -> np.ndarray:
         """(N, 2) planned ZMP at the samples t0 + T .. t0 + N T."""
         s = self._states[1:]
-        return s[:, :, 0] - self.zmp_height[:, None] * s[:, :, 2] + self.zmp_offset
+        return zmp_of(s[:, :, 0], s[:, :, 2], self.zmp_height, self.zmp_offset)
 
     def foot(self, side: str, t: float) -> tuple[str, Footprint | PlannedStep]:
         """Where the ``side`` foot is at time t [s]: ("stance", Footprint) or ("swing", PlannedStep)."""

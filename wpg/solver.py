@@ -183,12 +183,14 @@ class QpSolver:
     """A backend plus the verification of its answers.
 
     Args:
-        backend: a backend name ('proxsuite', 'daqp') or instance.
+        backend: a backend name ('daqp', the default, or 'proxsuite') or instance.
         primal_tol: largest accepted constraint violation [m for ZMP rows].
         dual_tol: largest accepted stationarity residual, relative to ``max(1, |g|_inf)``.
     """
 
-    def __init__(self, backend: str | QpBackend = "proxsuite", primal_tol: float = 1e-8, dual_tol: float = 1e-8):
+    DEFAULT = "daqp"
+
+    def __init__(self, backend: str | QpBackend = DEFAULT, primal_tol: float = 1e-8, dual_tol: float = 1e-8):
         if isinstance(backend, str):
             if backend not in BACKENDS:
                 raise ConfigError(f"unknown QP solver {backend!r}; valid: {sorted(BACKENDS)}")
