@@ -1,10 +1,14 @@
 """Time one WPG tick (build + solve + verification) on a closed-loop walk of the ideal plant.
 
-Usage: python benchmarks/wpg_tick.py --json [--ticks 400] [--formulation standard]
+Usage: python benchmarks/wpg_tick.py --json [--ticks 400] [--case standard follower leader]
 
-Each solver replays the same walk (forward at 0.2 m/s after a 150 N push ramps in); every tick is
-timed with perf_counter. ``max_error`` is the largest |x - x_ref| over the ticks, x_ref being an
-exact solve of the KKT system on the active set of a tight reference answer.
+Cases, each replayed by every solver; every tick is timed with perf_counter:
+- ``standard``: forward at 0.2 m/s after a 150 N push ramps in;
+- ``follower``: critically damped, k = 50 N/m, a 10 N push ramping in over 1 s (the paper's Fig. 2);
+- ``leader``: 1 m forward in 10 s with the wrench as a QP variable, +-20 N, +-20 N m (Fig. 3; ~100 variables),
+  its wrench reference realised by the plant.
+``max_error`` is the largest |x - x_ref| over the ticks, x_ref being an exact solve of the KKT system on the
+active set of a tight reference answer. ``ratio_to_standard`` compares medians of the same run and solver.
 """
 
 from __future__ import annotations
@@ -14,9 +18,30 @@ import time
 import numpy as np
 from report import emit, parser, timing
 
+from wpg.formulations import Weights, make_formulation
 from wpg.lipm_plant import LipmPlant
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 from wpg.solver import QpProblem, QpSolver
+from wpg.terms import Impedance, WrenchBox
+from wpg.trajectory import ComTrajectory
+
+CASES = ("standard", "follower", "leader")
+
+
+def setup(case: str, config: WpgConfig):
+    """The WPG of a case, its applied wrench (t, plan) -> (6,) and its velocity command."""
+    if case == "standard":
+        push = np.array([150.0, 0, 0, 0, 0, 0])
+        return WalkingPatternGenerator(config), lambda t, plan: push * min(max((t - 1.0) / 3.0, 0.0), 1.0), (0.2, 0, 0)
+    if case == "follower":
+        form = make_formulation("follower", config.weights, impedance=Impedance(50.0))
+        push = np.array([10.0, 0, 0, 0, 0, 0])
+        return WalkingPatternGenerator(config, form), lambda t, plan: push * min(max(t - 1.0, 0.0), 1.0), (0, 0, 0)
+    weights = Weights(jerk=10.0, wrench=1e-4)
+    trajectory = ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 10.0, start_time=1.0)
+    form = make_formulation("leader", weights, trajectory=trajectory, wrench_bounds=WrenchBox(20.0, 20.0))
+    realised = lambda t, plan: np.zeros(6) if plan is None else plan.sample_wrench(t)[0]  # noqa: E731
+    return WalkingPatternGenerator(config, form), realised, (0, 0, 0)
 
 
 def exact_solution(problem: QpProblem, y: np.ndarray) -> np.ndarray:
@@ -30,17 +55,17 @@ def exact_solution(problem: QpProblem, y: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(K, rhs, rcond=None)[0][:n]
 
 
-def run(solver: str, ticks: int, formulation: str) -> dict:
+def run(solver: str, ticks: int, case: str) -> dict:
     config = WpgConfig(solver=solver)
-    wpg = WalkingPatternGenerator(config, formulation)
+    wpg, wrench_at, command = setup(case, config)
     plant = LipmPlant(config.model, np.zeros((2, 3)))
     reference = QpSolver("daqp")
     times, errors, build, solve, answers = [], [], [], [], []
     for i in range(ticks):
         t = i * config.period
-        push = np.array([150.0, 0, 0, 0, 0, 0]) * min(max((t - 1.0) / 3.0, 0.0), 1.0)
+        push = wrench_at(t, wpg.plan)
         start = time.perf_counter()
-        plan = wpg.tick(t, plant.state, push, (0.2, 0.0, 0.0))
+        plan = wpg.tick(t, plant.state, push, command)
         times.append((time.perf_counter() - start) * 1e6)
         build.append(plan.build_us)
         solve.append(plan.solve_us)
@@ -51,7 +76,7 @@ def run(solver: str, ticks: int, formulation: str) -> dict:
         errors.append(float(np.max(np.abs(x - exact_solution(problem, ref.y)))))
     warm = np.array(times[20:])  # after the caches have filled
     return {
-        "case": formulation,
+        "case": case,
         "solver": solver,
         "default": solver == WpgConfig().solver,
         **timing(warm),
@@ -59,15 +84,20 @@ def run(solver: str, ticks: int, formulation: str) -> dict:
         "build_median_us": round(float(np.median(build[20:])), 1),
         "solve_median_us": round(float(np.median(solve[20:])), 1),
         "ticks": ticks,
+        "variables": int(wpg.last_problem.size[0]),
     }
 
 
 def main() -> None:
     args_parser = parser(__doc__)
     args_parser.add_argument("--ticks", type=int, default=400)
-    args_parser.add_argument("--formulation", default="standard")
+    args_parser.add_argument("--case", nargs="+", default=list(CASES), choices=CASES)
     args = args_parser.parse_args()
-    results = [run(solver, args.ticks, args.formulation) for solver in ("proxsuite", "daqp")]
+    results = [run(solver, args.ticks, case) for case in args.case for solver in ("proxsuite", "daqp")]
+    standard = {r["solver"]: r["median_us"] for r in results if r["case"] == "standard"}
+    for r in results:
+        if r["solver"] in standard:
+            r["ratio_to_standard"] = round(r["median_us"] / standard[r["solver"]], 2)
     emit(
         "wpg_tick",
         results,

@@ -87,7 +87,10 @@ def test_walk_writes_recording_and_plots(walk_run):
         ),
         (["scenario.duration=-1"], "scenario.duration must be > 0 [s], got -1.0"),
         (["scenario.duration=abc"], "scenario.duration: Value 'abc' of type 'str' could not be converted to Float"),
-        (["scenario.formulation=leaderx"], "unknown formulation 'leaderx'; valid formulations: baseline, standard"),
+        (
+            ["scenario.formulation=leaderx"],
+            "unknown formulation 'leaderx'; valid formulations: baseline, follower, leader, standard",
+        ),
         (["wpg.solver=osqp"], "unknown solver 'osqp'; valid solvers: daqp, proxsuite"),
         (["sim.control_dt=0.003"], "wpg.period = 0.1 s must be a whole multiple of sim.control_dt = 0.003 s"),
         (

@@ -71,13 +71,13 @@ def test_nan_inputs_to_a_tick():
 def test_unknown_names_list_the_valid_ones():
     with pytest.raises(ConfigError) as err:
         make_formulation("dancer")
-    assert str(err.value) == "unknown formulation 'dancer'; valid: ['baseline', 'standard']"
+    assert str(err.value) == "unknown formulation 'dancer'; valid: ['standard', 'baseline', 'follower', 'leader']"
     with pytest.raises(ConfigError) as err:
         QpSolver("cplex")
     assert str(err.value) == "unknown QP solver 'cplex'; valid: ['daqp', 'proxsuite']"
     with pytest.raises(ConfigError) as err:
         make_predictor("oracle")
-    assert str(err.value) == "unknown wrench prediction 'oracle'; valid: ['constant', 'linear', 'none']"
+    assert str(err.value) == "unknown wrench prediction 'oracle'; valid: ['constant', 'linear', 'none', 'partner']"
     with pytest.raises(ConfigError) as err:
         GaitTiming(first_swing="middle")
     assert str(err.value) == "first_swing must be one of ['left', 'right'], got 'middle'"

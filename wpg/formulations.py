@@ -4,11 +4,14 @@
   leg's reach from the CoM; its model contains the predicted external wrench.
 - ``baseline``: the same QP with a model that ignores the wrench (Herdt et al. 2010), the wrench
   being an unknown disturbance; the reference for comparisons.
+- ``follower`` (eq. 24): the impedance objective (eq. 23) replaces velocity tracking.
+- ``leader`` (eq. 26, 30): CoM trajectory tracking; with ``wrench_bounds`` the wrench over the horizon is a
+  variable of the QP (eq. 27), bounded (eq. 28) and weighed (eq. 29): the reference the hands must realise.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 from .errors import ConfigError, require_nonnegative_fields
@@ -16,13 +19,21 @@ from .gait import FootGeometry
 from .terms import (
     ComVelocityTracking,
     Constraint,
+    Impedance,
+    ImpedanceObjective,
     JerkRegularisation,
     LegReach,
     StepBox,
     Term,
+    TrajectoryTracking,
+    WrenchBox,
+    WrenchRegularisation,
     ZmpCentring,
     ZmpSupport,
 )
+from .trajectory import ComTrajectory
+
+WrenchBounds = WrenchBox  # the name of the contract (eq. 28)
 
 
 @dataclass(frozen=True)
@@ -65,17 +76,32 @@ class Formulation:
         objectives: cost terms.
         constraints: constraints.
         sees_wrench: False when the model ignores the external wrench (baseline).
+        wrench_bounds: the wrench's bounds when it is a QP variable (leader, eq. 27-28), else None.
+        trajectory: the CoM reference of a leader (eq. 26), else None.
     """
 
     name: str
     objectives: tuple[Term, ...]
     constraints: tuple[Constraint, ...]
     sees_wrench: bool = True
+    wrench_bounds: WrenchBox | None = None
+    trajectory: ComTrajectory | None = field(default=None, compare=False)  # read per tick, not by the maps
+
+    @property
+    def wrench_variable(self) -> bool:
+        """True when the wrench is a decision variable (eq. 27)."""
+        return self.wrench_bounds is not None
+
+    @property
+    def impedance(self) -> Impedance | None:
+        """The follower's impedance (eq. 22), None for the other formulations."""
+        return next((t.impedance for t in self.objectives if isinstance(t, ImpedanceObjective)), None)
 
     @cached_property
     def key(self) -> int:
         """Equal for formulations with the same terms, weights and constraints (what the WPG's caches need)."""
-        return _KEYS.setdefault((self.name, self.objectives, self.constraints, self.sees_wrench), len(_KEYS))
+        contents = (self.name, self.objectives, self.constraints, self.sees_wrench, self.wrench_bounds)
+        return _KEYS.setdefault(contents, len(_KEYS))
 
     @cached_property
     def active_objectives(self) -> tuple[Term, ...]:
@@ -92,6 +118,10 @@ class Formulation:
         return any(c.relaxable for c in self.constraints)
 
 
+def _constraints(feet: FootGeometry) -> tuple[Constraint, ...]:
+    return (ZmpSupport(), StepBox(), LegReach((feet.reach_x, feet.reach_y)))
+
+
 def _standard(weights: Weights, feet: FootGeometry, name: str, sees_wrench: bool) -> Formulation:
     return Formulation(
         name=name,
@@ -100,19 +130,73 @@ def _standard(weights: Weights, feet: FootGeometry, name: str, sees_wrench: bool
             JerkRegularisation(weights.jerk),
             ZmpCentring(weights.zmp),
         ),
-        constraints=(ZmpSupport(), StepBox(), LegReach((feet.reach_x, feet.reach_y))),
+        constraints=_constraints(feet),
         sees_wrench=sees_wrench,
     )
 
 
-FORMULATIONS = {
-    "standard": lambda w, f: _standard(w, f, "standard", sees_wrench=True),
-    "baseline": lambda w, f: _standard(w, f, "baseline", sees_wrench=False),
-}
+def follower(weights: Weights, feet: FootGeometry, impedance: Impedance | None = None) -> Formulation:
+    """Eq. (24): impedance (eq. 23), jerk and ZMP centring under the standard constraints."""
+    return Formulation(
+        name="follower",
+        objectives=(
+            ImpedanceObjective(weights.velocity, impedance or Impedance()),
+            JerkRegularisation(weights.jerk),
+            ZmpCentring(weights.zmp),
+        ),
+        constraints=_constraints(feet),
+    )
 
 
-def make_formulation(name: str, weights: Weights | None = None, feet: FootGeometry | None = None) -> Formulation:
-    """Build a formulation by name; the valid names are the keys of FORMULATIONS."""
-    if name not in FORMULATIONS:
-        raise ConfigError(f"unknown formulation {name!r}; valid: {sorted(FORMULATIONS)}")
-    return FORMULATIONS[name](weights or Weights(), feet or FootGeometry())
+def leader(
+    weights: Weights,
+    feet: FootGeometry,
+    trajectory: ComTrajectory,
+    impedance: Impedance | None = None,
+    wrench_bounds: WrenchBox | None = None,
+) -> Formulation:
+    """Eq. (26) under the standard constraints; with ``wrench_bounds``, eq. (30): the wrench a QP variable."""
+    if not isinstance(trajectory, ComTrajectory):
+        raise ConfigError("formulation 'leader' needs a trajectory (waypoints and duration) for its CoM reference")
+    objectives = (
+        TrajectoryTracking(weights.velocity, impedance or Impedance()),
+        JerkRegularisation(weights.jerk),
+        ZmpCentring(weights.zmp),
+    )
+    constraints = _constraints(feet)
+    if wrench_bounds is not None:
+        objectives += (WrenchRegularisation(weights.wrench),)
+        constraints += (wrench_bounds,)
+    return Formulation("leader", objectives, constraints, wrench_bounds=wrench_bounds, trajectory=trajectory)
+
+
+FORMULATIONS = ("standard", "baseline", "follower", "leader")
+
+
+def make_formulation(
+    name: str,
+    weights: Weights | None = None,
+    feet: FootGeometry | None = None,
+    *,
+    impedance: Impedance | None = None,
+    trajectory: ComTrajectory | None = None,
+    wrench_bounds: WrenchBox | None = None,
+) -> Formulation:
+    """Build a formulation by name (one of FORMULATIONS).
+
+    Args:
+        name: 'standard', 'baseline', 'follower' or 'leader'.
+        weights: objective weights.
+        feet: footstep geometry.
+        impedance: the follower's impedance, or the leader's tracking gains (G_mbk); ``Impedance()`` by default.
+        trajectory: the leader's CoM reference (required for 'leader').
+        wrench_bounds: the leader's wrench bounds; given, the wrench is a QP variable (eq. 27-30).
+    """
+    weights, feet = weights or Weights(), feet or FootGeometry()
+    if name in ("standard", "baseline"):
+        return _standard(weights, feet, name, sees_wrench=name == "standard")
+    if name == "follower":
+        return follower(weights, feet, impedance)
+    if name == "leader":
+        return leader(weights, feet, trajectory, impedance, wrench_bounds)
+    raise ConfigError(f"unknown formulation {name!r}; valid: {list(FORMULATIONS)}")

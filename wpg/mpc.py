@@ -92,6 +92,14 @@ class _Maps:
     rows: int
 
 
+def _vertical(wrench: np.ndarray) -> np.ndarray:
+    """The wrench (N, 6) with only its f^z kept."""
+    out = np.zeros_like(wrench)
+    out[:, 2] = wrench[:, 2]
+    out.setflags(write=False)
+    return out
+
+
 def _trimmed(A: np.ndarray) -> tuple[np.ndarray, slice]:
     """``A`` restricted to the range of the parameter columns it reads, and that range."""
     used = np.flatnonzero(np.any(A != 0.0, axis=0))
@@ -207,6 +215,7 @@ class WalkingPatternGenerator:
             kept = self._history[-self.window :]
             self._history = np.vstack([np.repeat(kept[:1], self.window - len(kept), axis=0), kept])
         self._warm = None
+        self._anchor: np.ndarray | None = None  # the follower's spring anchor, set at its first tick
 
     def land(self, side: str, footprint: Footprint) -> None:
         """Replace a known footprint by its measured pose (closed loop, after touch-down)."""
@@ -261,6 +270,8 @@ class WalkingPatternGenerator:
             self.heading += command[2] * (t - self._last_tick)
         self._last_tick = t
         self._commit_landings(t)
+        if self.formulation.impedance is not None and self._anchor is None:
+            self._anchor = state[:, 0].copy()
         if self._history is None:
             self._history = self._shifted_history(state)
         else:  # in place: the shift of _shifted_history
@@ -354,7 +365,10 @@ class WalkingPatternGenerator:
         cfg, timing = self.config, self.config.gait
         N = cfg.horizon
         free = self._free_steps(t0)
-        layout = self._layouts.get(len(free), lambda: Layout(N, len(free)))
+        form = self.formulation
+        bounds = form.wrench_bounds
+        layout_key = (len(free), bounds is not None, bounds is not None and bounds.torque > 0.0)
+        layout = self._layouts.get(layout_key, lambda: Layout(N, *layout_key))
         yaw_of = self._foot_yaws(t0, free, float(command[2]))
 
         steps, step_params = [], []  # the free steps, and their (previous position, lower, upper)
@@ -382,10 +396,13 @@ class WalkingPatternGenerator:
 
         # The wrench over the horizon and its part of eq. (8): ZMP heights and offsets.
         predicted = self.predictor.predict(t0, wrench, t0 + self._times)
+        if form.wrench_variable:  # the QP chooses the wrench; only its f^z is prescribed (eq. 27)
+            predicted = self._wrench_terms.get(("prescribed", predicted.tobytes()), lambda: _vertical(predicted))
         h, offset = self._wrench_terms.get(predicted.tobytes(), lambda: cfg.model.zmp_terms(predicted))
-        kinematics_key = (layout, h.tobytes(), pattern.centre_var.tobytes())
+        kinematics_key = (layout, h.tobytes(), pattern.centre_var.tobytes(), self._force_model())
 
-        sizes = (N, self.window, len(free), len(pattern.contact_sample), False, False)
+        impedance = form.impedance is not None
+        sizes = (N, self.window, len(free), len(pattern.contact_sample), form.trajectory is not None, impedance)
         params = self._param_layouts.get(sizes, lambda: ParamLayout(*sizes))
         p = np.empty(params.size)
         p[params.velocity_ref] = self._velocity_reference(t0, command)
@@ -397,6 +414,11 @@ class WalkingPatternGenerator:
             p[params.steps] = np.concatenate(step_params)
         p[params.contact_position] = contact_position.reshape(-1)
         p[params.one] = 1.0
+        if impedance:
+            p[params.force] = predicted[:, :2].T.reshape(-1)
+            p[params.anchor] = state[:, 0] if self._anchor is None else self._anchor
+        if form.trajectory is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
+            p[params.com_reference] = form.trajectory.sample(t0 + self._times).transpose(2, 1, 0).reshape(-1)
         return _Tick(
             t0,
             layout,
@@ -435,13 +457,22 @@ class WalkingPatternGenerator:
             J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
             # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
             S_pos, S_vel, S_acc, S_zmp = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x, Ox))
-            no_force = (np.zeros((2 * N, n)), np.zeros((2 * N, 6)))
+            J_pos, J_vel = per_axis(pv.pos_u), per_axis(pv.vel_u)
+            J_force, S_force = self._force_jacobians(layout, J_pos, J_vel, S_pos, S_vel)
+            # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
+            cz_load = np.tile(tick.zmp_height / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
+            J_zmp += cz_load * J_force
+            S_zmp = S_zmp + cz_load * S_force
+            if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
+                inverse_load = tick.zmp_height / (self.config.model.mass * self.config.model.com_height)
+                J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
+                J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
             k = Kinematics(
-                position=(per_axis(pv.pos_u), S_pos),
-                velocity=(per_axis(pv.vel_u), S_vel),
+                position=(J_pos, S_pos),
+                velocity=(J_vel, S_vel),
                 acceleration=(per_axis(pv.acc_u), S_acc),
                 zmp=(J_zmp, S_zmp),
-                force=no_force,
+                force=(J_force, S_force),
             )
             for pair in (k.position, k.velocity, k.acceleration, k.zmp, k.force):
                 for m in pair:
@@ -449,6 +480,30 @@ class WalkingPatternGenerator:
             return k
 
         return self._kinematics.get(tick.kinematics_key, build)
+
+    def _force_model(self) -> tuple:
+        """What the horizontal force over the horizon depends on, besides the parameters: nothing (a predicted
+        constant), the QP's variables (leader, eq. 27), or the robot's motion (a spring partner's gains)."""
+        if self.formulation.wrench_variable:
+            return ("variable",)
+        gains = getattr(self.predictor, "gains", None)
+        return () if gains is None else ("partner", *gains)
+
+    def _force_jacobians(self, layout: Layout, J_pos, J_vel, S_pos, S_vel) -> tuple[np.ndarray, np.ndarray]:
+        """(J, S) of the part of the horizontal force (2N) that depends on X and on the CoM state."""
+        N, n = layout.horizon, layout.size
+        J, S = np.zeros((2 * N, n)), np.zeros((2 * N, 6))
+        model = self._force_model()
+        if model == ("variable",):
+            J[np.arange(N), layout.force_axis(0).start + np.arange(N)] = 1.0
+            J[N + np.arange(N), layout.force_axis(1).start + np.arange(N)] = 1.0
+        elif model:  # f_k = f_0 - k (c_k - c_0) - b (c'_k - c'_0)
+            k, b = model[1:]
+            J, S = -k * J_pos - b * J_vel, -k * S_pos - b * S_vel
+            for axis in (0, 1):
+                S[axis * N : (axis + 1) * N, 3 * axis] += k
+                S[axis * N : (axis + 1) * N, 3 * axis + 1] += b
+        return J, S
 
     def _data(self, tick: _Tick) -> TickData:
         return TickData(
@@ -537,23 +592,35 @@ class WalkingPatternGenerator:
                 )
             )
             last[step.side] = target
-        J, S = self._kinematics_of(tick).sample_states
+        kinematics = self._kinematics_of(tick)
+        J, S = kinematics.sample_states
         states = np.empty((N + 1, 2, 3))
         states[0] = state
         states[1:] = (J @ x + S @ state.reshape(-1)).reshape(3, 2, N).transpose(2, 1, 0)
+        wrench, zmp_offset = tick.wrench, tick.zmp_offset
+        if self._force_model():  # the wrench the plan assumes depends on its answer: evaluate it
+            wrench = wrench.copy()
+            J_force, S_force = kinematics.force
+            wrench[:, :2] += (J_force @ x + S_force @ state.reshape(-1)).reshape(2, N).T
+            if layout.wrench_torque:
+                wrench[:, 3], wrench[:, 4] = x[layout.torque_axis(0)], x[layout.torque_axis(1)]
+            zmp_offset = self.config.model.zmp_terms(wrench)[1]
+        trajectory = self.formulation.trajectory
         return Plan(
             t0=tick.t0,
             period=self.config.period,
             state0=state.copy(),
             jerk=jerk,
-            wrench=tick.wrench,
+            wrench=wrench,
             zmp_height=tick.zmp_height,
-            zmp_offset=tick.zmp_offset,
+            zmp_offset=zmp_offset,
             feet=dict(self.feet),
             steps=tuple(steps),
             timing=timing,
             model=self.config.model,
             formulation=self.formulation.name,
+            wrench_reference=wrench if layout.wrench_force else None,
+            com_reference=None if trajectory is None else trajectory.sample(tick.t0 + self._times),
             solution=solution,
             sample_states=states,
         )

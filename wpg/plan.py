@@ -36,6 +36,8 @@ class Plan:
         jerk: (N, 2) CoM jerk of each interval [m/s^3]; ``jerk[0]`` is the control to apply now.
         wrench: (N, 6) external wrench the plan assumes on each interval (predicted, or chosen by
             the leader) [N, N m].
+        wrench_reference: ``wrench`` when the leader chose it (eq. 27), else None.
+        com_reference: (N, 2, 3) the leader's CoM reference at the samples, else None.
         zmp_height: (N,) ``m c^z / (m g - f^z)`` of each interval [m].
         zmp_offset: (N, 2) ZMP shift from the wrench of each interval [m].
         feet: the footprints on the ground at t0 (a swinging foot: where it lifted off).
@@ -60,6 +62,8 @@ class Plan:
     solve_us: float = 0.0
     relaxed: bool = False  # solved without the relaxable constraints
     sample_states: np.ndarray | None = None  # (N + 1, 2, 3) at t0 .. t0 + N T; rolled out if None
+    wrench_reference: np.ndarray | None = None  # (N, 6) when the wrench is a QP variable (leader): = wrench
+    com_reference: np.ndarray | None = None  # (N, 2, 3) the leader's CoM reference at t0 + T .. t0 + N T
 
     def __post_init__(self):
         if self.sample_states is None:
@@ -106,6 +110,13 @@ class Plan:
         states[:, :, 2] = s0[:, :, 2] + tau * jerk
         zk = np.where((tau[:, 0] <= 1e-12) & (k > 0), k - 1, k)
         return states, zmp_of(states[:, :, 0], states[:, :, 2], self.zmp_height[zk], self.zmp_offset[zk])
+
+    def sample_wrench(self, times) -> np.ndarray:
+        """The wrench (n, 6) the plan assumes at the times (n,) [s] (its interval's, as for the ZMP); for a leader
+        with the wrench as variable, the reference the whole-body layer must realise [N, N m]."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        k, tau = self._intervals(times)
+        return self.wrench[np.where((tau <= 1e-12) & (k > 0), k - 1, k)]
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM state (2, 3) and planned ZMP (2,) at time t [s] (:meth:`sample_many` at one time)."""

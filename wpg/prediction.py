@@ -2,7 +2,9 @@
 
 Every predictor maps the wrench measured at the tick (at the CoM, world-aligned,
 ``[f^x, f^y, f^z, n^x, n^y, n^z]`` [N, N m]) to its values at the sample times. The paper holds it
-constant; the reference implementation also extrapolates linearly.
+constant; the reference implementation also extrapolates linearly. The paper's stated future work, a
+prediction that knows the partner, is :class:`SpringPartnerPrediction`: its force depends on the robot's
+own predicted motion, linearly, so the QP stays a QP.
 """
 
 from __future__ import annotations
@@ -100,11 +102,37 @@ class KnownWrench(WrenchPredictor):
         return np.array([self._wrench_at(float(t)) for t in times], dtype=float)
 
 
-PREDICTORS = {cls.name: cls for cls in (NoWrench, ConstantWrench, LinearWrench)}
+class SpringPartnerPrediction(ConstantWrench):
+    """A partner that holds the robot through a spring-damper, its grip predicted to stay where it is.
+
+    With the partner's stiffness k and damping b, the horizontal force at sample k is
+    ``f_k = f_0 - k (c_k - c_0) - b (c'_k - c'_0)``: the measured force, changed by the robot's own predicted
+    motion (it stretches the spring as it moves). ``predict`` gives the constant part ``f_0`` (with the
+    measured f^z and torques held); the WPG adds the part linear in its variables from ``gains``.
+
+    Args:
+        stiffness: the partner's k [N/m].
+        damping: the partner's b [N s/m].
+    """
+
+    name = "partner"
+
+    def __init__(self, stiffness: float, damping: float):
+        super().__init__()
+        for label, value in (("stiffness", stiffness), ("damping", damping)):
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"partner {label} must be a finite value >= 0, got {value!r}")
+        self.gains = (float(stiffness), float(damping))
 
 
-def make_predictor(name: str) -> WrenchPredictor:
-    """Build a predictor by name: 'none', 'constant' or 'linear' ('known' needs a schedule)."""
+PREDICTORS = {cls.name: cls for cls in (NoWrench, ConstantWrench, LinearWrench, SpringPartnerPrediction)}
+
+
+def make_predictor(name: str, **params) -> WrenchPredictor:
+    """Build a predictor by name: 'none', 'constant', 'linear' or 'partner' (with ``stiffness`` and ``damping``
+    of the partner); 'known' needs a schedule."""
     if name not in PREDICTORS:
         raise ConfigError(f"unknown wrench prediction {name!r}; valid: {sorted(PREDICTORS)}")
-    return PREDICTORS[name]()
+    if name == "partner" and set(params) != {"stiffness", "damping"}:
+        raise ConfigError("wrench prediction 'partner' needs the partner's stiffness and damping")
+    return PREDICTORS[name](**params)

@@ -300,6 +300,92 @@ class ZmpCentring(Term):
         return zmp.J, -zmp.at(p)
 
 
+@dataclass(frozen=True)
+class Impedance:
+    """Mass-spring-damper gains of G_mbk, eq. (22): ``f = m c'' + b c' + k c`` per horizontal axis.
+
+    Attributes:
+        stiffness: k [N/m]; 0 = damping only (the paper's Fig. 5 follower).
+        damping: b [N s/m]; None = critically damped, ``b = 2 sqrt(m k)``.
+        mass: m [kg].
+    """
+
+    stiffness: float = 50.0
+    damping: float | None = None
+    mass: float = 1.0
+
+    def __post_init__(self):
+        for name in ("stiffness", "damping", "mass"):
+            value = getattr(self, name)
+            if value is not None and not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"impedance.{name} must be a finite value >= 0, got {value!r}")
+        if self.b == 0.0 and self.stiffness == 0.0:
+            raise ConfigError(
+                "impedance: damping and stiffness are both zero; the CoM would not be held to anything "
+                "(give impedance.damping > 0 or impedance.stiffness > 0)"
+            )
+
+    @property
+    def b(self) -> float:
+        """The damping b [N s/m], resolved."""
+        return 2.0 * float(np.sqrt(self.mass * self.stiffness)) if self.damping is None else float(self.damping)
+
+    @property
+    def scale(self) -> float:
+        """Each impedance row is divided by b (by k without damping), as wpg03 does: the cost then has the scale
+        of a velocity error, like eq. (16)'s, and alpha keeps its meaning across formulations [N s/m]."""
+        return self.b if self.b > 0.0 else self.stiffness
+
+    def rows(self, acceleration, velocity, position):
+        """``(m c'' + b c' + k c) / scale`` of three like-shaped arrays."""
+        return (self.mass * acceleration + self.b * velocity + self.stiffness * position) / self.scale
+
+
+@dataclass(frozen=True)
+class ImpedanceObjective(Term):
+    """``||G_mbk C^ - S_xy F^||^2``, eq. (23): the follower's CoM behaves as a mass-spring-damper under the
+    predicted horizontal force (``data.force``), its spring anchored where the follower started
+    (``P.anchor``)."""
+
+    impedance: Impedance = Impedance()
+    equation = "23"
+
+    def residual(self, data, p):
+        imp, N = self.impedance, data.layout.horizon
+        acc, vel, pos, force = data.com_acceleration, data.com_velocity, data.com_position, data.force
+        anchor = np.repeat(p[data.params.anchor], N, axis=0)
+        J = imp.rows(acc.J, vel.J, pos.J) - force.J / imp.scale
+        c = imp.rows(acc.at(p), vel.at(p), pos.at(p) - anchor) - force.at(p) / imp.scale
+        return J, -c
+
+
+@dataclass(frozen=True)
+class TrajectoryTracking(Term):
+    """``||G_mbk (C^_ref - C^)||^2``, eq. (25)-(26): the leader's CoM tracks its reference (``P.com_reference``:
+    positions, velocities, accelerations at the samples)."""
+
+    impedance: Impedance = Impedance()
+    equation = "26"
+
+    def residual(self, data, p):
+        imp, N = self.impedance, data.layout.horizon
+        acc, vel, pos = data.com_acceleration, data.com_velocity, data.com_position
+        ref = p[data.params.com_reference].reshape(3, 2 * N, p.shape[1])
+        J = imp.rows(acc.J, vel.J, pos.J)
+        return J, imp.rows(ref[2] - acc.at(p), ref[1] - vel.at(p), ref[0] - pos.at(p))
+
+
+@dataclass(frozen=True)
+class WrenchRegularisation(Term):
+    """``||F^||^2``, eq. (29): the wrench the leader asks of the whole-body layer."""
+
+    equation = "29"
+
+    def residual(self, data, p):
+        S = _selection(data.layout)
+        return S, np.zeros((len(S), p.shape[1]))
+
+
 # --------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Constraint:
@@ -394,3 +480,40 @@ class LegReach(Constraint):
         offset = _rotated(yaw, known[:, 0] - com[k], known[:, 1] - com[N + k])  # of p_known - c_k
         bound = np.repeat(np.asarray(self.reach, dtype=float), len(k))[:, None] * p[data.params.one]
         return _rotated(yaw, Jx, Jy), -bound - offset, bound - offset
+
+
+@dataclass(frozen=True)
+class WrenchBox(Constraint):
+    """The leader's wrench within safety bounds, eq. (28): ``|f^x|, |f^y| <= force``, ``|n^x|, |n^y| <= torque``.
+
+    Attributes:
+        force: bound on each horizontal force component [N].
+        torque: bound on each horizontal torque component [N m]; 0 = no torque (the torques are then not
+            variables at all, see :class:`Layout`).
+    """
+
+    force: float = 20.0
+    torque: float = 20.0
+    equation = "28"
+
+    def __post_init__(self):
+        for name in ("force", "torque"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(
+                    f"wrench_variable.{name} must be a finite bound >= 0 (-bound <= component <= bound), got {value!r}"
+                )
+
+    def bounds(self, data, p):
+        lay = data.layout
+        C = _selection(lay)
+        limit = np.where(np.arange(len(C)) < 2 * lay.horizon, self.force, self.torque)[:, None] * p[data.params.one]
+        return C, -limit, limit
+
+
+def _selection(layout: Layout) -> np.ndarray:
+    """Rows that read every wrench variable of ``layout``."""
+    cols = np.arange(layout.wrench_slice.start, layout.wrench_slice.stop)
+    S = np.zeros((len(cols), layout.size))
+    S[np.arange(len(cols)), cols] = 1.0
+    return S
