@@ -1,6 +1,7 @@
-"""The collaboration half of the WPG (section IV, VI) on its ideal plant: follower, leader, wrench as a variable,
-partner-aware prediction and the follower-to-leader switch. Gradients against the paper's objectives written
-from a rollout of the model (not from the terms), closed-loop numbers against analytic results."""
+"""The WPG's formulations on its ideal plant: the standard one (eq. 20) and the collaboration half (section IV,
+VI): follower, leader, wrench as a variable, partner-aware prediction and the follower-to-leader switch.
+Gradients against the paper's objectives written from a rollout of the model (not from the terms), identities
+(zero weight == term off, unit weight -> J^T J), closed-loop numbers against analytic results."""
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from wpg.model import LipmModel, triple_integrator
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 from wpg.prediction import SpringPartnerPrediction
 from wpg.switch import ForceSwitch
-from wpg.terms import Impedance, WrenchBox
+from wpg.terms import Impedance, WrenchBox, ZmpCentring
 from wpg.trajectory import ComTrajectory
 
 STATE = np.array([[0.01, 0.05, 0.1], [-0.02, 0.1, -0.3]])
@@ -36,6 +37,52 @@ def rollout(x):
 
 def numeric_gradient(cost, x, eps=1e-5):
     return np.array([(cost(x + eps * e) - cost(x - eps * e)) / (2 * eps) for e in np.eye(len(x))])
+
+
+def build(weights: Weights, **config):
+    wpg = WalkingPatternGenerator(WpgConfig(weights=weights, **config))
+    problem, data = wpg.build(0.5, STATE, PUSH, np.array([0.1, 0.0, 0.0]))
+    return wpg, problem, data
+
+
+def test_zero_weight_is_the_term_off_and_unit_weight_gives_jt_j():
+    _, off, _ = build(Weights(zmp=0.0))
+    _, on, data = build(Weights(zmp=1.0))
+    J, r = ZmpCentring(1.0).evaluate(data, data.p)
+    np.testing.assert_allclose(on.H - off.H, J.T @ J, atol=1e-12)
+    np.testing.assert_allclose(on.g - off.g, -J.T @ r, atol=1e-12)
+
+
+def test_the_qp_gradient_is_that_of_eq_20_on_a_rollout():
+    """Standing (no step): every ZMP region is centred between the feet, so eq. (20) can be written from the
+    model alone: windowed velocity tracking (reference 0 once the finite gait is over), jerk, ZMP centring
+    with the ZMP of eq. (6)."""
+    weights = Weights(velocity=1.0, jerk=1e-3, zmp=2.0, velocity_window=4)
+    wpg, problem, _ = build(weights, gait=GaitTiming(steps=0))
+    model, N, T, w = LipmModel(), wpg.config.horizon, wpg.config.period, 4
+    load = model.mass * model.gravity - PUSH[2]
+    offset = np.array([PUSH[4] + model.com_height * PUSH[0], -PUSH[3] + model.com_height * PUSH[1]]) / load
+    h = model.mass * model.com_height / load
+    centre = (wpg.feet["left"].position + wpg.feet["right"].position) / 2.0
+
+    def cost(x):
+        s = rollout(x)
+        positions = np.vstack([np.tile(STATE[:, 0], (w, 1)), s[:, :, 0]])  # history: standing at STATE
+        mean_velocity = (positions[w:] - positions[:-w]) / (w * T)
+        zmp = s[:, :, 0] - h * s[:, :, 2] + offset
+        return 0.5 * (
+            weights.velocity * np.sum(mean_velocity**2)
+            + weights.jerk * np.sum(x[: 2 * N] ** 2)
+            + weights.zmp * np.sum((zmp - centre) ** 2)
+        )
+
+    x = np.random.default_rng(0).normal(size=problem.size[0])
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-6)
+    # and the Hessian: the cost is quadratic, so its second differences are exact
+    e0, e1 = np.eye(len(x))[0], np.eye(len(x))[N + 3]
+    second = (cost(x + e0 + e1) - cost(x + e0) - cost(x + e1) + cost(x)) / 1.0
+    np.testing.assert_allclose(problem.H[0, N + 3], second, atol=1e-8)
+    assert make_formulation("standard", weights).key == wpg.formulation.key
 
 
 def standing(formulation, weights, predictor=None):
