@@ -74,6 +74,29 @@ def zmp_violation(rows: Rows, half: np.ndarray) -> np.ndarray:
     )
 
 
+def stance_slip(rows: Rows) -> float:
+    """Largest, over the two soles, of the sum of a sole's horizontal slides [m] over its single-support phases
+    (first to last row with that sole alone on the ground, carrying the whole weight).
+
+    Lift-off and touchdown, where a sole carrying part of the weight may slide at the friction limit, are left
+    out: this measures the creep of a loaded sole, which a base estimator anchored on it integrates as drift.
+    """
+    worst = 0.0
+    for j in range(2):
+        alone = rows.contact[:, j] & ~rows.contact[:, 1 - j]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], alone.astype(np.int8), [0]])))
+        first, last = edges[0::2], edges[1::2] - 1
+        slide = np.linalg.norm(rows.feet[last, j, :2] - rows.feet[first, j, :2], axis=1)
+        worst = max(worst, float(slide.sum()))
+    return worst
+
+
+def estimator_drift(rows: Rows) -> dict[str, float]:
+    """Final and largest horizontal distance [m] of the estimated base from the true base."""
+    error = np.linalg.norm(rows.base_error, axis=1) if len(rows) else np.zeros(1)
+    return {"final": float(error[-1]), "max": float(error.max())}
+
+
 def _stats(values_ms) -> dict[str, float] | None:
     v = np.asarray(values_ms, dtype=float)
     if v.size == 0:
@@ -131,6 +154,8 @@ def episode_metrics(
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
         "qp_failures": int(outcome.qp_failures),
         "qp_relaxed": int(outcome.qp_relaxed),
+        "estimator_drift_m": estimator_drift(rows),
+        "stance_slip_m": stance_slip(rows),
         "mass_kg": float(model.mass),
         "com_height_m": float(model.com_height),
         "gravity": float(model.gravity),

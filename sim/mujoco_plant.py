@@ -16,13 +16,22 @@ choice; ``kinematic`` uses the stance sole and the IMU). From them:
 - the external wrench at the CoM for the WPG: the wrist F/T sensors (quasi-static transformation, paper
   IV-A) for hand wrenches, plus, for pushes at the CoM, the applied schedule as a known wrench
   (``plant.known_wrench``), since no sensor sees a push at the CoM;
-- the measured ZMP, from the sole F/T sensors (logged, used by the metrics).
+- the measured ZMP, from the sole F/T sensors: the stabiliser's feedback.
+
+What it reads passes through a :class:`sim.sensing.SensorChannel` (``plant.noise``, ``plant.sensing_delay``); its
+joint targets reach the servos ``plant.actuation_delay`` later; ``plant.model_error`` makes the simulated robot
+differ from the controller's model (``plant=mujoco_realistic`` sets all of them).
+
+The rows are in the simulator's frame: true CoM, true sole poses, and the ZMP of the sensors' noise-free readings
+placed on the true soles (``zmp_measured``); the controller's own ZMP (its readings on its estimated soles) and
+its base error are logged beside them (``zmp_estimated``, ``base_error``).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 import mujoco
 import numpy as np
@@ -45,6 +54,7 @@ from wpg.plan import Plan
 from .assets import scene_path
 from .errors import SimError
 from .plant import SIDES, Measurement, Plant, Rows
+from .sensing import SensorChannel, SensorNoise
 from .world import World
 
 SOLES = {"left": "left_sole", "right": "right_sole"}
@@ -70,7 +80,10 @@ class MujocoPlant(Plant):
             mujoco.yaml): ``estimator`` (``ground_truth`` | ``kinematic``), ``known_wrench`` (bool),
             ``state_feedback`` (in [0, 1]), ``swing_height`` [m], ``contact_force`` [N] (a sole counts as on
             the ground above it), ``stabilizer`` (gains, ``enabled``), ``ik_weights`` (IKWeights fields),
-            ``sag_gain`` [1/s] (integral action on each joint's tracking error, 0 = off).
+            ``sag_gain`` [1/s] (integral action on each joint's tracking error, 0 = off), ``noise``
+            (:class:`sim.sensing.SensorNoise` fields), ``sensing_delay`` and ``actuation_delay`` [s] (whole
+            multiples of the control period), ``model_error`` (a list of {body, mass [kg], com [m]}: what the
+            simulated robot has more than the model file, see :meth:`sim.world.World.alter_body`).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
@@ -87,6 +100,10 @@ class MujocoPlant(Plant):
         "stabilizer",
         "ik_weights",
         "sag_gain",
+        "noise",
+        "sensing_delay",
+        "actuation_delay",
+        "model_error",
     )
 
     def __init__(self, run) -> None:
@@ -118,6 +135,18 @@ class MujocoPlant(Plant):
         self.dt = run.rates.control_dt
         self.substeps = run.rates.physics_per_control
         self.world = World(robot=run.robot.name, timestep=run.rates.physics_dt, schedule=run.scenario.wrenches)
+        for error in options.get("model_error") or []:
+            error = dict(error)
+            unknown = sorted(set(error) - {"body", "mass", "com"})
+            if unknown or "body" not in error:
+                raise SimError(f"plant.model_error entries take body, mass [kg], com [m]; got {sorted(error)}")
+            self.world.alter_body(str(error["body"]), float(error.get("mass", 0.0)), error.get("com", (0, 0, 0)))
+        noise = SensorNoise.from_options(options.get("noise"))
+        sensing = self._control_steps(options, "sensing_delay")
+        self._actuation_steps = self._control_steps(options, "actuation_delay")
+        self._actuation: deque[np.ndarray] | None = deque() if self._actuation_steps else None  # targets in flight
+        self.sensing = SensorChannel(self.world, noise, sensing, run.scenario.seed)
+        self._vector = self.world.sensor_readings
         self.hand_events = any(e.point != "com" for e in run.scenario.wrenches.events)
         self.com_events = any(e.point == "com" for e in run.scenario.wrenches.events)
         # The controller's own model copy, its IK and estimators.
@@ -163,11 +192,21 @@ class MujocoPlant(Plant):
         self._logged_bodies = np.unique(m.geom_bodyid[self._geoms])  # the bodies that carry them
         self._logged_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])  # simulator's soles
 
+    def _control_steps(self, options: dict, name: str) -> int:
+        """A delay option [s] as a whole number of control steps."""
+        delay = float(options.get(name, 0.0))
+        steps = round(delay / self.dt)
+        if not (delay >= 0.0 and abs(steps * self.dt - delay) < 1e-9):
+            raise SimError(
+                f"plant.{name} = {delay:g} s must be a whole multiple (>= 0) of sim.control_dt = {self.dt:g} s"
+            )
+        return steps
+
     # ---- estimation -----------------------------------------------------------------------------------
     def _estimate(self) -> None:
         """Controller-side configuration (qpos, qvel) from encoders + the base estimator, and its kinematics
         (the controller model's site poses and CoM position, which the estimators and the stabiliser read)."""
-        s = self.world.read_sensors(self._sensors)
+        s, self._vector = self.sensing.read()
         self._sensors = s
         q, dq = self._qpos, self._qvel
         q[self._joint_qpos] = s.q
@@ -202,12 +241,16 @@ class MujocoPlant(Plant):
         return self._plan.feet[self._stance]
 
     def _sensor_vector(self) -> np.ndarray:
-        """The robot's sensor readings in the model's sensor layout (what the estimators parse)."""
-        return self.world.data.sensordata
+        """The controller's sensor readings in the model's sensor layout (what the estimators parse)."""
+        return self._vector
 
     # ---- Plant interface ------------------------------------------------------------------------------
     def start(self) -> Measurement:
         self.world.reset("stand")
+        self.sensing.reset()
+        if self._actuation is not None:  # the servos hold the stand targets until the first commands arrive
+            self._actuation.clear()
+            self._actuation.extend(self.world.data.ctrl.copy() for _ in range(self._actuation_steps))
         self._sag[:] = 0.0
         self.ik.reset()
         self._plan = None
@@ -340,7 +383,8 @@ class MujocoPlant(Plant):
         sole_sites, bodies = self._logged_sites, self._logged_bodies
         log_wrench = self.com_events or self.hand_events
         d = self.world.data
-        sensordata = self._sensor_vector()
+        truth = self.world.sensor_readings  # the sensors' noise-free period means (view)
+        estimated_zmp, base_error = rows.zmp_estimated, rows.base_error
         measured_com = self.robot.mj_data.subtree_com[1]  # of the estimated configuration (view)
         sag = self._sag
         # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
@@ -373,21 +417,27 @@ class MujocoPlant(Plant):
                 np.maximum(sag, -self.sag_limit, out=sag)
             q += self._ctrl_offset
             q += sag
+            if self._actuation is not None:
+                self._actuation.append(q)
+                q = self._actuation.popleft()
             world.set_joint_targets(q)
             world.step(self.substeps)
-            # log (ground truth for the CoM and feet, sensors for the ZMP)
             self._estimate()
-            est = estimate_zmp(sensordata)
+            est = estimate_zmp(self._vector)  # the controller's: its readings on its estimated soles
             self._zmp_measured = est.zmp if est.valid else None
+            # log, in the simulator's frame: true CoM and soles, the ZMP of the sensors placed on the true soles
             true_com, true_vel = world.com_state()  # also refreshes the kinematics read below
             com[i] = true_com
             vel[i] = true_vel[:2]
-            zmp[i] = est.zmp
+            true = estimate_zmp(truth, d)
+            zmp[i] = true.zmp
+            estimated_zmp[i] = est.zmp
+            base_error[i] = self._qpos[0] - d.qpos[0], self._qpos[1] - d.qpos[1]
             if log_wrench:
                 wrench[i] = world.scheduled_wrench_at_com(t_next)
             site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
-            contact[i] = est.left_contact, est.right_contact
+            contact[i] = true.left_contact, true.right_contact
             xpos.take(bodies, axis=0, out=translation[i])
             xquat.take(bodies, axis=0, out=body_quat[i])
         self._cause = self.world.fall_cause()

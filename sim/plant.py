@@ -52,12 +52,15 @@ class Rows:
         com: (n, 3) CoM position [m] (measured / true).
         com_velocity: (n, 2) horizontal CoM velocity [m/s].
         com_planned: (n, 2) planned CoM position [m].
-        zmp_measured: (n, 2) measured (plant: true) ZMP [m].
+        zmp_measured: (n, 2) measured ZMP [m], in the simulator's frame (MuJoCo: the sole F/T sensors' noise-free
+            readings over the control period, placed on the true soles; ideal plant: its true ZMP).
         zmp_planned: (n, 2) planned ZMP [m].
         wrench: (n, 6) wrench applied at the CoM [N, N m].
         feet: (n, 2, 3) sole poses (x [m], y [m], yaw [rad]), rows in SIDES order.
         feet_z: (n, 2) sole heights above the ground [m].
         contact: (n, 2) True when that sole is on the ground.
+        zmp_estimated: (n, 2) the controller's own ZMP [m] (its readings on its estimated soles; ideal plant: zero).
+        base_error: (n, 2) estimated minus true base position, horizontal [m] (ideal plant: zero).
         ik_ms: (k,) durations of the control (IK) steps of the period [ms]; empty for the ideal plant.
         extra: optional per-plant columns, e.g. body transforms for the recording.
     """
@@ -72,6 +75,8 @@ class Rows:
     feet: np.ndarray
     feet_z: np.ndarray
     contact: np.ndarray
+    zmp_estimated: np.ndarray
+    base_error: np.ndarray
     ik_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -108,6 +113,8 @@ class Rows:
             feet=z((n, 2, 3)),
             feet_z=z((n, 2)),
             contact=z((n, 2), dtype=bool),
+            zmp_estimated=z((n, 2)),
+            base_error=z((n, 2)),
             ik_ms=z(0),
         )
 

@@ -9,8 +9,10 @@ but visible to the wrist force/torque sensors (MuJoCo's force sensors see ``xfrc
 ``mj_step1`` / ``mj_step2`` so the application points are those of the state being integrated; without, the
 steps of one ``step(n)`` call go to a single ``mj_step`` (same state, no Python loop).
 
-Timing of the readings after ``step()``: encoders (qpos/qvel) are the new state at ``time``; the IMU and the
-force/torque sensors come from the step's dynamics pass (state one timestep earlier), as MuJoCo computes them.
+Timing of the readings after ``step(n)``: encoders (qpos/qvel) are the new state at ``time``; the IMU comes from
+the last step's dynamics pass (state one timestep earlier), as MuJoCo computes it; the force/torque sensors are
+the mean of their readings at the n steps (:attr:`World.sensor_readings`): a real F/T sensor sampled at the control
+rate reports its filtered signal over the period, not one instant of the contact's 1 kHz dynamics.
 """
 
 from __future__ import annotations
@@ -46,7 +48,11 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or "" for i in range(count)]
 
 
-_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+def _fast_index(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for contiguous indices (a view, no copy), else the indices."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
 
 
 class Sensors:
@@ -160,6 +166,15 @@ class World:
             sid = self._sensor_id(name)
             adr.extend(range(m.sensor_adr[sid], m.sensor_adr[sid] + m.sensor_dim[sid]))
         self._sensor_adr = np.array(adr, dtype=int)
+        ft = []
+        for name in _FT_SENSORS:
+            sid = self._sensor_id(name)
+            ft.extend(range(m.sensor_adr[sid], m.sensor_adr[sid] + m.sensor_dim[sid]))
+        self._ft_adr = _fast_index(np.array(ft, dtype=int))
+        self._ft_sum = np.zeros(len(ft))
+        self.sensor_readings = np.zeros(m.nsensordata)
+        """Sensor vector (nsensordata,) in the model's layout after the last :meth:`step`: ``sensordata`` with the
+        force/torque sensors averaged over that call's physics steps [N, N m]."""
         # Wrench application: (point index in POINTS, body id, site id or -1 for the CoM).
         self._hand_site = {p: self.site_id(s) for p, s in _HAND_SITES.items()}
         self._sole_site = [self.site_id(s) for s in _SOLE_SITES]
@@ -224,6 +239,7 @@ class World:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key_id(keyframe))  # zeroes xfrc_applied
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
+        self.sensor_readings[:] = self.data.sensordata
         self._wrench[:] = 0.0
         self._scales = []
         self._gt_fresh = True
@@ -245,6 +261,25 @@ class World:
                 targets.append((i, int(self.model.site_bodyid[sid]), sid))
         self._targets = targets
 
+    def alter_body(self, body: str, mass: float = 0.0, com: npt.ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Make the simulated robot differ from its model file (which the controller's copy keeps): ``mass`` [kg]
+        added to a body (its inertia scaled alike) and its CoM moved by ``com`` (3,) [m], body frame; then reset.
+
+        Raises:
+            SimError: an unknown body (naming the valid ones) or a mass that would not stay > 0.
+        """
+        bid = self.body_id(body)
+        m = self.model
+        new_mass = float(m.body_mass[bid]) + float(mass)
+        if not new_mass > 0.0:
+            raise SimError(f"body {body!r}: mass {m.body_mass[bid]:g} kg + {mass:g} kg must stay > 0")
+        m.body_inertia[bid] *= new_mass / m.body_mass[bid]
+        m.body_mass[bid] = new_mass
+        m.body_ipos[bid] += np.asarray(com, dtype=float)
+        mujoco.mj_setConst(m, self.data)
+        self.mass = float(m.body_subtreemass[self.root_body])
+        self.reset()
+
     def set_joint_targets(self, q_targets: npt.ArrayLike) -> None:
         """Write position targets (nu,) [rad], actuator order, into ``data.ctrl``."""
         q = np.asarray(q_targets, dtype=float)
@@ -256,37 +291,38 @@ class World:
     def step(self, n: int = 1) -> None:
         """Advance n physics steps (none for n < 1), applying the scheduled wrenches at each.
 
-        The sensors are evaluated at the last step only (MuJoCo evaluates them at the start of a step, from
-        its state; nothing reads them in between, and they do not act on the physics): ``sensordata`` after
-        ``step(n)`` is what it is after n plain ``mj_step`` calls. Without scheduled wrenches, the first n - 1
-        steps go to MuJoCo in one ``mj_step`` call (the loop runs in C): for every integrator but RK4,
-        ``mj_step`` is ``mj_step1`` + ``mj_step2``, and ``qfrc_applied`` stays zero between the steps, so the
-        state is the same as with the split steps.
+        The sensors are evaluated at every step (``sensordata`` after ``step(n)`` is what it is after n plain
+        ``mj_step`` calls), and the force/torque readings are averaged over the n steps into
+        :attr:`sensor_readings`: with a control period of n steps, the mean over the period is what a sensor read
+        at the control rate gives (a sample of the last step alone missed 10 % of Fig. 1a's 150 N push). For every
+        integrator but RK4, ``mj_step`` is ``mj_step1`` + ``mj_step2``; without scheduled wrenches
+        ``qfrc_applied`` stays zero, and the steps go to ``mj_step`` whole.
         """
         if n < 1:
             return
         m, d = self.model, self.data
-        opt = m.opt
-        flags = opt.disableflags  # restored below whatever happens (a model may disable its sensors itself)
+        total, ft, sensordata = self._ft_sum, self._ft_adr, d.sensordata
+        total[:] = 0.0
         try:
             if not self._targets and not self._rk4:
                 d.qfrc_applied[:] = 0.0
-                if n > 1:
-                    opt.disableflags = flags | _NO_SENSORS
-                    mujoco.mj_step(m, d, n - 1)
-                    opt.disableflags = flags
-                mujoco.mj_step(m, d)
-                return
-            for k in range(n):
-                opt.disableflags = flags if k == n - 1 else flags | _NO_SENSORS
-                mujoco.mj_step1(m, d)
-                d.qfrc_applied[:] = 0.0
-                if self._targets:
-                    self._apply_wrenches(m, d)
-                mujoco.mj_step2(m, d)
+                for _ in range(n):
+                    mujoco.mj_step(m, d)
+                    total += sensordata[ft]
+            else:
+                for _ in range(n):
+                    mujoco.mj_step1(m, d)
+                    d.qfrc_applied[:] = 0.0
+                    if self._targets:
+                        self._apply_wrenches(m, d)
+                    mujoco.mj_step2(m, d)
+                    total += sensordata[ft]
         finally:
-            opt.disableflags = flags
             self._gt_fresh = False
+        readings = self.sensor_readings
+        readings[:] = sensordata
+        total *= 1.0 / n
+        readings[ft] = total
 
     def _apply_wrenches(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """The scheduled wrenches of this step: at the CoM through qfrc_applied, at the hands through
@@ -316,13 +352,14 @@ class World:
 
     # ---- sensors --------------------------------------------------------------------------------------
     def read_sensors(self, out: Sensors | None = None) -> Sensors:
-        """Read encoders, IMU and force/torque sensors; fills ``out`` in place if given (no allocation)."""
+        """Read encoders, IMU and force/torque sensors (averaged over the last :meth:`step`); fills ``out`` in place
+        if given (no allocation)."""
         if out is None:
             out = Sensors(self.model.nu)
         d, nu = self.data, self.model.nu
         d.qpos.take(self._qadr, out=out.q)  # the methods: np.take adds a Python wrapper
         d.qvel.take(self._dadr, out=out.dq)
-        d.sensordata.take(self._sensor_adr, out=out.buffer[2 * nu :])
+        self.sensor_readings.take(self._sensor_adr, out=out.buffer[2 * nu :])
         out.time = float(d.time)
         return out
 

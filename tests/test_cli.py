@@ -78,7 +78,7 @@ def test_walk_writes_recording_and_plots(walk_run):
     "args, message",
     [
         (["scenario=nope"], f"unknown scenario 'nope'; valid scenarios: {SCENARIOS}"),
-        (["plant=foo"], "unknown plant 'foo'; valid plants: lipm, mujoco"),
+        (["plant=foo"], "unknown plant 'foo'; valid plants: lipm, mujoco, mujoco_realistic"),
         (["nosuchkey=1"], "unknown key 'nosuchkey'; valid keys in the config: robot, wpg, sim, viz, plant, scenario"),
         (
             ["scenario.nosuch=1"],

@@ -245,9 +245,10 @@ def test_measured_zmp_of_pushed_stand_equals_eq6(force):
     are below 0.04 mm.
     """
     w = World(schedule=WrenchSchedule([WrenchEvent("com", force, start=0.0, ramp=1.0)]))
-    w.step(4000)
+    w.step(3995)
+    w.step(5)  # the F/T readings: their mean over these 5 ms (the static pose)
     d = w.data
-    mujoco.mj_forward(w.model, d)  # sensors and CoM of the same state
+    mujoco.mj_forward(w.model, d)  # sole poses and CoM of the final state
     s = w.read_sensors()
     total_f, total_n = np.zeros(3), np.zeros(3)
     for side in ("left", "right"):
@@ -349,8 +350,8 @@ def test_assets_prefer_packaged_data(tmp_path, monkeypatch):
 @pytest.mark.parametrize("pushed", [False, True])
 @pytest.mark.parametrize("n", [0, 1, 5])
 def test_batched_steps_match_plain_mj_steps_sensors_included(pushed, n):
-    """World.step(n) evaluates the sensors at its last step only: state and sensordata are those of n plain
-    mj_step calls (with the push applied by hand at each), bit for bit; n = 0 steps nothing."""
+    """World.step(n): state and sensordata are those of n plain mj_step calls (with the push applied by hand at
+    each), bit for bit; n = 0 steps nothing."""
     events = [WrenchEvent("com", [30.0, 0.0, 0.0], start=0.0, ramp=0.0)] if pushed else []
     world = World(schedule=WrenchSchedule(events))
     world.reset("stand")

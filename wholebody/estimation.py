@@ -209,14 +209,17 @@ class ZmpEstimator:
         mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
         self._weight = (mass[:, None] * model.gravity).tolist()  # (2, 3) [N]
 
-    def estimate(self, sensordata: np.ndarray) -> ZmpEstimate:
-        """ZMP on z = 0 from the current sensor vector.
+    def estimate(self, sensordata: np.ndarray, poses: mujoco.MjData | None = None) -> ZmpEstimate:
+        """ZMP on z = 0 from the current sensor vector, the sensors placed where ``poses`` has them.
+
+        ``poses``: the data of the same model whose sites and subtree CoMs to use (kinematics up to date), e.g. the
+        simulator's for the true soles; default: the controller model's (its estimated configuration).
 
         Per foot, with the sensor rotation R, position p and the weight W of what lies below it at c:
         f = -R f_s - W, n = -R n_s - (c - p) x W about p, then n + p x f about the world origin; on Python floats
         (a few dozen operations: a numpy call each would cost more than the arithmetic).
         """
-        d = self._model.mj_data
+        d = self._model.mj_data if poses is None else poses
         wrenches = []
         for (r0, r1, r2, r3, r4, r5, r6, r7, r8), (sfx, sfy, sfz, snx, sny, snz), (px, py, pz), c, (wx, wy, wz) in zip(
             d.site_xmat.take(self._sites, 0).tolist(),

@@ -1,7 +1,9 @@
 <!-- HRP-4-like humanoid: our own model from HRP-4 published figures (see README.md). Apache-2.0. -->
 <mujoco model="hrp4like">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast">
+  <!-- Elliptic friction cones, friction 100x stiffer than the normal direction (impratio): a loaded sole holds well
+       inside its cone (with the default pyramid, impratio 1, it crept 2-3 mm/s at |f_t|/f_z = 0.35; README). -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="100">
     <!-- One robot on the floor is one constraint island: finding islands costs 5 % of a step and splits nothing. -->
     <flag island="disable"/>
   </option>
