@@ -1,9 +1,7 @@
 <!-- HRP-4-like humanoid: our own model from HRP-4 published figures (see README.md). Apache-2.0. -->
 <mujoco model="hrp4like">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <!-- Elliptic friction cones, friction 100x stiffer than the normal direction (impratio): a loaded sole holds well
-       inside its cone (with the default pyramid, impratio 1, it crept 2-3 mm/s at |f_t|/f_z = 0.35; README). -->
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="100">
+  <option timestep="0.001" integrator="implicitfast">
     <!-- One robot on the floor is one constraint island: finding islands costs 5 % of a step and splits nothing. -->
     <flag island="disable"/>
   </option>
@@ -18,8 +16,11 @@
       </default>
       <default class="collision">
         <geom contype="1" conaffinity="0" group="3" density="0" rgba="0.6 0.3 0.3 0.5" condim="3" friction="0.8 0.02 0.001"/>
+        <!-- The sole: a soft contact's friction lets a loaded sole slide at R f / b (regularisation R from solimp,
+             damping b = 2 / timeconst). solref 0.002 (the 2 ms floor at a 1 ms step) and solimp 0.99 hold it
+             (README, "Contact"): with 0.005 / 0.95 it crept 2-3 mm/s at |f_t| / f_z = 0.35. -->
         <default class="foot">
-          <geom type="box" size="0.112 0.065 0.01" condim="3" friction="1.0 0.02 0.001" solref="0.005 1" solimp="0.95 0.99 0.001" priority="1"/>
+          <geom type="box" size="0.112 0.065 0.01" condim="3" friction="1.0 0.02 0.001" solref="0.002 1" solimp="0.99 0.999 0.001" priority="1"/>
         </default>
       </default>
       <default class="hip">
