@@ -65,10 +65,11 @@ def distance_outside(point: np.ndarray, polygon: np.ndarray) -> float:
 
 
 def zmp_violation(rows: Rows, half: np.ndarray) -> np.ndarray:
-    """(n,) distance [m] of the measured ZMP outside the support polygon of each row."""
+    """(n,) distance [m] of the measured ZMP outside the support polygon of each row; NaN where no sole carries
+    weight (no ZMP: a hop of a few ms at a bouncy touchdown)."""
     return np.array(
         [
-            distance_outside(z, support_polygon(f, c, half))
+            distance_outside(z, support_polygon(f, c, half)) if c.any() else np.nan
             for z, f, c in zip(rows.zmp_measured, rows.feet, rows.contact, strict=True)
         ]
     )
@@ -132,7 +133,8 @@ def episode_metrics(
     if n:
         velocity = rows.com_velocity[second_half].mean(axis=0).tolist()
         offset = (rows.com[last, :2].mean(axis=0) - np.nanmean(rows.zmp_measured[last], axis=0)).tolist()
-        violation = float(zmp_violation(rows, sole_half).max())
+        violations = zmp_violation(rows, sole_half)
+        violation = float(np.nanmax(violations)) if not np.isnan(violations).all() else float("inf")
     else:
         velocity, offset, violation = [0.0, 0.0], [0.0, 0.0], 0.0
     ik = _stats(rows.ik_ms)
