@@ -3,7 +3,6 @@ the metrics' frame, and the realistic preset."""
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
