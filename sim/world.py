@@ -269,13 +269,16 @@ class World:
             SimError: an unknown body (naming the valid ones) or a mass that would not stay > 0.
         """
         bid = self.body_id(body)
+        offset = np.asarray(com, dtype=float)
+        if offset.shape != (3,) or not np.isfinite(offset).all():
+            raise SimError(f"body {body!r}: the CoM offset must be 3 finite numbers [m], got {com!r}")
         m = self.model
         new_mass = float(m.body_mass[bid]) + float(mass)
         if not new_mass > 0.0:
             raise SimError(f"body {body!r}: mass {m.body_mass[bid]:g} kg + {mass:g} kg must stay > 0")
         m.body_inertia[bid] *= new_mass / m.body_mass[bid]
         m.body_mass[bid] = new_mass
-        m.body_ipos[bid] += np.asarray(com, dtype=float)
+        m.body_ipos[bid] += offset
         mujoco.mj_setConst(m, self.data)
         self.mass = float(m.body_subtreemass[self.root_body])
         self.reset()

@@ -108,6 +108,22 @@ def test_walk_forward_without_privileged_data():
         ("plant.estimator=magic", "unknown base estimator 'magic'; valid: ground_truth, kinematic"),
         ("plant.state_feedback=2", "plant.state_feedback must be in [0, 1], got 2"),
         ("plant.sag_gain=-1", "plant.sag_gain must be >= 0 [1/s], got -1"),
+        (
+            "plant.actuation_delay=0.003",
+            "plant.actuation_delay = 0.003 s must be a whole multiple (>= 0) of sim.control_dt = 0.005 s",
+        ),
+        (
+            "plant.model_error=[{body:torso_link,mass:-20}]",
+            "body 'torso_link': mass 8.68 kg + -20 kg must stay > 0",
+        ),
+        (
+            "plant.model_error=[{body:torso_link,com:[0,1]}]",
+            "body 'torso_link': the CoM offset must be 3 finite numbers [m], got [0, 1]",
+        ),
+        (
+            "plant.model_error=[{mass:1}]",
+            "plant.model_error entries take body, mass [kg], com [m]; got ['mass']",
+        ),
     ],
 )
 def test_bad_plant_options_name_the_valid_ones(override, message):

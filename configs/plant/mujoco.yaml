@@ -12,3 +12,7 @@ stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
   k_com: 5.0             # [1/s], > k_zmp
   zmp_cutoff: 20.0       # [Hz]
   max_offset: 0.05       # [m]
+noise: {}                # std of white sensor noise (sim/sensing.py SensorNoise: encoder [rad], sole_force [N], ...)
+sensing_delay: 0.0       # [s], a whole multiple of sim.control_dt: readings reach the controller that late
+actuation_delay: 0.0     # [s], a whole multiple of sim.control_dt: joint targets reach the servos that late
+model_error: []          # [{body, mass [kg], com [m]}]: what the simulated robot has more than the model file
