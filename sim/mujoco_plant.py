@@ -358,9 +358,10 @@ class MujocoPlant(Plant):
 
         What depends on the plan only (CoM and ZMP references, sole targets and yaws) is sampled for the whole
         period at once. Per control step: stabiliser (on the CoM estimate of the previous step's configuration),
-        IK, joint targets, ``substeps`` physics steps, then the estimation (configuration, ZMP) and the log. The
-        log only copies arrays (ground-truth CoM, sole site poses, body poses); what is derived from them (sole
-        yaws) is computed once for the whole period.
+        IK, joint targets (``actuation_delay`` late), ``substeps`` physics steps, then the estimation (configuration,
+        the controller's ZMP) and the log, in the simulator's frame (true CoM, true sole poses, the ZMP of the
+        noise-free sensor means on the true soles). What is derived from the sole poses (their yaws) is computed
+        once for the whole period.
         """
         self._plan = plan
         n = max(1, round((t1 - t0) / self.dt))

@@ -44,8 +44,9 @@ class Rows:
     """Samples a plant logged over one period, at its logging rate (n rows, columns as arrays).
 
     Every column of a row is taken at the row's time (the ideal plant logs before each control step, from t0;
-    the MuJoCo plant after each, up to t1), but the MuJoCo plant's sensor readings (measured ZMP, contacts):
-    MuJoCo evaluates its sensors at the start of a physics step, 1 ms before.
+    the MuJoCo plant after each, up to t1), but the MuJoCo plant's force/torque readings (measured ZMP, contacts):
+    their mean over the control step that ends at the row's time (MuJoCo evaluates its sensors at the start of
+    each physics step).
 
     Attributes:
         t: (n,) time [s].
