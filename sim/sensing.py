@@ -100,21 +100,28 @@ class SensorChannel:
         self._vector = world.sensor_readings.copy()
         self._queue: deque[Sensors] = deque()
         self._rng = np.random.default_rng(self.seed)
+        self._last: tuple[float, Sensors] | None = None  # (world time, reading handed out)
 
     def reset(self) -> None:
         """Restart the noise generator and fill the delay line with the current (noisy) reading."""
         self._rng = np.random.default_rng(self.seed)
         self._queue.clear()
+        self._last = None
         first = self._sample()
         self._queue.extend(first.copy() for _ in range(self.delay))
 
     def read(self) -> tuple[Sensors, np.ndarray]:
         """The reading the controller gets now: :class:`Sensors` and the same values as a sensor vector in the
-        model's layout (what :mod:`wholebody.estimation` parses). Valid until the next call."""
+        model's layout (what :mod:`wholebody.estimation` parses). Valid until the next call. One reading per
+        control step: a second call before the world steps again hands out the same reading."""
         if self._passthrough:
             return self.world.read_sensors(self._sensors), self.world.sensor_readings
-        self._queue.append(self._sample())
-        sensors = self._queue.popleft()
+        if self._last is not None and self._last[0] == self.world.time:
+            sensors = self._last[1]
+        else:
+            self._queue.append(self._sample())
+            sensors = self._queue.popleft()
+            self._last = (self.world.time, sensors)
         vector = self._vector
         vector[self.world._sensor_adr] = sensors.buffer[2 * self.world.model.nu :]
         return sensors, vector

@@ -95,11 +95,12 @@ def test_delayed_readings_are_those_of_delay_steps_before():
     for k in range(6):
         world.step(5)
         truth.append((world.read_sensors().copy(), world.sensor_readings.copy()))
-        sensors, vector = channel.read()
-        if k >= 2:
-            np.testing.assert_array_equal(sensors.buffer, truth[k - 2][0].buffer)
-            np.testing.assert_array_equal(vector, truth[k - 2][1])
-            assert sensors.time == pytest.approx(world.time - 0.010)
+        for _ in range(2):  # a second read before the next step: the same reading, the delay line unmoved
+            sensors, vector = channel.read()
+            if k >= 2:
+                np.testing.assert_array_equal(sensors.buffer, truth[k - 2][0].buffer)
+                np.testing.assert_array_equal(vector, truth[k - 2][1])
+                assert sensors.time == pytest.approx(world.time - 0.010)
 
 
 def test_noise_has_its_deviation_and_the_seed_fixes_it():
