@@ -9,7 +9,9 @@ integral the sag changes from step to step and the robot fell at 4.5 s. The WPG 
 
 What the controller sees (never the simulator's state): joint encoders, the IMU, the force/torque sensors,
 and the base pose of a named estimator (``plant.estimator``: ``ground_truth`` is an explicit, privileged
-choice; ``kinematic`` uses the stance sole and the IMU). From them:
+choice; ``kinematic`` hangs the base from the sole that carries more of the weight (the sole F/T sensors), at
+the position the last estimate gave that sole when it took over, and takes the orientation from the IMU). From
+them:
 
 - CoM position and velocity (Pinocchio, :class:`wholebody.estimation.ComEstimator`): the stabiliser's
   feedback at every control step, and a 10 % correction of the WPG's state (see :meth:`MujocoPlant.measure`);
@@ -156,6 +158,7 @@ class MujocoPlant(Plant):
         self.zmp_estimator = ZmpEstimator(self.robot, min_normal_force=self.contact_force)
         self.hand_estimator = HandWrenchEstimator(self.robot)
         self._sole_site = {side: self.robot.site_id(site) for side, site in SOLES.items()}
+        self._sole_fz = {side: self.robot.sensor_slice(f"{side}_sole_force", 3).start + 2 for side in SOLES}
         try:
             if self.estimator_name == "ground_truth":
                 self.base = make_base_estimator("ground_truth", sim_data=self.world.data)
@@ -179,6 +182,7 @@ class MujocoPlant(Plant):
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
         self._cause: str | None = None
         self._stance = "left"
+        self._anchor: tuple[str, np.ndarray] | None = None  # (side, position [m]) of the sole the base hangs from
         self._zmp_measured: tuple[float, float] | None = None
         # The robot's visual geoms, for the recording (their bodies' poses logged at the control rate).
         self._geoms = [
@@ -215,11 +219,20 @@ class MujocoPlant(Plant):
             q[:7], dq[:6] = self.base.estimate(q[7:])
         else:
             stance = self._stance_footprint()
+            if self._anchor is None:
+                self._anchor = (stance.side, np.array([*stance.position, self._sole_z]))
+            else:
+                side, vector = self._anchor[0], self._vector
+                other = "right" if side == "left" else "left"
+                if -vector[self._sole_fz[other]] > -vector[self._sole_fz[side]]:
+                    # the other sole carries more of the weight now: the base hangs from it, anchored where the
+                    # last estimate has it (the estimate stays continuous; a sole that unloads may slide)
+                    self._anchor = (other, self.robot.mj_data.site_xpos[self._sole_site[other]].copy())
             q[:7], dq[:6] = self.base.estimate(
                 q[7:],
                 imu_quat=s.quat,
-                stance=stance.side,
-                stance_position=np.array([*stance.position, self._sole_z]),
+                stance=self._anchor[0],
+                stance_position=self._anchor[1],
                 stance_yaw=stance.yaw,
                 t=s.time,
             )
@@ -256,7 +269,7 @@ class MujocoPlant(Plant):
         self._plan = None
         self._cause = None
         self._swings.clear()
-        self._zmp_measured, self._stance = None, "left"
+        self._zmp_measured, self._stance, self._anchor = None, "left", None
         if self.stabilizer is not None:
             self.stabilizer.reset()
         feet = {}

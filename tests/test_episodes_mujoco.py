@@ -93,6 +93,8 @@ def test_walk_forward_without_privileged_data():
     run, ep, m = episode("scenario=walk_forward", "plant.estimator=kinematic", "scenario.duration=10")
     assert not m["fell"], m["fall_cause"]
     assert m["mean_com_velocity"][0] == pytest.approx(0.2, rel=0.1)
+    # the base hangs from the loaded sole, continuously: 0.9 mm at most (9.7 mm from the plan's footprints)
+    assert m["estimator_drift_m"]["max"] < 3e-3
 
 
 @pytest.mark.parametrize(

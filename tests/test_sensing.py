@@ -205,7 +205,7 @@ def test_the_lean_without_privileged_state_is_the_ground_truths(name):
         assert m["max_zmp_violation_m"] < 1e-3
         assert m["stance_slip_m"] < 3e-3
     assert kinematic["com_zmp_offset_m"][0] == pytest.approx(truth["com_zmp_offset_m"][0], abs=5e-3)
-    assert kinematic["estimator_drift_m"]["max"] > 0.0
+    assert 0.0 < kinematic["estimator_drift_m"]["max"] < 0.03  # 1.2 / 2.1 cm (2.2 / 3.6 cm anchored on the plan)
 
 
 # ---- the realistic preset --------------------------------------------------------------------------------
