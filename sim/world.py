@@ -6,8 +6,8 @@ on the hand body; they are written into that body's ``xfrc_applied`` row with th
 to the body's CoM (``n + (p_site - p_com) x f``): the same generalized force as ``mj_applyFT`` at the site,
 but visible to the wrist force/torque sensors (MuJoCo's force sensors see ``xfrc_applied`` and contacts, not
 ``qfrc_applied``). The World owns those two ``xfrc_applied`` rows. With wrenches scheduled, each step uses
-``mj_step1`` / ``mj_step2`` so the application points are those of the state being integrated; without, the
-steps of one ``step(n)`` call go to a single ``mj_step`` (same state, no Python loop).
+``mj_step1`` / ``mj_step2`` so the application points are those of the state being integrated; without, each
+step is one ``mj_step`` (the same state).
 
 Timing of the readings after ``step(n)``: encoders (qpos/qvel) are the new state at ``time``; the IMU comes from
 the last step's dynamics pass (state one timestep earlier), as MuJoCo computes it; the force/torque sensors are
@@ -66,7 +66,8 @@ class Sensors:
         acc: Proper acceleration (3,) [m/s^2], IMU frame (+9.81 along z at rest).
         quat: Base orientation (4,) wxyz (IMU frame in world).
         left_sole_force, left_sole_torque, right_sole_force, right_sole_torque: Wrench exerted by the foot on
-            the sole plate (minus the ground reaction) (3,) [N], [N m], sole site frame, about the site.
+            the sole plate (minus the ground reaction) (3,) [N], [N m], sole site frame, about the site; the mean
+            over the last :meth:`World.step` call, as every F/T field.
         left_wrist_force, left_wrist_torque, right_wrist_force, right_wrist_torque: Wrench exerted by the
             wrist on the hand (3,) [N], [N m], wrist site frame, about the site.
     """
