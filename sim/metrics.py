@@ -65,13 +65,37 @@ def distance_outside(point: np.ndarray, polygon: np.ndarray) -> float:
 
 
 def zmp_violation(rows: Rows, half: np.ndarray) -> np.ndarray:
-    """(n,) distance [m] of the measured ZMP outside the support polygon of each row."""
+    """(n,) distance [m] of the measured ZMP outside the support polygon of each row; NaN where no sole carries
+    weight (no ZMP: a hop of a few ms at a bouncy touchdown)."""
     return np.array(
         [
-            distance_outside(z, support_polygon(f, c, half))
+            distance_outside(z, support_polygon(f, c, half)) if c.any() else np.nan
             for z, f, c in zip(rows.zmp_measured, rows.feet, rows.contact, strict=True)
         ]
     )
+
+
+def stance_slip(rows: Rows) -> float:
+    """Largest, over the two soles, of the sum of a sole's horizontal slides [m] over its single-support phases
+    (first to last row with that sole alone on the ground, carrying the whole weight).
+
+    Lift-off and touchdown, where a sole carrying part of the weight may slide at the friction limit, are left
+    out: this measures the creep of a loaded sole, which a base estimator anchored on it integrates as drift.
+    """
+    worst = 0.0
+    for j in range(2):
+        alone = rows.contact[:, j] & ~rows.contact[:, 1 - j]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], alone.astype(np.int8), [0]])))
+        first, last = edges[0::2], edges[1::2] - 1
+        slide = np.linalg.norm(rows.feet[last, j, :2] - rows.feet[first, j, :2], axis=1)
+        worst = max(worst, float(slide.sum()))
+    return worst
+
+
+def estimator_drift(rows: Rows) -> dict[str, float]:
+    """Final and largest horizontal distance [m] of the estimated base from the true base."""
+    error = np.linalg.norm(rows.base_error, axis=1) if len(rows) else np.zeros(1)
+    return {"final": float(error[-1]), "max": float(error.max())}
 
 
 def _stats(values_ms) -> dict[str, float] | None:
@@ -109,7 +133,8 @@ def episode_metrics(
     if n:
         velocity = rows.com_velocity[second_half].mean(axis=0).tolist()
         offset = (rows.com[last, :2].mean(axis=0) - np.nanmean(rows.zmp_measured[last], axis=0)).tolist()
-        violation = float(zmp_violation(rows, sole_half).max())
+        violations = zmp_violation(rows, sole_half)
+        violation = float(np.nanmax(violations)) if not np.isnan(violations).all() else float("inf")
     else:
         velocity, offset, violation = [0.0, 0.0], [0.0, 0.0], 0.0
     ik = _stats(rows.ik_ms)
@@ -131,6 +156,8 @@ def episode_metrics(
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
         "qp_failures": int(outcome.qp_failures),
         "qp_relaxed": int(outcome.qp_relaxed),
+        "estimator_drift_m": estimator_drift(rows),
+        "stance_slip_m": stance_slip(rows),
         "mass_kg": float(model.mass),
         "com_height_m": float(model.com_height),
         "gravity": float(model.gravity),

@@ -93,6 +93,8 @@ def test_walk_forward_without_privileged_data():
     run, ep, m = episode("scenario=walk_forward", "plant.estimator=kinematic", "scenario.duration=10")
     assert not m["fell"], m["fall_cause"]
     assert m["mean_com_velocity"][0] == pytest.approx(0.2, rel=0.1)
+    # the base hangs from the loaded sole, continuously: 0.9 mm at most (9.7 mm from the plan's footprints)
+    assert m["estimator_drift_m"]["max"] < 3e-3
 
 
 @pytest.mark.parametrize(
@@ -101,12 +103,29 @@ def test_walk_forward_without_privileged_data():
         (
             "+plant.stabiliser=3",
             "unknown plant option 'stabiliser'; valid for plant mujoco: name, estimator, "
-            "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights, sag_gain",
+            "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights, sag_gain, noise, "
+            "sensing_delay, actuation_delay, model_error",
         ),
         ("plant.stabilizer.k_zmp=9", "stabilizer.k_com = 5 must exceed k_zmp = 9 (stability condition)"),
         ("plant.estimator=magic", "unknown base estimator 'magic'; valid: ground_truth, kinematic"),
         ("plant.state_feedback=2", "plant.state_feedback must be in [0, 1], got 2"),
         ("plant.sag_gain=-1", "plant.sag_gain must be >= 0 [1/s], got -1"),
+        (
+            "plant.actuation_delay=0.003",
+            "plant.actuation_delay = 0.003 s must be a whole multiple (>= 0) of sim.control_dt = 0.005 s",
+        ),
+        (
+            "plant.model_error=[{body:torso_link,mass:-20}]",
+            "body 'torso_link': mass 8.68 kg + -20 kg must stay > 0",
+        ),
+        (
+            "plant.model_error=[{body:torso_link,com:[0,1]}]",
+            "body 'torso_link': the CoM offset must be 3 finite numbers [m], got [0, 1]",
+        ),
+        (
+            "plant.model_error=[{mass:1}]",
+            "plant.model_error entries take body, mass [kg], com [m]; got ['mass']",
+        ),
     ],
 )
 def test_bad_plant_options_name_the_valid_ones(override, message):
