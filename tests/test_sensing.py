@@ -158,7 +158,7 @@ def episode(*overrides: str, offset=None):
     run = compose_run(["plant=mujoco", "viz=none", *overrides])
     plant = make_plant(run)
     if offset is not None:  # an estimator that places the base `offset` [m] off, horizontally
-        truth = plant.base
+        truth = plant.controller.base
 
         class OffsetBase:
             def estimate(self, joint_qpos, **kwargs):
@@ -166,7 +166,7 @@ def episode(*overrides: str, offset=None):
                 qpos[:2] += offset
                 return qpos, qvel
 
-        plant.base = OffsetBase()
+        plant.controller.base = OffsetBase()
     ep = Loop(plant, run.wpg, run.scenario).run()
     return run, ep, run_metrics(run, ep, "mujoco")
 
@@ -238,5 +238,5 @@ def test_the_realistic_robot_is_heavier_than_its_model():
     run = compose_run(["plant=mujoco_realistic", "viz=none"])
     plant = make_plant(run)
     assert plant.world.mass == pytest.approx(39.0 + 0.8 + 0.3)
-    assert plant.robot.mass == pytest.approx(39.0)
+    assert plant.controller.robot.mass == pytest.approx(39.0)
     assert run.wpg.model.mass == pytest.approx(39.0)

@@ -118,12 +118,16 @@ class RobotModel:
         adr = int(self.mj_model.sensor_adr[i])
         return slice(adr, adr + dim)
 
-    def keyframe_qpos(self, name: str) -> np.ndarray:
-        """qpos of a keyframe (MuJoCo layout), or an error listing the keyframes."""
+    def keyframe_id(self, name: str) -> int:
+        """Index of a keyframe, or an error listing the keyframes."""
         i = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_KEY, name)
         if i < 0:
             raise unknown_name("keyframe", name, self.key_names)
-        return self.mj_model.key_qpos[i].copy()
+        return i
+
+    def keyframe_qpos(self, name: str) -> np.ndarray:
+        """qpos of a keyframe (MuJoCo layout), or an error listing the keyframes."""
+        return self.mj_model.key_qpos[self.keyframe_id(name)].copy()
 
     # Kinematics of the controller's own data ------------------------------------------------
     def update(self, qpos: npt.ArrayLike) -> None:

@@ -1,0 +1,356 @@
+"""The robot's controller at the control rate: sensor readings and a WPG plan in, joint targets out.
+
+No simulator inside: it reads what a real robot measures (joint encoders, the IMU, the force/torque sensors,
+:class:`wholebody.estimation` parses them) and the base pose of a named estimator (``ground_truth`` is an
+explicit, privileged choice; ``kinematic`` hangs the base from the sole that carries more of the weight, at
+the position the last estimate gave that sole when it took over, and takes the orientation from the IMU). So
+the same controller drives MuJoCo (``sim.mujoco_plant``), another simulator or a robot.
+
+Per control step (:meth:`WalkingController.step`): the plan sampled at the step (CoM, ZMP, soles with swing
+trajectories), the stabiliser correcting the CoM reference from the measured CoM and ZMP, one step of the
+whole-body IK on the controller's own model, and the joint targets: the IK's plus the stand pose's static sag
+fed forward, plus an integral of each joint's tracking error (``sag_gain``): a position servo sags under load
+by torque / kp, and a couple on the pelvis (Fig. 1b's -90 N m) loads the hips and knees of the stance leg by the
+whole couple; without that integral the sag changes from step to step and the robot fell at 4.5 s. After the
+plant has stepped, :meth:`WalkingController.sense` reads the sensors (configuration, measured ZMP).
+
+Every WPG period (:meth:`WalkingController.measure`): the CoM state for the WPG (the playing plan's state,
+corrected by ``state_feedback`` times the measured error), the external wrench at the CoM that the wrist F/T
+sensors see (quasi-static transformation, paper IV-A), and the measured poses of the soles that just landed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from wpg.gait import Footprint
+from wpg.plan import Plan
+
+from .errors import WholeBodyError
+from .estimation import ComEstimator, ComState, HandWrenchEstimator, ZmpEstimate, ZmpEstimator, make_base_estimator
+from .ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
+from .model import RobotModel, fast_index
+from .stabilizer import ComZmpStabilizer, StabilizerGains
+from .swing import RetargetedSwing, SwingTrajectory
+
+SIDES = ("left", "right")
+SOLES = {"left": "left_sole", "right": "right_sole"}
+
+
+def _yaw(rotation: np.ndarray) -> float:
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    """The controller's settings.
+
+    Attributes:
+        estimator: base estimator, ``ground_truth`` (privileged: needs the simulator's data) or ``kinematic``.
+        state_feedback: share of the measured CoM error fed back into the WPG's state, in [0, 1].
+        swing_height: apex of the swing foot above the ground [m].
+        contact_force: a sole counts as on the ground above this normal force [N].
+        stabilizer: the stabiliser's gains (None: no stabiliser).
+        ik_weights: the IK's task weights.
+        sag_gain: integral gain on each joint's tracking error [1/s], 0 = off.
+        sag_limit: bound of that integral [rad].
+    """
+
+    estimator: str = "ground_truth"
+    state_feedback: float = 0.0
+    swing_height: float = 0.05
+    contact_force: float = 5.0
+    stabilizer: StabilizerGains | None = StabilizerGains()
+    ik_weights: IKWeights = IKWeights()
+    sag_gain: float = 5.0
+    sag_limit: float = 0.1
+
+    def __post_init__(self):
+        if not self.sag_gain >= 0.0:
+            raise WholeBodyError(f"plant.sag_gain must be >= 0 [1/s], got {self.sag_gain:g}")
+        if not 0.0 <= self.state_feedback <= 1.0:
+            raise WholeBodyError(f"plant.state_feedback must be in [0, 1], got {self.state_feedback:g}")
+
+
+@dataclass
+class ControllerMeasurement:
+    """What the controller tells the WPG every period.
+
+    Attributes:
+        com_state: (2, 3) CoM ``[[x, x', x''], [y, y', y'']]`` for the WPG [m, m/s, m/s^2].
+        wrench: (6,) external wrench at the CoM seen by the wrist F/T sensors ``[f, n]`` [N, N m] (zero when the
+            controller reads no hand sensor).
+        feet: measured footprints of the steps that landed since the last period.
+    """
+
+    com_state: np.ndarray
+    wrench: np.ndarray
+    feet: dict[str, Footprint]
+
+
+class WalkingController:
+    """Plan + sensor readings -> joint targets, every ``dt``.
+
+    Args:
+        robot: the controller's own model of the robot.
+        dt: control period [s].
+        com_height: the CoM height the IK holds [m] (the WPG's c^z).
+        options: the settings.
+        ground_truth: the simulator's data, for ``options.estimator == "ground_truth"`` only (privileged).
+        read_hands: estimate the wrist wrench at every :meth:`measure` (the scenario has hand interaction).
+
+    Raises:
+        WholeBodyError: an unknown estimator.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        com_height: float,
+        options: ControllerOptions | None = None,
+        ground_truth=None,
+        read_hands: bool = False,
+    ) -> None:
+        self.options = options = options or ControllerOptions()
+        self.robot, self.dt, self.com_height, self.read_hands = robot, dt, com_height, read_hands
+        self.stabilizer = ComZmpStabilizer(options.stabilizer) if options.stabilizer is not None else None
+        self.ik = WholeBodyIK(robot, weights=options.ik_weights)
+        self.com_estimator = ComEstimator(robot)
+        self.zmp_estimator = ZmpEstimator(robot, min_normal_force=options.contact_force)
+        self.hand_estimator = HandWrenchEstimator(robot)
+        if options.estimator == "ground_truth":
+            self.base = make_base_estimator("ground_truth", sim_data=ground_truth)
+        else:
+            self.base = make_base_estimator(options.estimator, model=robot)
+        self._sole_site = {side: robot.site_id(site) for side, site in SOLES.items()}
+        self._sole_fz = {side: robot.sensor_slice(f"{side}_sole_force", 3).start + 2 for side in SOLES}
+        m = robot.mj_model
+        key = robot.keyframe_id("stand")
+        # Static sag of the position actuators at the stand pose, fed forward (see the model README).
+        self._ctrl_offset = m.key_ctrl[key] - m.key_qpos[key][robot.actuator_qpos_adr]
+        self._sag = np.zeros(m.nu)
+        self._joint_qpos = fast_index(robot.actuator_qpos_adr)  # encoders -> controller qpos / qvel
+        self._joint_dofs = fast_index(robot.actuator_dof_adr)
+        self.qpos = np.zeros(m.nq)  # the estimated configuration
+        self.qvel = np.zeros(m.nv)
+        self._sensors = None
+        self._vector: np.ndarray | None = None
+        self._swings: dict[int, RetargetedSwing] = {}
+        self._sole_z = 0.0
+        self._plan: Plan | None = None
+        self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
+        self._stance = "left"
+        self._anchor: tuple[str, np.ndarray] | None = None  # (side, position [m]) of the sole the base hangs from
+        self._zmp_measured: tuple[float, float] | None = None
+        self._feet0: dict[str, Footprint] = {}
+        self._period: tuple = ()
+        self._target_com = np.array([0.0, 0.0, com_height])
+        self.ik_ms = 0.0  # the last IK step's duration [ms]
+
+    # ---- estimation -----------------------------------------------------------------------------------
+    def _estimate(self, readings, now: float) -> None:
+        """Configuration (qpos, qvel) from encoders + the base estimator, and its kinematics (the model's site
+        poses and CoM position, which the estimators and the stabiliser read)."""
+        s, self._vector = readings
+        self._sensors = s
+        q, dq = self.qpos, self.qvel
+        q[self._joint_qpos] = s.q
+        dq[self._joint_dofs] = s.dq
+        if self.options.estimator == "ground_truth":
+            q[:7], dq[:6] = self.base.estimate(q[7:])
+        else:
+            stance = self._stance_footprint(now)
+            if self._anchor is None:
+                self._anchor = (stance.side, np.array([*stance.position, self._sole_z]))
+            else:
+                side, vector = self._anchor[0], self._vector
+                other = "right" if side == "left" else "left"
+                if -vector[self._sole_fz[other]] > -vector[self._sole_fz[side]]:
+                    # the other sole carries more of the weight now: the base hangs from it, anchored where the
+                    # last estimate has it (the estimate stays continuous; a sole that unloads may slide)
+                    self._anchor = (other, self.robot.mj_data.site_xpos[self._sole_site[other]].copy())
+            q[:7], dq[:6] = self.base.estimate(
+                q[7:],
+                imu_quat=s.quat,
+                stance=self._anchor[0],
+                stance_position=self._anchor[1],
+                stance_yaw=stance.yaw,
+                t=s.time,
+            )
+        self.robot.update(q)
+
+    def _com_state(self) -> ComState:
+        """CoM position and velocity of the last estimate's configuration (Pinocchio)."""
+        return self.com_estimator.estimate(self.qpos, self.qvel)
+
+    def _stance_footprint(self, now: float) -> Footprint:
+        if self._plan is None:
+            return self._feet0[self._stance]
+        for side in (self._stance, "right" if self._stance == "left" else "left"):
+            kind, where = self._plan.foot(side, now)
+            if kind == "stance":
+                self._stance = side
+                return where
+        return self._plan.feet[self._stance]
+
+    # ---- the controller's interface -------------------------------------------------------------------
+    def start(self) -> dict[str, Footprint]:
+        """Forget the last episode; the footprints (left, right) of the model's stand pose."""
+        self._sag[:] = 0.0
+        self.ik.reset()
+        self._plan = None
+        self._swings.clear()
+        self._zmp_measured, self._stance, self._anchor = None, "left", None
+        if self.stabilizer is not None:
+            self.stabilizer.reset()
+        feet = {}
+        d = self.ik.configuration.data
+        for side, site in SOLES.items():
+            sid = self.robot.site_id(site)
+            feet[side] = Footprint(side, d.site_xpos[sid][:2].copy(), _yaw(d.site_xmat[sid].reshape(3, 3)))
+            self._sole_z = float(d.site_xpos[sid][2])
+        self._feet0 = feet
+        return feet
+
+    def measure(self, t: float, readings, now: float) -> ControllerMeasurement:
+        """What the WPG needs at its tick at t [s], from the sensor ``readings`` taken at ``now`` [s].
+
+        The CoM state is the playing plan's state at t, its position and velocity corrected by ``state_feedback``
+        (0.1) times the measured error; the acceleration is the plan's. Re-initialising fully from the
+        measurement restarted the WPG from a CoM that lags its reference and drifted (positive feedback through
+        the tracking lag); no correction leaves the WPG blind to errors it could step against. The fast loop is
+        the stabiliser's; the acceleration is not measured (too noisy), so the WPG's state stays continuous in
+        c'' and the jerk it plans stays bounded.
+        """
+        self._estimate(readings, now)
+        com = self._com_state()
+        measured = np.array([[com.position[0], com.velocity[0], 0.0], [com.position[1], com.velocity[1], 0.0]])
+        if self._plan is None:
+            state = measured
+        else:
+            end, state = self._plan_end
+            state = (state if abs(t - end) < 1e-9 else self._plan.com_state(t)).copy()
+            state[:, :2] += self.options.state_feedback * (measured[:, :2] - state[:, :2])
+        wrench = np.zeros(6)
+        if self.read_hands:
+            w = self.hand_estimator.estimate(self._vector, com.position)
+            wrench[:3], wrench[3:] = w.force, w.torque
+        return ControllerMeasurement(state, wrench, self._landed(t))
+
+    def _landed(self, t: float) -> dict[str, Footprint]:
+        """Measured sole positions of the steps that touched down since the last period (the kinematics of the
+        estimated configuration), for the WPG to plan from where the feet really are; the yaw stays the planned
+        one (the measured yaw of a sole that is still settling is noise)."""
+        feet = {}
+        if self._plan is None:
+            return feet
+        d = self.robot.mj_data
+        for step in self._plan.steps:
+            if t - self._plan.period < step.landing_time <= t + 1e-9:
+                sid = self._sole_site[step.side]
+                feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
+        return feet
+
+    def follow(self, plan: Plan, times: np.ndarray, end: float) -> tuple[np.ndarray, np.ndarray]:
+        """Play ``plan`` at the control steps starting at ``times`` (n,) [s] (the period ends at ``end`` [s]).
+
+        What depends on the plan only (CoM and ZMP references, sole targets and yaws) is sampled for the whole
+        period at once. Returns the planned CoM states (n + 1, 2, 3) and ZMPs (n + 1, 2) at the times and at
+        ``end``.
+        """
+        self._plan = plan
+        n = len(times)
+        states, planned_zmps = plan.sample_many(np.append(times, end))
+        # where the next measure() starts from: sampled here with the rest (a lone sample costs as much as 21)
+        self._plan_end = (float(end), states[n])
+        soles, sole_yaws = self._sole_paths(plan, times)
+        # the per-step scalars as Python floats (cheaper to compute with than numpy scalars)
+        references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
+        self._period = (references, soles, sole_yaws.tolist())
+        return states, planned_zmps
+
+    def step(self, i: int) -> np.ndarray:
+        """Joint targets (nu,) [rad] of the period's control step i: stabiliser (on the CoM estimate of the last
+        :meth:`sense`), IK, the static sag fed forward and the sag integral."""
+        references, soles, yaws = self._period
+        x, vx, y, vy, zx, zy = references[i]
+        target_com = self._target_com
+        target_com[0], target_com[1] = x, y
+        if self.stabilizer is not None:
+            measured_com = self.robot.mj_data.subtree_com[1].tolist()  # of the estimated configuration
+            target_com[:2] = self.stabilizer.step(self.dt, (x, y), (vx, vy), (zx, zy), measured_com, self._zmp_measured)
+        left_yaw, right_yaw = yaws[i]
+        targets = IKTargets(
+            target_com,
+            SoleTarget(soles[i, 0], left_yaw),
+            SoleTarget(soles[i, 1], right_yaw),
+            torso_yaw=left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau),
+        )
+        start = time.perf_counter()
+        q = self.ik.step(targets, self.dt)
+        self.ik_ms = (time.perf_counter() - start) * 1e3
+        options, sag = self.options, self._sag
+        if options.sag_gain > 0.0:  # integral action on each servo's tracking error (its sag under load)
+            error = q - self._sensors.q
+            error *= options.sag_gain * self.dt
+            sag += error
+            np.minimum(sag, options.sag_limit, out=sag)  # a clip (np.clip adds a Python-level dispatch)
+            np.maximum(sag, -options.sag_limit, out=sag)
+        q += self._ctrl_offset
+        q += sag
+        return q
+
+    def sense(self, readings, now: float) -> ZmpEstimate:
+        """After the plant has stepped: the configuration and the measured ZMP (the controller's: its readings on
+        its estimated soles) from the sensor ``readings`` taken at ``now`` [s]."""
+        self._estimate(readings, now)
+        est = self.zmp_estimator.estimate(self._vector)
+        self._zmp_measured = est.zmp if est.valid else None
+        return est
+
+    def _swing(self, plan: Plan, step) -> RetargetedSwing:
+        """The swing trajectory of a planned step: made at its first sample in the air, then re-targeted
+        from each new plan's t0 to that plan's landing spot."""
+        target = np.array([*step.target.position, self._sole_z])
+        swing = self._swings.get(step.index)
+        if swing is None:
+            swing = RetargetedSwing(
+                SwingTrajectory(
+                    step.liftoff_time,
+                    np.array([*step.start.position, self._sole_z]),
+                    step.start.yaw,
+                    step.landing_time,
+                    target,
+                    step.target.yaw,
+                    height=self.options.swing_height,
+                )
+            )
+            self._swings = {step.index: swing, **{k: v for k, v in self._swings.items() if k > step.index - 2}}
+        else:
+            swing.retarget(plan.t0, target, step.target.yaw)
+        return swing
+
+    def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the increasing times (n,) [s], SIDES order: the
+        footprint in stance, the swing trajectory in the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
+        n = len(times)
+        positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
+        positions[:, :, 2] = self._sole_z
+        for j, side in enumerate(SIDES):
+            positions[:, j, :2], yaws[:, j] = plan.feet[side].position, plan.feet[side].yaw
+            for step in plan.steps:
+                if step.side != side:
+                    continue
+                if step.liftoff_time > times[-1]:
+                    break
+                landed = times >= step.landing_time
+                positions[landed, j, :2], yaws[landed, j] = step.target.position, step.target.yaw
+                air = (times >= step.liftoff_time) & ~landed
+                if air.any():
+                    positions[air, j], yaws[air, j] = self._swing(plan, step).sample(times[air])
+        return positions, yaws
