@@ -8,25 +8,31 @@ checking what types cannot: signs, names, rates that are whole multiples, f^z < 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 from omegaconf import DictConfig, OmegaConf
 
-from wpg.formulations import FORMULATIONS, Weights
+from wpg.errors import WpgError
+from wpg.formulations import FORMULATIONS, Impedance, Weights, WrenchBounds
 from wpg.gait import FootGeometry, GaitTiming, is_multiple
 from wpg.model import LipmModel
 from wpg.mpc import WpgConfig
 from wpg.prediction import make_predictor
+from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
+from .partner import PARTNER_KINDS, SpringPartnerSpec, make_partner
 from .wrenches import WrenchSchedule
 
 SOLVERS = ("daqp", "proxsuite")
-PREDICTIONS = ("constant", "linear", "none")
+PREDICTIONS = ("constant", "linear", "none", "partner")
+COLLABORATION = ("follower", "leader")  # formulations that need the collaboration fields
+WEIGHT_NAMES = tuple(f.name for f in dataclasses.fields(Weights))  # scenario.weights keys
 PLANTS = ("mujoco", "lipm")
 VIZ_MODES = ("file", "live", "none")
 
@@ -36,13 +42,12 @@ VIZ_MODES = ("file", "live", "none")
 def _mutable_copy(cls, name: str):
     """A mutable dataclass with the fields and defaults of the (frozen) wpg dataclass ``cls``: one source
     of truth for the defaults, a schema hydra can override."""
-    import dataclasses
-
     specs = [(f.name, f.type, dataclasses.field(default=getattr(cls(), f.name))) for f in dataclasses.fields(cls)]
     return dataclasses.make_dataclass(name, specs)
 
 
 _MODEL, _WEIGHTS, _WPG = LipmModel(), Weights(), WpgConfig()
+_IMPEDANCE, _BOUNDS = Impedance(), WrenchBounds()
 
 
 @dataclass
@@ -103,8 +108,61 @@ class CommandSection:
 
 
 @dataclass
+class ImpedanceSection:
+    """G_mbk (wpg.formulations.Impedance): the follower's objective (eq. 22-24), the leader's gains (eq. 25-26)."""
+
+    stiffness: float = _IMPEDANCE.stiffness  # k [N/m]; 0 = damping only
+    damping: Optional[float] = _IMPEDANCE.damping  # b [N s/m]; None = critically damped  # noqa: UP045
+    mass: float = _IMPEDANCE.mass  # m [kg]
+
+
+@dataclass
+class WrenchVariableSection:
+    """The leader's wrench as a QP variable (eq. 27-30) within these bounds (eq. 28, wpg.formulations.WrenchBounds)."""
+
+    force: float = _BOUNDS.force  # |f^x|, |f^y| <= force [N]
+    torque: float = _BOUNDS.torque  # |n^x|, |n^y| <= torque [N m]; 0 = no torque
+
+
+@dataclass
+class TrajectorySection:
+    """The leader's CoM reference (wpg.trajectory.ComTrajectory), relative to the CoM where the leader starts."""
+
+    waypoints: list[Any] = field(default_factory=lambda: [[0.0, 0.0], [1.0, 0.0]])  # (n >= 2, 2) x, y [m]
+    duration: float = 10.0  # [s]
+
+
+@dataclass
+class SwitchSection:
+    """Follower -> leader (section VI) when the measured horizontal force exceeds ``force``."""
+
+    force: float = 25.0  # [N]
+
+
+@dataclass
+class PathSection:
+    """The partner's grip path, relative to the CoM at t = 0 (a ComTrajectory starting at ``start``)."""
+
+    waypoints: list[Any] = field(default_factory=lambda: [[0.0, 0.0], [0.4, 0.0]])  # (n >= 2, 2) x, y [m]
+    duration: float = 4.0  # [s]
+    start: float = 1.0  # [s]
+
+
+@dataclass
+class PartnerSection:
+    """The simulated partner (sim/partner.py)."""
+
+    kind: str = "spring"  # one of sim.partner.PARTNER_KINDS
+    stiffness: float = 200.0  # [N/m]
+    damping: float = 40.0  # [N s/m]
+    path: PathSection = field(default_factory=PathSection)
+    release: Optional[float] = None  # [N]: the partner lets go once its pull exceeds it; null = never  # noqa: UP045
+
+
+@dataclass
 class ScenarioSection:
-    """A scenario file (ARCHITECTURE.md contract); optional fields after ``seed``."""
+    """A scenario file (ARCHITECTURE.md contract); optional fields after ``seed``, the collaboration fields
+    ("Collaboration fields of a scenario file") last."""
 
     name: str = "unnamed"
     duration: float = 20.0  # [s]
@@ -113,6 +171,12 @@ class ScenarioSection:
     wrenches: list[Any] = field(default_factory=list)  # point/force/torque/start/ramp/end: sim.wrenches.WrenchEvent
     seed: int = 0
     description: str = ""
+    impedance: ImpedanceSection = field(default_factory=ImpedanceSection)
+    trajectory: TrajectorySection = field(default_factory=TrajectorySection)
+    wrench_variable: Optional[WrenchVariableSection] = None  # noqa: UP045
+    switch: Optional[SwitchSection] = None  # noqa: UP045
+    weights: dict[str, Any] = field(default_factory=dict)  # overrides of wpg.weights: WEIGHT_NAMES
+    partner: Optional[PartnerSection] = None  # noqa: UP045
 
 
 @dataclass
@@ -197,10 +261,15 @@ class Scenario:
     Attributes:
         name: scenario name.
         duration: episode length [s], > 0.
-        formulation: WPG formulation name.
+        formulation: WPG formulation name (the first one, for a switching scenario).
         command: (vx [m/s], vy [m/s], yaw rate [rad/s]) in the heading frame.
         wrenches: the applied wrench schedule.
         seed: random seed.
+        impedance: G_mbk, eq. (22)-(26): the follower's objective, the leader's tracking gains.
+        trajectory: the leader's CoM reference, relative to where (origin (0, 0)) and when (t = 0) it starts.
+        wrench_bounds: the leader's wrench as a QP variable within these bounds (eq. 27-30); None = eq. 26 alone.
+        switch_force: follower -> leader above this horizontal force [N] (section VI); None = no switch.
+        partner: the simulated partner, or None.
     """
 
     name: str
@@ -209,6 +278,11 @@ class Scenario:
     command: tuple[float, float, float]
     wrenches: WrenchSchedule
     seed: int = 0
+    impedance: Impedance = field(default_factory=Impedance)
+    trajectory: ComTrajectory | None = None
+    wrench_bounds: WrenchBounds | None = None
+    switch_force: float | None = None
+    partner: SpringPartnerSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -233,7 +307,8 @@ def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
     """WpgConfig from the ``wpg`` and ``robot`` sections (errors from wpg are WpgError)."""
     _choice("solver", wpg.solver, SOLVERS)
     _choice("prediction", wpg.prediction, PREDICTIONS)
-    make_predictor(wpg.prediction)
+    if wpg.prediction != "partner":  # its gains are the scenario's partner's (checked in build_run)
+        make_predictor(wpg.prediction)
     w = wpg.weights
     return WpgConfig(
         period=float(wpg.period),
@@ -247,6 +322,73 @@ def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
         solver=wpg.solver,
         prediction=wpg.prediction,
     )
+
+
+def _wpg_field(name: str, build):
+    """``build()``, with a WpgError's message prefixed by the scenario field ``name`` it is about."""
+    try:
+        return build()
+    except WpgError as exc:
+        raise SimError(f"scenario.{name}: {exc}") from None
+
+
+def _trajectory(name: str, section: Any, start_time: float = 0.0) -> ComTrajectory:
+    """ComTrajectory from a section with ``waypoints`` and ``duration`` (relative to origin (0, 0))."""
+    waypoints = OmegaConf.to_container(section.waypoints, resolve=True)
+    return _wpg_field(name, lambda: ComTrajectory(waypoints, float(section.duration), start_time=start_time))
+
+
+def build_collaboration(sc: Any) -> dict[str, Any]:
+    """The collaboration fields of a scenario section as wpg / sim objects (the :class:`Scenario` fields
+    ``impedance``, ``trajectory``, ``wrench_bounds``, ``switch_force``, ``partner``)."""
+    imp = sc.impedance
+    impedance = _wpg_field(
+        "impedance",
+        lambda: Impedance(
+            stiffness=float(imp.stiffness),
+            damping=None if imp.damping is None else float(imp.damping),
+            mass=float(imp.mass),
+        ),
+    )
+    bounds = None
+    if sc.wrench_variable is not None:
+        wv = sc.wrench_variable
+        bounds = _wpg_field("wrench_variable", lambda: WrenchBounds(force=float(wv.force), torque=float(wv.torque)))
+    switch_force = None
+    if sc.switch is not None:
+        switch_force = float(sc.switch.force)
+        if not (math.isfinite(switch_force) and switch_force > 0.0):
+            raise SimError(f"scenario.switch.force must be > 0 [N], got {sc.switch.force!r}")
+    partner = None
+    if sc.partner is not None:
+        p = sc.partner
+        path = p.path
+        if not (math.isfinite(float(path.start)) and float(path.start) >= 0.0):
+            raise SimError(f"scenario.partner.path.start must be >= 0 [s], got {path.start!r}")
+        partner = make_partner(
+            p.kind,
+            float(p.stiffness),
+            float(p.damping),
+            _trajectory("partner.path", path, start_time=float(path.start)),
+            None if p.release is None else float(p.release),
+        )
+    return {
+        "impedance": impedance,
+        "trajectory": _trajectory("trajectory", sc.trajectory),
+        "wrench_bounds": bounds,
+        "switch_force": switch_force,
+        "partner": partner,
+    }
+
+
+def build_weights(base: Weights, overrides: Any) -> Weights:
+    """``base`` with the scenario's ``weights`` overrides (Weights' field names); unknown names refused."""
+    items = OmegaConf.to_container(overrides, resolve=True) if overrides is not None else {}
+    for key in items:
+        if key not in WEIGHT_NAMES:
+            raise unknown_name("scenario.weights key", key, WEIGHT_NAMES, plural="scenario.weights keys")
+    values = {k: int(v) if k == "velocity_window" else float(v) for k, v in items.items()}
+    return _wpg_field("weights", lambda: dataclasses.replace(base, **values))
 
 
 def build_scenario(sc: Any, model: LipmModel) -> Scenario:
@@ -266,6 +408,11 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
             f"scenario wrenches: upward force f^z = {fz:g} N must stay below m g = "
             f"{model.weight:.4g} N (mass {model.mass:g} kg): the feet would leave the ground"
         )
+    collaboration = build_collaboration(sc)
+    if collaboration["switch_force"] is not None and sc.formulation != "follower":
+        raise SimError(
+            f"scenario.switch turns a follower into a leader: it needs formulation follower, got {sc.formulation!r}"
+        )
     return Scenario(
         name=str(sc.name),
         duration=duration,
@@ -273,7 +420,26 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
         command=(velocity[0], velocity[1], velocity[2]),
         wrenches=schedule,
         seed=int(sc.seed),
+        **collaboration,
     )
+
+
+def _refuse_on_mujoco(scenario: Scenario) -> None:
+    """The MuJoCo plant has no hands that feel or realise a wrench yet: collaboration runs on plant=lipm."""
+    reasons = {
+        "follower": "formulation 'follower' needs hands that feel the partner",
+        "leader": "formulation 'leader' needs hands that realise a wrench",
+    }
+    if scenario.formulation in reasons:
+        reason = reasons[scenario.formulation]
+    elif scenario.switch_force is not None:
+        reason = "scenario.switch needs hands that realise the leader's wrench"
+    elif scenario.partner is not None:
+        reason = "scenario.partner needs hands to hold"
+    else:
+        return
+    valid = ", ".join(f for f in sorted(FORMULATIONS) if f not in COLLABORATION)
+    raise SimError(f"{reason}: it runs on plant=lipm for now (valid here: {valid})")
 
 
 def build_run(cfg: DictConfig) -> RunConfig:
@@ -290,6 +456,11 @@ def build_run(cfg: DictConfig) -> RunConfig:
     wpg = build_wpg_config(cfg.wpg, cfg.robot)
     rates = Rates(float(cfg.sim.physics_dt), float(cfg.sim.control_dt), wpg.period)
     scenario = build_scenario(cfg.scenario, wpg.model)
+    wpg = dataclasses.replace(wpg, weights=build_weights(wpg.weights, cfg.scenario.weights))
+    if wpg.prediction == "partner" and scenario.partner is None:
+        raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")
+    if cfg.plant.get("name") == "mujoco":
+        _refuse_on_mujoco(scenario)
     robot = RobotSection(**OmegaConf.to_container(cfg.robot))
     if not robot.feet_width > 0.0:
         raise SimError(f"robot.feet_width must be > 0 [m], got {robot.feet_width}")

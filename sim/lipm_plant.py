@@ -2,8 +2,10 @@
 
 The CoM follows the plan's jerk exactly; the feet are where the plan puts them (a swinging foot moves
 on a straight line with a sine lift); the measured ZMP is the true ZMP of eq. (6) under the wrench actually
-applied. The WPG is given that applied wrench as its measurement (a "known wrench"); the baseline
-formulation discards it, but the plant's ZMP still has it. The ideal plant cannot fall: a ZMP outside the
+applied. The applied wrench is the scheduled one, plus the partner's pull (:mod:`sim.partner`) at the CoM, plus
+a leader's wrench reference (``plan.sample_wrench(t)`` when ``plan.wrench_reference`` is not None, eq. 27-30)
+as if the hands realised it perfectly. The WPG is given that applied wrench as its measurement (a "known
+wrench"); the baseline formulation discards it, but the plant's ZMP still has it. The ideal plant cannot fall: a ZMP outside the
 support is reported as ``max_zmp_violation_m``; only a diverging CoM (far from both feet) ends the episode.
 """
 
@@ -18,6 +20,7 @@ from wpg.mpc import standing_feet
 from wpg.plan import Plan
 
 from .errors import SimError
+from .partner import SpringPartner
 from .plant import SIDES, Measurement, Plant, Rows
 
 SWING_HEIGHT = 0.05  # [m], drawing only
@@ -52,6 +55,9 @@ class LipmPlantAdapter(Plant):
         self.period = run.wpg.period
         self.feet_width = run.robot.feet_width
         self.sole = np.array([run.wpg.feet.sole_half_length, run.wpg.feet.sole_half_width])
+        self.partner_spec = run.scenario.partner
+        self.partner: SpringPartner | None = None
+        self.plan: Plan | None = None  # the plan being executed (its wrench reference is applied)
         self.plant: LipmPlant | None = None
         self._cause: str | None = None
 
@@ -59,13 +65,21 @@ class LipmPlantAdapter(Plant):
         feet = standing_feet(width=self.feet_width)
         mid = (feet["left"].position + feet["right"].position) / 2.0
         self.plant = LipmPlant(self.model, np.array([[mid[0], 0.0, 0.0], [mid[1], 0.0, 0.0]]))
+        self.partner = None if self.partner_spec is None else self.partner_spec.attach(mid)
+        self.plan = None
         self._cause = None
         m = self.measure(0.0)
         m.feet = feet
         return m
 
     def _wrench(self, t: float) -> np.ndarray:
-        return self.schedule.total_at_com(t, self._com3())
+        """The wrench applied at the CoM at time t [s]: schedule + partner + the plan's wrench reference."""
+        wrench = self.schedule.total_at_com(t, self._com3())
+        if self.partner is not None:
+            wrench += self.partner.wrench(t, self.plant.state)
+        if self.plan is not None and self.plan.wrench_reference is not None:
+            wrench += self.plan.sample_wrench(t)[0]
+        return wrench
 
     def _com3(self) -> np.ndarray:
         return np.array([self.plant.state[0, 0], self.plant.state[1, 0], self.model.com_height])
@@ -92,6 +106,7 @@ class LipmPlantAdapter(Plant):
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
+        self.plan = plan
         rows = Rows.zeros(t)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
         feet, feet_z, contact = rows.feet, rows.feet_z, rows.contact

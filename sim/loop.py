@@ -8,6 +8,13 @@ one period under the plan (at its own control / physics rates) and returns the r
 - Fall (``plant.fall_cause()`` not None after a period): the episode ends, fell = true, at that time.
 - Ctrl-C: the episode ends, interrupted = true.
 
+Collaboration (section IV-VI): a follower / leader is built from the scenario's impedance, trajectory and
+wrench bounds (:class:`Roles`); a leader's trajectory starts at t = 0 from the initial CoM. With
+``scenario.switch``, :class:`wpg.switch.ForceSwitch` turns the follower into a leader before the tick at which
+the measured horizontal force exceeds the threshold; that leader tracks the scenario's trajectory moved to start
+then, from the CoM then, with the default tracking gains. The rows get the leader's CoM reference and the plan's
+wrench reference (``Rows.com_reference`` / ``wrench_reference``).
+
 In every case the caller gets the rows and the outcome, and writes the outputs.
 """
 
@@ -16,10 +23,17 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from wpg.errors import QpError
-from wpg.mpc import WalkingPatternGenerator, WpgConfig
+import numpy as np
 
-from .config import Scenario
+from wpg.errors import QpError
+from wpg.formulations import Formulation, Impedance, make_formulation
+from wpg.mpc import WalkingPatternGenerator, WpgConfig
+from wpg.plan import Plan
+from wpg.prediction import SpringPartnerPrediction, WrenchPredictor
+from wpg.switch import ForceSwitch
+from wpg.trajectory import ComTrajectory
+
+from .config import COLLABORATION, Scenario
 from .metrics import Outcome
 from .plant import Plant, Rows
 
@@ -31,6 +45,59 @@ class Episode:
     rows: Rows
     outcome: Outcome
     wpg: WalkingPatternGenerator | None
+
+
+class Roles:
+    """The scenario's formulations, and the CoM reference of the leader that runs (if any).
+
+    Args:
+        scenario: the validated scenario.
+        config: the WPG configuration (weights, feet).
+    """
+
+    def __init__(self, scenario: Scenario, config: WpgConfig) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.reference: ComTrajectory | None = None  # the running leader's CoM reference
+
+    def first(self, com: np.ndarray) -> str | Formulation:
+        """The formulation the episode starts with, the CoM at ``com`` (2,) [m] (a name for standard / baseline)."""
+        name = self.scenario.formulation
+        if name not in COLLABORATION:
+            return name
+        return self._build(name, 0.0, com, self.scenario.impedance)
+
+    def leader(self, t: float, com: np.ndarray) -> Formulation:
+        """The leader a switch at t [s] turns the follower into, its trajectory starting from ``com`` (2,) [m]."""
+        return self._build("leader", t, com, Impedance())
+
+    def _build(self, name: str, t: float, com: np.ndarray, impedance: Impedance) -> Formulation:
+        sc = self.scenario
+        trajectory = None
+        if name == "leader":
+            trajectory = self.reference = sc.trajectory.moved(t, np.asarray(com, dtype=float))
+        return make_formulation(
+            name,
+            self.config.weights,
+            self.config.feet,
+            impedance=impedance,
+            trajectory=trajectory,
+            wrench_bounds=sc.wrench_bounds if name == "leader" else None,
+        )
+
+    def predictor(self) -> WrenchPredictor | None:
+        """The partner-aware prediction with ``wpg.prediction=partner``; None: the configured one."""
+        partner = self.scenario.partner
+        if self.config.prediction != "partner":
+            return None
+        return SpringPartnerPrediction(partner.stiffness, partner.damping)
+
+    def fill_references(self, rows: Rows, plan: Plan) -> None:
+        """The rows' CoM reference (the running leader's) and wrench reference (the plan's, if it has one)."""
+        if self.reference is not None:
+            rows.com_reference[:] = self.reference.sample(rows.t)[:, :, 0]
+        if plan.wrench_reference is not None:
+            rows.wrench_reference[:] = plan.sample_wrench(rows.t)
 
 
 class Loop:
@@ -61,10 +128,18 @@ class Loop:
             first = self.plant.start()
             if self.recorder is not None:
                 self.plant.log_geometry(self.recorder)
-            wpg = WalkingPatternGenerator(self.config, self.scenario.formulation, feet=first.feet or None)
+            roles = Roles(self.scenario, self.config)
+            wpg = WalkingPatternGenerator(
+                self.config, roles.first(first.com_state[:, 0]), feet=first.feet or None, predictor=roles.predictor()
+            )
+            switch = None
+            if self.scenario.switch_force is not None:
+                switch = ForceSwitch(self.scenario.switch_force, roles.leader)
             for k in range(ticks):
                 t = k * period
                 m = self.plant.measure(t)
+                if switch is not None and switch.update(wpg, t, m.wrench):
+                    outcome.switch_time = round(switch.time, 9)
                 start = time.perf_counter()
                 try:
                     plan = wpg.tick(t, m.com_state, m.wrench, self.scenario.command)
@@ -81,6 +156,7 @@ class Loop:
                 if self.recorder is not None:
                     self.recorder.add_plan(t, plan)
                 rows = self.plant.run(plan, t, t + period)
+                roles.fill_references(rows, plan)
                 parts.append(rows)
                 if self.recorder is not None:
                     self.recorder.add_rows(rows)

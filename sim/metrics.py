@@ -119,6 +119,7 @@ class Outcome:
     qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
     wpg_tick_ms: list[float] = field(default_factory=list)
     wall_time: float = 0.0  # [s]
+    switch_time: float | None = None  # follower -> leader (section VI) [s]
 
 
 def episode_metrics(
@@ -164,6 +165,80 @@ def episode_metrics(
     }
 
 
+def impedance_response(t: np.ndarray, force: np.ndarray, impedance) -> tuple[np.ndarray, np.ndarray]:
+    """The analytic response of m x'' + b x' + k x = f (eq. 22) to a force series, from rest at x = 0.
+
+    Exact for a force held constant between samples (zero-order hold): the state [x, x'] steps by the matrix
+    exponential of the augmented system [[A, B], [0, 0]] over each interval.
+
+    Args:
+        t: (n,) sample times [s], increasing.
+        force: (n, d) force [N] at the samples, held until the next one.
+        impedance: :class:`wpg.formulations.Impedance` (mass m [kg], damping b [N s/m], stiffness k [N/m]).
+
+    Returns:
+        Displacement (n, d) [m] and velocity (n, d) [m/s] at the samples.
+    """
+    from scipy.linalg import expm
+
+    m, b, k = impedance.mass, impedance.b, impedance.stiffness
+    augmented = np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, 1.0 / m], [0.0, 0.0, 0.0]])
+    force = np.asarray(force, dtype=float)
+    state = np.zeros((2, force.shape[1]))
+    x, v = np.zeros_like(force), np.zeros_like(force)
+    steps: dict[float, np.ndarray] = {}  # expm per interval length (the rows are evenly spaced)
+    for i in range(1, len(t)):
+        dt = round(float(t[i] - t[i - 1]), 12)
+        if dt not in steps:
+            steps[dt] = expm(augmented * dt)[:2]
+        phi = steps[dt]
+        state = phi[:, :2] @ state + phi[:, 2:] * force[i - 1]
+        x[i], v[i] = state
+    return x, v
+
+
+def collaboration_metrics(rows: Rows, outcome: Outcome, scenario) -> dict:
+    """The collaboration fields of metrics.json (ARCHITECTURE.md), None where they do not apply.
+
+    - ``com_displacement_m``: final minus initial CoM [x, y] [m].
+    - ``impedance_rms_rel`` (follower, until a switch): RMS over the rows of |CoM displacement - the analytic
+      response to the measured force (:func:`impedance_response`)|, divided by the response's peak |.|.
+    - ``trajectory_error_m`` (leader): {rms, final} of |CoM - reference| (horizontal) [m] over the leader's rows.
+    - ``com_lateral_sway_m`` (leader): RMS of the CoM's y (lateral to the initial heading, x) minus the
+      reference's [m].
+    - ``wrench_reference_max``: {force, torque}, the largest |f^x|, |f^y| [N] and |n^x|, |n^y| [N m] of the wrench
+      reference the rows applied.
+    - ``switch_time_s``: follower -> leader [s].
+    """
+    n = len(rows)
+    out: dict = {
+        "com_displacement_m": (rows.com[-1, :2] - rows.com[0, :2]).tolist() if n else None,
+        "impedance_rms_rel": None,
+        "trajectory_error_m": None,
+        "com_lateral_sway_m": None,
+        "wrench_reference_max": None,
+        "switch_time_s": outcome.switch_time,
+    }
+    if n and scenario.formulation == "follower":
+        follower = rows.t < (np.inf if outcome.switch_time is None else outcome.switch_time)
+        response, _ = impedance_response(rows.t[follower], rows.wrench[follower, :2], scenario.impedance)
+        peak = float(np.max(np.linalg.norm(response, axis=1)))
+        if peak > 0.0:
+            error = rows.com[follower, :2] - rows.com[0, :2] - response
+            out["impedance_rms_rel"] = float(np.sqrt(np.mean(np.sum(error**2, axis=1)))) / peak
+    leader = np.isfinite(rows.com_reference[:, 0])
+    if leader.any():
+        error = rows.com[leader, :2] - rows.com_reference[leader]
+        distance = np.linalg.norm(error, axis=1)
+        out["trajectory_error_m"] = {"rms": float(np.sqrt(np.mean(distance**2))), "final": float(distance[-1])}
+        out["com_lateral_sway_m"] = float(np.sqrt(np.mean(error[:, 1] ** 2)))
+    applied = np.isfinite(rows.wrench_reference[:, 0])
+    if applied.any():
+        ref = np.abs(rows.wrench_reference[applied])
+        out["wrench_reference_max"] = {"force": float(ref[:, :2].max()), "torque": float(ref[:, 3:5].max())}
+    return out
+
+
 def write_metrics(path: Path, metrics: dict) -> None:
     """Write metrics.json (indented, stable key order)."""
     Path(path).write_text(json.dumps(metrics, indent=2) + "\n")
@@ -172,7 +247,7 @@ def write_metrics(path: Path, metrics: dict) -> None:
 def run_metrics(run, episode, plant: str) -> dict:
     """The metrics.json dictionary of an episode of the validated run ``run`` on ``plant``."""
     feet = run.wpg.feet
-    return episode_metrics(
+    metrics = episode_metrics(
         episode.rows,
         episode.outcome,
         scenario=run.scenario.name,
@@ -181,3 +256,4 @@ def run_metrics(run, episode, plant: str) -> dict:
         model=run.wpg.model,
         sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
     )
+    return {**metrics, **collaboration_metrics(episode.rows, episode.outcome, run.scenario)}

@@ -64,6 +64,9 @@ class Rows:
         base_error: (n, 2) estimated minus true base position, horizontal [m] (ideal plant: zero).
         ik_ms: (k,) durations of the control (IK) steps of the period [ms]; empty for the ideal plant.
         extra: optional per-plant columns, e.g. body transforms for the recording.
+        com_reference: (n, 2) the leader's CoM reference [m] (eq. 26); NaN where no leader runs.
+        wrench_reference: (n, 6) the plan's wrench reference [N, N m] (eq. 27-30), the wrench the hands must
+            realise; NaN where the wrench is no QP variable. Both filled by the loop, NaN by default.
     """
 
     t: np.ndarray
@@ -80,6 +83,15 @@ class Rows:
     base_error: np.ndarray
     ik_ms: np.ndarray = field(default_factory=lambda: np.zeros(0))
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    com_reference: np.ndarray | None = None
+    wrench_reference: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.t)
+        if self.com_reference is None:
+            self.com_reference = np.full((n, 2), np.nan)
+        if self.wrench_reference is None:
+            self.wrench_reference = np.full((n, 6), np.nan)
 
     def __len__(self) -> int:
         return len(self.t)

@@ -33,7 +33,10 @@ CONTRACT = {  # metrics.json key: allowed types
     "com_height_m": float,
     "gravity": float,
 }
-SCENARIOS = "fig1a, fig1a_baseline, fig1b, fig1b_baseline, walk_backward, walk_forward, walk_lateral, walk_turn"
+SCENARIOS = (
+    "fig1a, fig1a_baseline, fig1b, fig1b_baseline, fig2_follower, fig3_leader, fig3_leader_no_wrench, fig5_switch, "
+    "walk_backward, walk_forward, walk_lateral, walk_turn"
+)
 
 
 def cowalk(*args: str, cwd: Path, timeout: float = 60) -> subprocess.CompletedProcess:
@@ -83,7 +86,8 @@ def test_walk_writes_recording_and_plots(walk_run):
         (
             ["scenario.nosuch=1"],
             "unknown key 'scenario.nosuch'; valid keys in 'scenario': name, duration, "
-            "formulation, command, wrenches, seed, description",
+            "formulation, command, wrenches, seed, description, impedance, trajectory, wrench_variable, switch, weights, "
+            "partner",
         ),
         (["scenario.duration=-1"], "scenario.duration must be > 0 [s], got -1.0"),
         (["scenario.duration=abc"], "scenario.duration: Value 'abc' of type 'str' could not be converted to Float"),
