@@ -13,6 +13,7 @@ import os
 import re
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import hydra
@@ -72,7 +73,13 @@ def run_episode(run: RunConfig, out: Path) -> dict:
     if run.viz.plots and len(episode.rows):
         from .plots import plot_episode
 
-        plot_episode(episode.rows, out / "plots", f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})")
+        plot_episode(
+            episode.rows,
+            out / "plots",
+            f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})",
+            impedance=run.scenario.impedance if run.scenario.formulation == "follower" else None,
+            switch_time=episode.outcome.switch_time,
+        )
         plant.snapshot(out / "plots" / "robot.png")
     plant.close()
     state = (
@@ -173,6 +180,23 @@ def main() -> None:
         _app()
     except (HydraException, OmegaConfBaseException) as exc:
         _fail(user_message(exc))
+    except (AssertionError, AttributeError) as exc:
+        if not _raised_by_omegaconf(exc):
+            raise
+        _fail(NULL_SECTION)
+
+
+NULL_SECTION = (
+    "an override reaches into a section the scenario sets to null (wrench_variable, switch, partner), which "
+    "omegaconf cannot update; use a scenario where that section is set"
+)
+
+
+def _raised_by_omegaconf(exc: BaseException) -> bool:
+    """True when omegaconf itself raised ``exc`` while hydra applied the overrides (a null section updated with
+    a dotted key ends in an AssertionError or AttributeError inside omegaconf, not in an OmegaConfBaseException)."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    return bool(frames) and f"{os.sep}omegaconf{os.sep}" in frames[-1].filename
 
 
 if __name__ == "__main__":

@@ -32,7 +32,6 @@ from .wrenches import WrenchSchedule
 SOLVERS = ("daqp", "proxsuite")
 PREDICTIONS = ("constant", "linear", "none", "partner")
 COLLABORATION = ("follower", "leader")  # formulations that need the collaboration fields
-WEIGHT_NAMES = tuple(f.name for f in dataclasses.fields(Weights))  # scenario.weights keys
 PLANTS = ("mujoco", "lipm")
 VIZ_MODES = ("file", "live", "none")
 
@@ -134,9 +133,9 @@ class TrajectorySection:
 
 @dataclass
 class SwitchSection:
-    """Follower -> leader (section VI) when the measured horizontal force exceeds ``force``."""
+    """Follower -> leader (section VI) when the measured horizontal force exceeds ``force``; null = no switch."""
 
-    force: float = 25.0  # [N]
+    force: Optional[float] = None  # [N]  # noqa: UP045
 
 
 @dataclass
@@ -152,7 +151,7 @@ class PathSection:
 class PartnerSection:
     """The simulated partner (sim/partner.py)."""
 
-    kind: str = "spring"  # one of sim.partner.PARTNER_KINDS
+    kind: Optional[str] = None  # one of sim.partner.PARTNER_KINDS; null = no partner  # noqa: UP045
     stiffness: float = 200.0  # [N/m]
     damping: float = 40.0  # [N s/m]
     path: PathSection = field(default_factory=PathSection)
@@ -160,9 +159,26 @@ class PartnerSection:
 
 
 @dataclass
+class ScenarioWeightsSection:
+    """Overrides of ``wpg.weights`` for one scenario, by wpg.formulations.Weights' names; null = keep."""
+
+    velocity: Optional[float] = None  # alpha  # noqa: UP045
+    jerk: Optional[float] = None  # beta  # noqa: UP045
+    zmp: Optional[float] = None  # gamma  # noqa: UP045
+    wrench: Optional[float] = None  # delta  # noqa: UP045
+    velocity_window: Optional[int] = None  # noqa: UP045
+
+
+@dataclass
 class ScenarioSection:
     """A scenario file (ARCHITECTURE.md contract); optional fields after ``seed``, the collaboration fields
-    ("Collaboration fields of a scenario file") last."""
+    ("Collaboration fields of a scenario file") last.
+
+    ``wrench_variable``, ``switch`` and ``partner`` may be null in a file (off), but omegaconf cannot apply a
+    dotted override (``scenario.switch.force=25``) to a null node, so their defaults are sections, off by a null
+    key: ``switch.force`` null = no switch, ``partner.kind`` null = no partner; ``wrench_variable`` is on
+    (eq. 30) by default.
+    """
 
     name: str = "unnamed"
     duration: float = 20.0  # [s]
@@ -173,10 +189,10 @@ class ScenarioSection:
     description: str = ""
     impedance: ImpedanceSection = field(default_factory=ImpedanceSection)
     trajectory: TrajectorySection = field(default_factory=TrajectorySection)
-    wrench_variable: Optional[WrenchVariableSection] = None  # noqa: UP045
-    switch: Optional[SwitchSection] = None  # noqa: UP045
-    weights: dict[str, Any] = field(default_factory=dict)  # overrides of wpg.weights: WEIGHT_NAMES
-    partner: Optional[PartnerSection] = None  # noqa: UP045
+    wrench_variable: Optional[WrenchVariableSection] = field(default_factory=WrenchVariableSection)  # noqa: UP045
+    switch: Optional[SwitchSection] = field(default_factory=SwitchSection)  # noqa: UP045
+    weights: ScenarioWeightsSection = field(default_factory=ScenarioWeightsSection)
+    partner: Optional[PartnerSection] = field(default_factory=PartnerSection)  # noqa: UP045
 
 
 @dataclass
@@ -355,12 +371,12 @@ def build_collaboration(sc: Any) -> dict[str, Any]:
         wv = sc.wrench_variable
         bounds = _wpg_field("wrench_variable", lambda: WrenchBounds(force=float(wv.force), torque=float(wv.torque)))
     switch_force = None
-    if sc.switch is not None:
+    if sc.switch is not None and sc.switch.force is not None:
         switch_force = float(sc.switch.force)
         if not (math.isfinite(switch_force) and switch_force > 0.0):
             raise SimError(f"scenario.switch.force must be > 0 [N], got {sc.switch.force!r}")
     partner = None
-    if sc.partner is not None:
+    if sc.partner is not None and sc.partner.kind is not None:
         p = sc.partner
         path = p.path
         if not (math.isfinite(float(path.start)) and float(path.start) >= 0.0):
@@ -382,12 +398,8 @@ def build_collaboration(sc: Any) -> dict[str, Any]:
 
 
 def build_weights(base: Weights, overrides: Any) -> Weights:
-    """``base`` with the scenario's ``weights`` overrides (Weights' field names); unknown names refused."""
-    items = OmegaConf.to_container(overrides, resolve=True) if overrides is not None else {}
-    for key in items:
-        if key not in WEIGHT_NAMES:
-            raise unknown_name("scenario.weights key", key, WEIGHT_NAMES, plural="scenario.weights keys")
-    values = {k: int(v) if k == "velocity_window" else float(v) for k, v in items.items()}
+    """``base`` with the scenario's ``weights`` overrides (the keys that are not null)."""
+    values = {k: v for k, v in OmegaConf.to_container(overrides, resolve=True).items() if v is not None}
     return _wpg_field("weights", lambda: dataclasses.replace(base, **values))
 
 
@@ -432,13 +444,11 @@ def _refuse_on_mujoco(scenario: Scenario) -> None:
     }
     if scenario.formulation in reasons:
         reason = reasons[scenario.formulation]
-    elif scenario.switch_force is not None:
-        reason = "scenario.switch needs hands that realise the leader's wrench"
+        valid = ", ".join(f for f in sorted(FORMULATIONS) if f not in COLLABORATION)
     elif scenario.partner is not None:
-        reason = "scenario.partner needs hands to hold"
+        reason, valid = "scenario.partner needs hands to hold", "partner null"
     else:
         return
-    valid = ", ".join(f for f in sorted(FORMULATIONS) if f not in COLLABORATION)
     raise SimError(f"{reason}: it runs on plant=lipm for now (valid here: {valid})")
 
 

@@ -8,7 +8,10 @@ Entity paths (timeline ``time``, seconds):
 - ``sim/robot/<body>``: the robot's bodies, moved by per-row transforms (``Rows.extra["body_translation"]``
   (n, b, 3) and ``["body_quaternion"]`` (n, b, 4) xyzw), carrying their shapes ``sim/robot/<body>/<shape>``
   (static, :meth:`Recorder.log_bodies`);
-- ``plots/<quantity>``: time series (com_x, zmp_measured_x, zmp_planned_x, ..., force_x, torque_y, ...).
+- ``plots/<quantity>``: time series (com_x, zmp_measured_x, zmp_planned_x, ..., force_x, torque_y, ...);
+- collaboration (only at the rows that have them): ``wpg/com_reference`` (the leader's CoM reference, a point
+  per row, and ``plots/com_reference_x`` / ``_y``), ``wpg/wrench_reference`` (force and torque arrows at the CoM,
+  and ``plots/wrench_reference_fx`` ... ``_ny``: what the hands must realise, eq. 27-30).
 
 Sinks: ``file`` writes the .rrd; ``live`` also hosts a gRPC server bound to 127.0.0.1 (never all
 interfaces); ``none`` records nothing.
@@ -37,6 +40,7 @@ POINTS = {  # entity: (radius [m], colour) of its point
     "wpg/com": (0.02, (60, 90, 220)),
     "sim/zmp_measured": (0.015, (40, 160, 60)),
     "wpg/zmp_planned": (0.015, (60, 90, 220)),
+    "wpg/com_reference": (0.02, (150, 60, 200)),
 }
 
 SERIES = {  # plots/<name>: (Rows attribute, column, colour)
@@ -54,6 +58,15 @@ SERIES = {  # plots/<name>: (Rows attribute, column, colour)
     "torque_z": ("wrench", 5, (60, 90, 220)),
 }
 
+REFERENCE_SERIES = {  # plots/<name>: (Rows attribute, column, colour), sent at the rows where it is finite
+    "com_reference_x": ("com_reference", 0, (150, 60, 200)),
+    "com_reference_y": ("com_reference", 1, (150, 60, 200)),
+    "wrench_reference_fx": ("wrench_reference", 0, (220, 40, 40)),
+    "wrench_reference_fy": ("wrench_reference", 1, (40, 160, 60)),
+    "wrench_reference_nx": ("wrench_reference", 3, (220, 120, 40)),
+    "wrench_reference_ny": ("wrench_reference", 4, (60, 160, 160)),
+}
+
 
 def default_blueprint() -> rrb.Blueprint:
     """3-D view on the left; x, y and wrench time series on the right."""
@@ -65,10 +78,11 @@ def default_blueprint() -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Spatial3DView(name="robot", origin="/", contents=["/sim/**", "/wpg/**"]),
             rrb.Vertical(
-                series("x [m]", ["com_x", "zmp_measured_x", "zmp_planned_x"]),
-                series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y"]),
+                series("x [m]", ["com_x", "zmp_measured_x", "zmp_planned_x", "com_reference_x"]),
+                series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y", "com_reference_y"]),
                 series("force [N]", ["force_x", "force_y", "force_z"]),
                 series("torque [N m]", ["torque_x", "torque_y", "torque_z"]),
+                series("wrench reference [N, N m]", [k for k in REFERENCE_SERIES if k.startswith("wrench")]),
             ),
             column_shares=[3, 2],
         ),
@@ -160,11 +174,12 @@ class Recorder:
             self.uri = server.uri
             sinks.append(server)
         self.rec.set_sinks(*sinks, default_blueprint=default_blueprint())
-        for name, (_, _, colour) in SERIES.items():
+        for name, (_, _, colour) in {**SERIES, **REFERENCE_SERIES}.items():
             self.rec.log(f"plots/{name}", rr.SeriesLines(colors=[colour], names=[name]), static=True)
         for entity, (radius, colour) in POINTS.items():  # the styles, once; the positions come per row
             self.rec.log(entity, rr.Points3D.from_fields(radii=[radius], colors=[colour]), static=True)
-        self.rec.log("sim/wrench", rr.Arrows3D.from_fields(colors=[(220, 40, 40), (150, 60, 200)]), static=True)
+        for entity in ("sim/wrench", "wpg/wrench_reference"):
+            self.rec.log(entity, rr.Arrows3D.from_fields(colors=[(220, 40, 40), (150, 60, 200)]), static=True)
         self.rec.log("wpg/footsteps", rr.Boxes3D.from_fields(colors=[(60, 90, 220)]), static=True)
 
     @property
@@ -250,6 +265,7 @@ class Recorder:
                 indexes=index,
                 columns=rr.Scalars.columns(scalars=getattr(rows, attr)[:, col]),
             )
+        self._send_references(rows)
         translation = rows.extra.get("body_translation")
         quaternion = rows.extra.get("body_quaternion")
         if translation is not None and self.bodies:
@@ -259,6 +275,29 @@ class Recorder:
                     indexes=index,
                     columns=rr.Transform3D.columns(translation=translation[:, b], quaternion=quaternion[:, b]),
                 )
+
+    def _send_references(self, rows: Rows) -> None:
+        """The leader's CoM reference and the wrench reference, at the rows that have them (none for the standard
+        and baseline formulations): one ``send_columns`` per entity."""
+        send = self.rec.send_columns
+        for attr, entity in (("com_reference", "wpg/com_reference"), ("wrench_reference", "wpg/wrench_reference")):
+            values = getattr(rows, attr)
+            at = np.isfinite(values[:, 0])
+            if not at.any():
+                continue
+            k = int(at.sum())
+            index = [rr.TimeColumn(TIME, duration=rows.t[at])]
+            if attr == "com_reference":
+                positions = np.hstack([values[at], np.full((k, 1), self.com_height)])
+                send(entity, indexes=index, columns=rr.Points3D.columns(positions=positions))
+            else:
+                vectors = np.stack([values[at, :3] * FORCE_SCALE, values[at, 3:] * TORQUE_SCALE], axis=1)
+                origins = np.repeat(rows.com[at, None, :], 2, axis=1)
+                columns = rr.Arrows3D.columns(vectors=vectors.reshape(-1, 3), origins=origins.reshape(-1, 3))
+                send(entity, indexes=index, columns=columns.partition(np.full(k, 2)))
+            for name, (series_attr, col, _) in REFERENCE_SERIES.items():
+                if series_attr == attr:
+                    send(f"plots/{name}", indexes=index, columns=rr.Scalars.columns(scalars=values[at, col]))
 
     def _send_support_polygons(self, rows: Rows) -> None:
         """The support polygon at the rows where it changes: a sole lands or lifts off, or the pose of a sole on
