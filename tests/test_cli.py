@@ -86,8 +86,8 @@ def test_walk_writes_recording_and_plots(walk_run):
         (
             ["scenario.nosuch=1"],
             "unknown key 'scenario.nosuch'; valid keys in 'scenario': name, duration, "
-            "formulation, command, wrenches, seed, description, impedance, trajectory, wrench_variable, switch, weights, "
-            "partner",
+            "formulation, command, wrenches, seed, description, impedance, trajectory, wrench_variable, switch, "
+            "weights, partner",
         ),
         (["scenario.duration=-1"], "scenario.duration must be > 0 [s], got -1.0"),
         (["scenario.duration=abc"], "scenario.duration: Value 'abc' of type 'str' could not be converted to Float"),
