@@ -31,9 +31,7 @@ def _feet(ax, rows: Rows, axis: int) -> None:
         del side
 
 
-def plot_episode(
-    rows: Rows, folder: Path, title: str, impedance=None, switch_time: float | None = None
-) -> list[Path]:
+def plot_episode(rows: Rows, folder: Path, title: str, impedance=None, switch_time: float | None = None) -> list[Path]:
     """Write ``com_zmp.png`` (CoM, measured and planned ZMP, footsteps; x and y over time),
     ``wrench.png`` (applied force and torque) and, for a follower (``impedance`` given) or a leader,
     ``collaboration.png`` (:func:`plot_collaboration`) into ``folder``; returns the paths."""

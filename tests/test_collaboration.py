@@ -1,0 +1,227 @@
+"""Collaboration on the ideal plant (sections IV-VI): the follower's impedance, the leader's trajectory and
+wrench, the force switch, the spring partner, their metrics, the recording, and the user's mistakes."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+from test_cli import cowalk
+
+from sim.config import ScenarioWeightsSection, compose_run
+from sim.loop import Loop
+from sim.metrics import impedance_response, run_metrics
+from sim.plant import make_plant
+from sim.recording import Recorder
+from wpg.formulations import Impedance, Weights
+
+
+def episode(*overrides: str, recorder=None):
+    run = compose_run(["plant=lipm", *overrides])
+    ep = Loop(make_plant(run), run.wpg, run.scenario, recorder).run()
+    return run, ep, run_metrics(run, ep, "lipm")
+
+
+# --------------------------------------------------------------------------------------------------
+# The analytic response the follower is measured against.
+def test_impedance_response_is_the_exact_solution():
+    # m x'' + b x' + k x = f from rest under a step f: x = f/k (1 - (1 + w t) e^(-w t)) when critically damped.
+    imp = Impedance(stiffness=50.0, mass=2.0)  # w = sqrt(k / m) = 5 rad/s, b = 2 sqrt(m k) = 20 N s/m
+    t = np.arange(0.0, 3.0, 0.005)
+    x, v = impedance_response(t, np.full((len(t), 1), 10.0), imp)
+    w = 5.0
+    assert np.max(np.abs(x[:, 0] - 0.2 * (1.0 - (1.0 + w * t) * np.exp(-w * t)))) < 1e-12
+    assert np.max(np.abs(v[:, 0] - 0.2 * w * w * t * np.exp(-w * t))) < 1e-12
+    # Damping only (k = 0): x' -> f / b, x grows without bound.
+    x, v = impedance_response(t, np.full((len(t), 1), 10.0), Impedance(stiffness=0.0, damping=20.0))
+    assert v[-1, 0] == pytest.approx(0.5, rel=1e-9) and x[-1, 0] == pytest.approx(0.5 * t[-1] - 0.5 / 20.0, rel=1e-6)
+
+
+def test_scenario_weights_are_wpgs():
+    assert [f.name for f in dataclasses.fields(ScenarioWeightsSection)] == [f.name for f in dataclasses.fields(Weights)]
+
+
+# --------------------------------------------------------------------------------------------------
+# Follower (eq. 22-24).
+@pytest.fixture(scope="module")
+def constant_push():
+    return episode(
+        "scenario=fig2_follower",
+        "scenario.partner.kind=null",
+        "scenario.duration=6",
+        "scenario.wrenches=[{point:com,force:[10.0,0.0,0.0],start:0.5}]",
+    )
+
+
+def test_follower_settles_at_f_over_k(constant_push):
+    run, ep, m = constant_push
+    assert run.scenario.impedance.stiffness == 50.0
+    assert m["com_displacement_m"][0] == pytest.approx(10.0 / 50.0, abs=0.003)
+    assert abs(m["com_displacement_m"][1]) < 0.003
+    assert m["impedance_rms_rel"] <= 0.10
+    assert m["trajectory_error_m"] is None and m["wrench_reference_max"] is None and m["switch_time_s"] is None
+
+
+@pytest.fixture(scope="module")
+def fig2(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("fig2")
+    proc = cowalk("plant=lipm", "scenario=fig2_follower", "viz=none", f"hydra.run.dir={tmp / 'run'}", cwd=tmp)
+    assert proc.returncode == 0, proc.stderr
+    return tmp / "run"
+
+
+def test_fig2_follower_tracks_its_impedance(fig2):
+    m = json.loads((fig2 / "metrics.json").read_text())
+    assert m["formulation"] == "follower" and not m["fell"]
+    assert m["impedance_rms_rel"] <= 0.10
+    # The partner's spring (200 N/m) and the follower's (50 N/m) share the grip's 0.4 m: 200 * 0.4 / 250.
+    assert m["com_displacement_m"][0] == pytest.approx(0.32, abs=0.01)
+    assert {p.name for p in (fig2 / "plots").glob("*.png")} == {"com_zmp.png", "wrench.png", "collaboration.png"}
+
+
+# --------------------------------------------------------------------------------------------------
+# Leader (eq. 25-30).
+@pytest.fixture(scope="module")
+def fig3(tmp_path_factory):
+    path = tmp_path_factory.mktemp("fig3") / "recording.rrd"
+    recorder = Recorder(path, "file")
+    out = episode("scenario=fig3_leader", recorder=recorder)
+    recorder.close()
+    return (*out, path)
+
+
+@pytest.fixture(scope="module")
+def fig3_no_wrench():
+    return episode("scenario=fig3_leader_no_wrench")
+
+
+def test_leader_tracks_its_trajectory(fig3, fig3_no_wrench):
+    for run, ep, m, *_ in (fig3, fig3_no_wrench):
+        assert not m["fell"] and m["qp_failures"] == 0
+        assert m["trajectory_error_m"]["final"] <= 0.02
+        assert m["com_displacement_m"][0] == pytest.approx(1.0, abs=0.02)
+        assert m["impedance_rms_rel"] is None
+
+
+def test_wrench_variable_takes_the_sway(fig3, fig3_no_wrench):
+    with_wrench, without = fig3[2]["com_lateral_sway_m"], fig3_no_wrench[2]["com_lateral_sway_m"]
+    assert with_wrench <= 0.3 * without
+    assert fig3_no_wrench[2]["wrench_reference_max"] is None
+
+
+def test_wrench_reference_within_its_bounds(fig3):
+    run, ep, m, _ = fig3
+    bounds = run.scenario.wrench_bounds
+    assert (bounds.force, bounds.torque) == (20.0, 20.0)
+    assert 1.0 < m["wrench_reference_max"]["force"] <= bounds.force + 1e-6
+    assert m["wrench_reference_max"]["torque"] <= bounds.torque + 1e-6
+    # The ideal plant realises the reference: it is part of the applied wrench.
+    rows = ep.rows
+    assert np.isfinite(rows.wrench_reference).all()
+    assert np.allclose(rows.wrench, rows.wrench_reference)
+
+
+def test_recording_has_the_references(fig3):
+    run, ep, _, path = fig3
+    paths = set(RrdReader(path).store().schema().entity_paths())
+    assert {
+        "/wpg/com_reference",
+        "/wpg/wrench_reference",
+        "/plots/com_reference_x",
+        "/plots/wrench_reference_fx",
+    } <= paths
+    counts: dict[str, int] = {}
+    for chunk in RrdReader(path).stream():
+        counts[chunk.entity_path] = counts.get(chunk.entity_path, 0) + 1
+    assert counts["/wpg/com_reference"] <= 4 and counts["/wpg/wrench_reference"] <= 4  # batched
+
+
+# --------------------------------------------------------------------------------------------------
+# The switch (section VI).
+@pytest.fixture(scope="module")
+def fig5():
+    return episode("scenario=fig5_switch")
+
+
+def test_switch_follows_the_force(fig5):
+    run, ep, m = fig5
+    rows = ep.rows
+    crossing = rows.t[np.argmax(np.linalg.norm(rows.wrench[:, :2], axis=1) > 25.0)]
+    assert m["switch_time_s"] is not None
+    assert crossing <= m["switch_time_s"] <= crossing + run.wpg.period + 1e-9
+    # The planned CoM is continuous across it: no jump larger than a control step's motion elsewhere.
+    i = int(np.searchsorted(rows.t, m["switch_time_s"]))
+    steps = np.linalg.norm(np.diff(rows.com_planned, axis=0), axis=1)
+    assert steps[i - 1] <= 1.5 * max(steps[i - 3 : i - 1].max(), 1e-6)
+    # Then it goes back 0.2 m in 10 s.
+    assert rows.com[-1, 0] - rows.com[i, 0] == pytest.approx(-0.2, abs=0.02)
+    assert m["trajectory_error_m"]["final"] <= 0.02
+    assert m["wrench_reference_max"]["torque"] <= 1e-6 and m["wrench_reference_max"]["force"] <= 20.0 + 1e-6
+    assert not m["fell"]
+
+
+# --------------------------------------------------------------------------------------------------
+# The user's mistakes: one line, exit 2.
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["scenario=fig2_follower", "scenario.impedance.stiffness=-1"],
+            "scenario.impedance: IMPEDANCE_NEGATIVE",
+        ),
+        (
+            ["scenario=fig5_switch", "scenario.impedance.damping=0", "scenario.impedance.mass=0"],
+            "scenario.impedance: IMPEDANCE_ZERO",
+        ),
+        (["scenario=fig3_leader", "scenario.trajectory.waypoints=[[0,0]]"], "scenario.trajectory: WAYPOINTS"),
+        (["scenario=fig3_leader", "scenario.trajectory.duration=0"], "scenario.trajectory: DURATION"),
+        (["scenario=fig3_leader", "scenario.wrench_variable.force=-5"], "scenario.wrench_variable: BOUNDS"),
+        (
+            ["scenario=fig3_leader", "scenario.wrenches=[{point:com,force:[0,0,400]}]"],
+            "scenario wrenches: upward force f^z = 400 N must stay below m g = 382.6 N (mass 39 kg): "
+            "the feet would leave the ground",
+        ),
+        (
+            ["scenario=fig2_follower", "scenario.partner.kind=human"],
+            "unknown partner kind 'human'; valid partner kinds: spring",
+        ),
+        (
+            ["scenario=fig2_follower", "scenario.partner.damping=-1"],
+            "scenario.partner.damping must be >= 0 [N s/m], got -1.0",
+        ),
+        (
+            ["scenario=fig2_follower", "plant=mujoco", "scenario.partner.kind=null"],
+            "formulation 'follower' needs hands that feel the partner: it runs on plant=lipm for now "
+            "(valid here: baseline, standard)",
+        ),
+        (
+            ["scenario=fig3_leader", "plant=mujoco"],
+            "formulation 'leader' needs hands that realise a wrench: it runs on plant=lipm for now "
+            "(valid here: baseline, standard)",
+        ),
+        (
+            ["scenario=walk_forward", "plant=mujoco", "scenario.partner.kind=spring"],
+            "scenario.partner needs hands to hold: it runs on plant=lipm for now (valid here: partner null)",
+        ),
+        (
+            ["scenario.weights.beta=1"],
+            "unknown key 'scenario.weights.beta'; valid keys in 'scenario.weights': velocity, jerk, zmp, wrench, "
+            "velocity_window",
+        ),
+        (["wpg.prediction=partner"], "wpg.prediction 'partner' needs a scenario.partner (kinds: spring)"),
+        (
+            ["scenario=fig3_leader_no_wrench", "scenario.wrench_variable.force=5"],
+            "an override reaches into a section the scenario sets to null (wrench_variable, switch, partner), which "
+            "omegaconf cannot update; use a scenario where that section is set",
+        ),
+    ],
+)
+def test_collaboration_mistake_is_one_line_exit_2(tmp_path, args, message):
+    plant = [] if "plant=mujoco" in args else ["plant=lipm"]
+    proc = cowalk(*plant, *args, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr == f"cowalk: error: {message}\n"
+    assert "Traceback" not in proc.stdout + proc.stderr
