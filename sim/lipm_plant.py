@@ -6,7 +6,8 @@ applied. The applied wrench is the scheduled one, plus the partner's pull (:mod:
 a leader's wrench reference (``plan.sample_wrench(t)`` when ``plan.wrench_reference`` is not None, eq. 27-30)
 as if the hands realised it perfectly. The WPG is given that applied wrench as its measurement (a "known
 wrench"); the baseline formulation discards it, but the plant's ZMP still has it. The ideal plant cannot fall:
-a ZMP outside the support is reported as ``max_zmp_violation_m``; only a diverging CoM (far from both feet) ends the episode.
+a ZMP outside the support is reported as ``max_zmp_violation_m``; only a diverging CoM (far from both feet) ends
+the episode.
 """
 
 from __future__ import annotations

@@ -99,7 +99,7 @@ def fig3_no_wrench():
 
 
 def test_leader_tracks_its_trajectory(fig3, fig3_no_wrench):
-    for run, ep, m, *_ in (fig3, fig3_no_wrench):
+    for _, _, m, *_ in (fig3, fig3_no_wrench):
         assert not m["fell"] and m["qp_failures"] == 0
         assert m["trajectory_error_m"]["final"] <= 0.02
         assert m["com_displacement_m"][0] == pytest.approx(1.0, abs=0.02)
