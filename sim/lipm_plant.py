@@ -79,7 +79,7 @@ class LipmPlantAdapter(Plant):
         if self.partner is not None:
             wrench += self.partner.wrench(t, self.plant.state)
         if self.plan is not None and self.plan.wrench_reference is not None:
-            wrench += self.plan.sample_wrench(t)[0]
+            wrench += self.plan.sample_wrench(np.array([t]))[0]
         return wrench
 
     def _com3(self) -> np.ndarray:
