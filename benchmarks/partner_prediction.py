@@ -2,12 +2,15 @@
 
 Usage: python benchmarks/partner_prediction.py --json [--scenario fig2_follower] [--duration 10]
 
-The same episode on ``plant=lipm`` twice: ``wpg.prediction=constant`` (the paper: the measured wrench held over
-the horizon) and ``wpg.prediction=partner`` (:class:`wpg.prediction.SpringPartnerPrediction`: the force the
-partner's spring and damper would apply as the CoM moves, its grip held). Per case: ``peak_force_n`` and
-``rms_force_n``, the peak and RMS over the episode of the interaction force |(f^x, f^y)| [N];
-``com_overshoot_m``, how far the CoM's x goes beyond its final value [m] (0: no overshoot); ``final_com_x_m``;
-``impedance_rms_rel`` from metrics.json; ``median_us`` / ``p99_us`` of the WPG tick.
+The scenario's follower (fig2_follower: critically damped, k = 50 N/m) without its scheduled pull, led instead by
+the default spring partner (k_p = 200 N/m, b_p = 40 N s/m, its grip 0.4 m forward over 4 s from 1 s: the CoM comes
+to rest at k_p 0.4 / (k + k_p) = 0.32 m). The same episode on ``plant=lipm`` twice: ``wpg.prediction=constant``
+(the paper: the measured wrench held over the horizon) and ``wpg.prediction=partner``
+(:class:`wpg.prediction.SpringPartnerPrediction`: the force the partner's spring and damper would apply as the
+CoM moves, its grip held). Per case: ``peak_force_n`` and ``rms_force_n``, the peak and RMS over the episode of
+the interaction force |(f^x, f^y)| [N]; ``com_overshoot_m``, how far the CoM's x goes beyond its final value [m]
+(0: no overshoot); ``final_com_x_m``; ``com_lateral_rms_m``, the RMS of the CoM's y [m]; ``impedance_rms_rel``
+from metrics.json; ``median_us`` / ``p99_us`` of the WPG tick.
 """
 
 from __future__ import annotations
@@ -16,10 +19,10 @@ import numpy as np
 from report import emit, parser, timing
 
 from sim.config import compose_run
-from wpg.mpc import WpgConfig
 from sim.loop import Loop
 from sim.metrics import run_metrics
 from sim.plant import make_plant
+from wpg.mpc import WpgConfig
 
 PREDICTIONS = ("constant", "partner")
 
@@ -43,6 +46,7 @@ def run(scenario: str, duration: float, prediction: str) -> dict:
         "rms_force_n": round(float(np.sqrt(np.mean(force**2))), 3),
         "com_overshoot_m": round(float(max(0.0, x.max() - x[-1])), 4),
         "final_com_x_m": round(float(x[-1]), 4),
+        "com_lateral_rms_m": round(float(np.sqrt(np.mean((rows.com[:, 1] - rows.com[0, 1]) ** 2))), 4),
         "impedance_rms_rel": metrics["impedance_rms_rel"],
         "fell": episode.outcome.fell,
     }

@@ -15,4 +15,4 @@ wrench_variable:
   force: 20.0
   torque: 20.0
 weights:
-  jerk: 1.0e-2
+  jerk: 3.0

@@ -11,4 +11,4 @@ trajectory:
   duration: 10.0
 wrench_variable: null
 weights:
-  jerk: 1.0e-2
+  jerk: 3.0

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from wpg.errors import WpgError
@@ -340,18 +341,31 @@ def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
     )
 
 
-def _wpg_field(name: str, build):
-    """``build()``, with a WpgError's message prefixed by the scenario field ``name`` it is about."""
+def _wpg_field(name: str, build, own: str | None = None):
+    """``build()``, a WpgError's message made to name the scenario field ``name``: wpg names the field ``own``
+    (``name`` by default), e.g. "impedance.stiffness must be ..." -> "scenario.impedance.stiffness must be ..."."""
     try:
         return build()
     except WpgError as exc:
-        raise SimError(f"scenario.{name}: {exc}") from None
+        text, own = str(exc), own or name
+        if text.startswith((own + ".", own + ":")):
+            raise SimError(f"scenario.{name}{text[len(own) :]}") from None
+        raise SimError(f"scenario.{name}: {text}") from None
 
 
 def _trajectory(name: str, section: Any, start_time: float = 0.0) -> ComTrajectory:
-    """ComTrajectory from a section with ``waypoints`` and ``duration`` (relative to origin (0, 0))."""
-    waypoints = OmegaConf.to_container(section.waypoints, resolve=True)
-    return _wpg_field(name, lambda: ComTrajectory(waypoints, float(section.duration), start_time=start_time))
+    """ComTrajectory from a section with ``waypoints`` ([x, y] pairs [m]) and ``duration`` [s], relative to
+    origin (0, 0)."""
+    raw = OmegaConf.to_container(section.waypoints, resolve=True)
+    try:
+        waypoints = np.array(raw, dtype=float)
+    except (TypeError, ValueError):
+        waypoints = None
+    if waypoints is None or waypoints.ndim != 2 or waypoints.shape[1] != 2 or not np.isfinite(waypoints).all():
+        raise SimError(f"scenario.{name}.waypoints must be a list of finite [x, y] pairs [m], got {raw}")
+    return _wpg_field(
+        name, lambda: ComTrajectory(waypoints, float(section.duration), start_time=start_time), own="trajectory"
+    )
 
 
 def build_collaboration(sc: Any) -> dict[str, Any]:

@@ -138,7 +138,7 @@ class Loop:
             for k in range(ticks):
                 t = k * period
                 m = self.plant.measure(t)
-                if switch is not None and switch.update(wpg, t, m.wrench):
+                if switch is not None and switch.update(wpg, t, m.com_state, m.wrench):
                     outcome.switch_time = round(switch.time, 9)
                 start = time.perf_counter()
                 try:
