@@ -30,7 +30,14 @@ PREDICTIONS = ("constant", "partner")
 def run(scenario: str, duration: float, prediction: str) -> dict:
     """One episode with ``prediction``: the contract's result object."""
     cfg = compose_run(
-        [f"scenario={scenario}", f"scenario.duration={duration}", "plant=lipm", f"wpg.prediction={prediction}"]
+        [
+            f"scenario={scenario}",
+            f"scenario.duration={duration}",
+            "scenario.wrenches=[]",
+            "scenario.partner.kind=spring",
+            "plant=lipm",
+            f"wpg.prediction={prediction}",
+        ]
     )
     episode = Loop(make_plant(cfg), cfg.wpg, cfg.scenario).run()
     rows = episode.rows
