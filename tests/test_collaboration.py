@@ -14,9 +14,11 @@ from test_cli import cowalk
 from sim.config import ScenarioWeightsSection, compose_run
 from sim.loop import Loop
 from sim.metrics import impedance_response, run_metrics
+from sim.partner import RELEASE_DELAY, RELEASE_RAMP, SpringPartnerSpec
 from sim.plant import make_plant
 from sim.recording import Recorder
 from wpg.formulations import Impedance, Weights
+from wpg.trajectory import ComTrajectory
 
 
 def episode(*overrides: str, recorder=None):
@@ -42,6 +44,47 @@ def test_impedance_response_is_the_exact_solution():
 
 def test_scenario_weights_are_wpgs():
     assert [f.name for f in dataclasses.fields(ScenarioWeightsSection)] == [f.name for f in dataclasses.fields(Weights)]
+
+
+# --------------------------------------------------------------------------------------------------
+# The spring partner.
+def test_spring_partner_pulls_toward_its_grip_then_lets_go():
+    path = ComTrajectory([[0.0, 0.0], [0.4, 0.0]], 4.0, start_time=1.0)
+    spec = SpringPartnerSpec(stiffness=200.0, damping=40.0, path=path, release=25.0)
+    partner = spec.attach(np.array([0.1, -0.2]))  # the grip path starts at the CoM
+    still = np.array([[0.1, 0.0, 0.0], [-0.2, 0.0, 0.0]])
+    assert np.array_equal(partner.wrench(0.5, still), np.zeros(6))
+    grip = partner.grip(3.0)
+    assert grip[0, 0] == pytest.approx(0.1 + 0.2) and grip[1, 0] == pytest.approx(-0.2)  # half way, by symmetry
+    moving = np.array([[0.25, 0.05, 0.0], [-0.21, 0.02, 0.0]])
+    expected = 200.0 * (grip[:, 0] - moving[:, 0]) + 40.0 * (grip[:, 1] - moving[:, 1])
+    assert partner.wrench(3.0, moving)[:2] == pytest.approx(expected, rel=1e-12)
+    assert partner.release_time is None  # |f| = 12.6 N < 25 N
+    far = np.array([[0.1, 0.0, 0.0], [-0.2, 0.0, 0.0]])  # 0.2 m behind the grip: 40 N + damping
+    f0 = partner.wrench(3.0, far)
+    assert np.hypot(*f0[:2]) > 25.0 and partner.release_time == pytest.approx(3.0 + RELEASE_DELAY)
+    half_way = 3.0 + RELEASE_DELAY + RELEASE_RAMP / 2.0  # the pull has faded to a half
+    g = partner.grip(half_way)
+    assert partner.wrench(half_way, far)[:2] == pytest.approx(0.5 * (200.0 * (g[:, 0] - far[:, 0]) + 40.0 * g[:, 1]))
+    assert np.array_equal(partner.wrench(3.0 + RELEASE_DELAY + RELEASE_RAMP, far), np.zeros(6))
+
+
+def test_partner_aware_prediction_lowers_the_interaction_force():
+    # fig2's follower led by the default spring partner: with the force predicted constant, the WPG keeps
+    # answering the partner's lateral pull against its own sway, which the pull then opposes: the sway grows.
+    force = {}
+    for prediction in ("constant", "partner"):
+        _, ep, m = episode(
+            "scenario=fig2_follower",
+            "scenario.wrenches=[]",
+            "scenario.partner.kind=spring",
+            "scenario.duration=8",
+            f"wpg.prediction={prediction}",
+        )
+        assert not m["fell"] and m["com_displacement_m"][0] == pytest.approx(0.32, abs=0.01)  # 200 * 0.4 / 250
+        force[prediction] = np.linalg.norm(ep.rows.wrench[:, :2], axis=1)
+    assert force["partner"].max() < 0.6 * force["constant"].max()
+    assert np.sqrt(np.mean(force["partner"] ** 2)) < 0.7 * np.sqrt(np.mean(force["constant"] ** 2))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -74,8 +117,20 @@ def fig2(tmp_path_factory):
     return tmp / "run"
 
 
+COLLABORATION_CONTRACT = {  # metrics.json key: allowed types (null where it does not apply)
+    "com_displacement_m": list,
+    "impedance_rms_rel": (float, type(None)),
+    "trajectory_error_m": (dict, type(None)),
+    "com_lateral_sway_m": (float, type(None)),
+    "wrench_reference_max": (dict, type(None)),
+    "switch_time_s": (float, type(None)),
+}
+
+
 def test_fig2_follower_tracks_its_impedance(fig2):
     m = json.loads((fig2 / "metrics.json").read_text())
+    for key, types in COLLABORATION_CONTRACT.items():
+        assert isinstance(m[key], types), (key, m[key])
     assert m["formulation"] == "follower" and not m["fell"]
     assert m["impedance_rms_rel"] <= 0.10
     assert abs(m["com_displacement_m"][0]) < 0.003  # pulled to f / k = 0.4 m, then released: back where it was
