@@ -23,7 +23,7 @@ from .errors import SimError, unknown_name
 
 PARTNER_KINDS = ("spring",)
 RELEASE_DELAY = 0.2  # reaction time of a released partner [s]
-RELEASE_RAMP = 0.5  # time its pull takes to fade out [s]
+RELEASE_RAMP = 0.3  # time its pull takes to fade out [s]
 
 
 @dataclass(frozen=True)
