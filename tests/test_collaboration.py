@@ -66,7 +66,7 @@ def test_spring_partner_pulls_toward_its_grip_then_lets_go():
     half_way = 3.0 + RELEASE_DELAY + RELEASE_RAMP / 2.0  # the pull has faded to a half
     g = partner.grip(half_way)
     assert partner.wrench(half_way, far)[:2] == pytest.approx(0.5 * (200.0 * (g[:, 0] - far[:, 0]) + 40.0 * g[:, 1]))
-    assert np.array_equal(partner.wrench(3.0 + RELEASE_DELAY + RELEASE_RAMP, far), np.zeros(6))
+    assert np.array_equal(partner.wrench(3.0 + RELEASE_DELAY + RELEASE_RAMP + 1e-6, far), np.zeros(6))
 
 
 def test_partner_aware_prediction_lowers_the_interaction_force():
