@@ -271,6 +271,14 @@ def test_the_follower_turns_leader_within_a_period_of_the_threshold_and_goes_bac
         ),
         (lambda: ComTrajectory([[0.0, 0.0]], 10.0), "trajectory.waypoints needs at least 2 points for a spline, got 1"),
         (
+            lambda: ComTrajectory(np.array([[0.0, 0.0], [1.0, np.nan]]), 10.0),
+            "trajectory.waypoints must be a list of finite [x, y] pairs [m], got [[0.0, 0.0], [1.0, nan]]",
+        ),
+        (
+            lambda: ComTrajectory([[0.0, 0.0], [1.0]], 10.0),
+            "trajectory.waypoints must be a list of finite [x, y] pairs [m], got [[0.0, 0.0], [1.0]]",
+        ),
+        (
             lambda: ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 0.0),
             "trajectory.duration must be a finite duration > 0 [s], got 0.0",
         ),

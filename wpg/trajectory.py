@@ -25,9 +25,13 @@ class ComTrajectory:
     """
 
     def __init__(self, waypoints, duration: float, start_time: float = 0.0, origin=(0.0, 0.0)):
-        points = np.asarray(waypoints, dtype=float)
+        try:
+            points = np.asarray(waypoints, dtype=float)
+        except (TypeError, ValueError):  # ragged or not numbers
+            points = np.zeros((0, 0))
         if points.ndim != 2 or points.shape[1] != 2 or not np.isfinite(points).all():
-            raise ConfigError(f"trajectory.waypoints must be a list of finite [x, y] pairs [m], got {waypoints!r}")
+            shown = " ".join(repr(np.asarray(waypoints, dtype=object).tolist()).split())  # on one line
+            raise ConfigError(f"trajectory.waypoints must be a list of finite [x, y] pairs [m], got {shown}")
         if len(points) < 2:
             raise ConfigError(f"trajectory.waypoints needs at least 2 points for a spline, got {len(points)}")
         duration = float(duration)
