@@ -1,0 +1,187 @@
+"""The paper's figures in one command: ``cowalk-figures`` (or ``python -m sim.figures``).
+
+Runs Fig. 1a, 1b (the standard WPG under a 150 N pull and a -90 N m couple), Fig. 2 (the follower), Fig. 3 (the
+leader, with and without the wrench as a QP variable) and Fig. 5 (the follower-to-leader switch), each as a
+``cowalk`` episode in its own process (``--jobs`` at a time), and writes into one folder: each episode's run
+folder (metrics.json, plots/, recording.rrd), ``figures.md`` and ``figures.csv``: each figure's numbers next to
+what the paper or eq. (6) expects.
+
+Usage: cowalk-figures [--out figures] [--plant mujoco] [--jobs 2] [--only fig1a fig3_leader ...] [-- OVERRIDES]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from wpg.model import LipmModel
+
+from .assets import scenarios_dir
+
+FIGURES = ("fig1a", "fig1b", "fig2_follower", "fig3_leader", "fig3_leader_no_wrench", "fig5_switch")
+
+
+@dataclass(frozen=True)
+class Check:
+    """One number of a figure against what is expected of it."""
+
+    figure: str
+    quantity: str
+    measured: float | bool | None
+    expected: str
+    ok: bool | None  # None: nothing to compare against
+
+
+def lean_expected(scenario: str, metrics: dict) -> float:
+    """Eq. (6)'s steady CoM - ZMP offset along x [m] under the scenario's final wrench at the CoM: the model's
+    ZMP offset, negated."""
+    spec = OmegaConf.to_container(OmegaConf.load(Path(scenarios_dir()) / f"{scenario}.yaml"))
+    wrench = [0.0] * 6
+    for event in spec.get("wrenches") or []:
+        wrench = [a + b for a, b in zip(wrench, [*event["force"], *event["torque"]], strict=True)]
+    model = LipmModel(metrics["mass_kg"], metrics["com_height_m"], metrics["gravity"])
+    return -float(model.zmp_offset(wrench)[0])
+
+
+def checks(results: dict[str, dict]) -> list[Check]:
+    """Each figure's numbers against the paper, eq. (6) or the targets of the collaboration scenarios."""
+    out = []
+
+    def add(figure, quantity, measured, expected, ok):
+        value = measured if measured is None or isinstance(measured, bool) else float(measured)
+        out.append(Check(figure, quantity, value, expected, ok))
+
+    for name in ("fig1a", "fig1b"):
+        m = results.get(name)
+        if m is None or "com_zmp_offset_m" not in m:
+            continue
+        expected = lean_expected(name, m)
+        lean = m["com_zmp_offset_m"][0]
+        add(
+            name,
+            "CoM - ZMP, x [m]",
+            lean,
+            f"{expected:+.3f} (eq. 6), within 5 %",
+            abs(lean - expected) <= 0.05 * abs(expected),
+        )
+        add(name, "fell", m["fell"], "false", not m["fell"])
+    m = results.get("fig2_follower")
+    if m is not None and "fell" in m:
+        add(
+            "fig2_follower",
+            "impedance_rms_rel",
+            m.get("impedance_rms_rel"),
+            "<= 0.15",
+            _le(m.get("impedance_rms_rel"), 0.15),
+        )
+        add("fig2_follower", "fell", m["fell"], "false", not m["fell"])
+    lead, free = results.get("fig3_leader"), results.get("fig3_leader_no_wrench")
+    if lead is not None and "fell" in lead:
+        final = (lead.get("trajectory_error_m") or {}).get("final")
+        add("fig3_leader", "trajectory error, final [m]", final, "<= 0.03 (1 m in 10 s)", _le(final, 0.03))
+        force = (lead.get("wrench_reference_max") or {}).get("force")
+        add("fig3_leader", "wrench reference, largest force [N]", force, "<= 20 (eq. 28)", _le(force, 20.0 + 1e-6))
+        if free is not None and lead.get("com_lateral_sway_m") and free.get("com_lateral_sway_m"):
+            ratio = lead["com_lateral_sway_m"] / free["com_lateral_sway_m"]
+            add(
+                "fig3_leader",
+                "lateral sway / without the wrench",
+                ratio,
+                "<= 0.4 (sway almost gone, Fig. 3)",
+                ratio <= 0.4,
+            )
+    m = results.get("fig5_switch")
+    if m is not None and "fell" in m:
+        add(
+            "fig5_switch",
+            "switch time [s]",
+            m.get("switch_time_s"),
+            "reported (force > 25 N)",
+            m.get("switch_time_s") is not None,
+        )
+        final = (m.get("trajectory_error_m") or {}).get("final")
+        add("fig5_switch", "trajectory error, final [m]", final, "<= 0.03 (back 0.2 m in 10 s)", _le(final, 0.03))
+        torque = (m.get("wrench_reference_max") or {}).get("torque")
+        add(
+            "fig5_switch", "wrench reference, largest torque [N m]", torque, "0 (torques bound to 0)", _le(torque, 1e-6)
+        )
+    for name, m in results.items():
+        if "error" in m:
+            add(name, "episode", None, "runs", False)
+    return out
+
+
+def _le(value, bound: float) -> bool | None:
+    return None if value is None else bool(value <= bound)
+
+
+def run_figure(name: str, out: Path, plant: str, overrides: list[str]) -> dict:
+    """One figure's episode through the ``cowalk`` CLI; its metrics, or {"error": the CLI's last line}."""
+    folder = out / name
+    command = [sys.executable, "-m", "sim.app", f"scenario={name}", f"plant={plant}", f"hydra.run.dir={folder}"]
+    done = subprocess.run(
+        [*command, *overrides], capture_output=True, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"}
+    )
+    metrics = folder / "metrics.json"
+    if metrics.exists():
+        return json.loads(metrics.read_text())
+    lines = (done.stderr or done.stdout).strip().splitlines()
+    return {"error": lines[-1] if lines else f"exit {done.returncode}"}
+
+
+def write_table(out: Path, results: dict[str, dict], rows: list[Check]) -> str:
+    """figures.md and figures.csv; returns the markdown table."""
+    mark = {True: "yes", False: "NO", None: "-"}
+    lines = ["| figure | quantity | measured | expected | ok |", "|---|---|---|---|---|"]
+    for c in rows:
+        value = (
+            "-"
+            if c.measured is None
+            else str(c.measured).lower()
+            if isinstance(c.measured, bool)
+            else f"{c.measured:.4g}"
+        )
+        lines.append(f"| {c.figure} | {c.quantity} | {value} | {c.expected} | {mark[c.ok]} |")
+    for name, m in results.items():
+        if "error" in m:
+            lines.append(f"| {name} | error | - | {m['error']} | NO |")
+    table = "\n".join(lines) + "\n"
+    (out / "figures.md").write_text("# The paper's figures, reproduced\n\n" + table)
+    with (out / "figures.csv").open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["figure", "quantity", "measured", "expected", "ok"])
+        writer.writerows([c.figure, c.quantity, c.measured, c.expected, c.ok] for c in rows)
+    return table
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="cowalk-figures", description=__doc__.split("\n\n")[1])
+    parser.add_argument("--out", type=Path, default=Path("figures"), help="output folder (default: ./figures)")
+    parser.add_argument("--plant", default="mujoco", choices=("mujoco", "mujoco_realistic", "lipm"))
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="episodes at a time")
+    parser.add_argument("--only", nargs="+", choices=FIGURES, default=list(FIGURES))
+    parser.add_argument("overrides", nargs="*", help="hydra overrides for every episode, after --")
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:  # each episode is its own process
+        futures = {name: pool.submit(run_figure, name, args.out, args.plant, args.overrides) for name in args.only}
+        results = {name: f.result() for name, f in futures.items()}
+    rows = checks(results)
+    print(write_table(args.out, results, rows), end="")
+    print(f"cowalk-figures: run folders, figures.md and figures.csv in {args.out}", file=sys.stderr)
+    return 0 if all(c.ok is not False for c in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
