@@ -52,76 +52,59 @@ def lean_expected(scenario: str, metrics: dict) -> float:
     return -float(model.zmp_offset(wrench)[0])
 
 
+def _get(*path):
+    """A reader of ``metrics[path[0]][path[1]]...``, None where a level is missing or null."""
+
+    def read(metrics: dict):
+        for key in path:
+            metrics = metrics.get(key) if isinstance(metrics, dict) else None
+        return metrics
+
+    return read
+
+
+# figure -> (quantity, reader of its metrics, what is expected, bound on the value or None)
+TARGETS = {
+    "fig2_follower": (("impedance_rms_rel", _get("impedance_rms_rel"), "<= 0.15", 0.15),),
+    "fig3_leader": (
+        ("trajectory error, final [m]", _get("trajectory_error_m", "final"), "<= 0.03 (1 m in 10 s)", 0.03),
+        ("wrench reference, largest force [N]", _get("wrench_reference_max", "force"), "<= 20 (eq. 28)", 20.0 + 1e-6),
+    ),
+    "fig5_switch": (
+        ("switch time [s]", _get("switch_time_s"), "reported (force > 25 N)", None),
+        ("trajectory error, final [m]", _get("trajectory_error_m", "final"), "<= 0.03 (back 0.2 m in 10 s)", 0.03),
+        ("wrench reference, largest torque [N m]", _get("wrench_reference_max", "torque"), "0 (bound to 0)", 1e-6),
+    ),
+}
+
+
 def checks(results: dict[str, dict]) -> list[Check]:
     """Each figure's numbers against the paper, eq. (6) or the targets of the collaboration scenarios."""
     out = []
-
-    def add(figure, quantity, measured, expected, ok):
-        value = measured if measured is None or isinstance(measured, bool) else float(measured)
-        out.append(Check(figure, quantity, value, expected, ok))
-
-    for name in ("fig1a", "fig1b"):
-        m = results.get(name)
-        if m is None or "com_zmp_offset_m" not in m:
-            continue
-        expected = lean_expected(name, m)
-        lean = m["com_zmp_offset_m"][0]
-        add(
-            name,
-            "CoM - ZMP, x [m]",
-            lean,
-            f"{expected:+.3f} (eq. 6), within 5 %",
-            abs(lean - expected) <= 0.05 * abs(expected),
-        )
-        add(name, "fell", m["fell"], "false", not m["fell"])
-    m = results.get("fig2_follower")
-    if m is not None and "fell" in m:
-        add(
-            "fig2_follower",
-            "impedance_rms_rel",
-            m.get("impedance_rms_rel"),
-            "<= 0.15",
-            _le(m.get("impedance_rms_rel"), 0.15),
-        )
-        add("fig2_follower", "fell", m["fell"], "false", not m["fell"])
-    lead, free = results.get("fig3_leader"), results.get("fig3_leader_no_wrench")
-    if lead is not None and "fell" in lead:
-        final = (lead.get("trajectory_error_m") or {}).get("final")
-        add("fig3_leader", "trajectory error, final [m]", final, "<= 0.03 (1 m in 10 s)", _le(final, 0.03))
-        force = (lead.get("wrench_reference_max") or {}).get("force")
-        add("fig3_leader", "wrench reference, largest force [N]", force, "<= 20 (eq. 28)", _le(force, 20.0 + 1e-6))
-        if free is not None and lead.get("com_lateral_sway_m") and free.get("com_lateral_sway_m"):
-            ratio = lead["com_lateral_sway_m"] / free["com_lateral_sway_m"]
-            add(
-                "fig3_leader",
-                "lateral sway / without the wrench",
-                ratio,
-                "<= 0.4 (sway almost gone, Fig. 3)",
-                ratio <= 0.4,
-            )
-    m = results.get("fig5_switch")
-    if m is not None and "fell" in m:
-        add(
-            "fig5_switch",
-            "switch time [s]",
-            m.get("switch_time_s"),
-            "reported (force > 25 N)",
-            m.get("switch_time_s") is not None,
-        )
-        final = (m.get("trajectory_error_m") or {}).get("final")
-        add("fig5_switch", "trajectory error, final [m]", final, "<= 0.03 (back 0.2 m in 10 s)", _le(final, 0.03))
-        torque = (m.get("wrench_reference_max") or {}).get("torque")
-        add(
-            "fig5_switch", "wrench reference, largest torque [N m]", torque, "0 (torques bound to 0)", _le(torque, 1e-6)
-        )
     for name, m in results.items():
         if "error" in m:
-            add(name, "episode", None, "runs", False)
+            out.append(Check(name, "episode", None, "runs", False))
+            continue
+        if name in ("fig1a", "fig1b"):
+            expected, lean = lean_expected(name, m), m["com_zmp_offset_m"][0]
+            ok = abs(lean - expected) <= 0.05 * abs(expected)
+            out.append(Check(name, "CoM - ZMP, x [m]", lean, f"{expected:+.3f} (eq. 6), within 5 %", ok))
+        for quantity, read, expected, bound in TARGETS.get(name, ()):
+            value = read(m)
+            if bound is None:  # to be reported
+                ok = value is not None
+            else:
+                ok = None if value is None else bool(value <= bound)
+            out.append(Check(name, quantity, value, expected, ok))
+        if name == "fig3_leader" and _get("com_lateral_sway_m")(results.get("fig3_leader_no_wrench", {})):
+            ratio = m["com_lateral_sway_m"] / results["fig3_leader_no_wrench"]["com_lateral_sway_m"]
+            out.append(
+                Check(
+                    name, "lateral sway / without the wrench", ratio, "<= 0.4 (Fig. 3: sway almost gone)", ratio <= 0.4
+                )
+            )
+        out.append(Check(name, "fell", m["fell"], "false", not m["fell"]))
     return out
-
-
-def _le(value, bound: float) -> bool | None:
-    return None if value is None else bool(value <= bound)
 
 
 def run_figure(name: str, out: Path, plant: str, overrides: list[str]) -> dict:

@@ -18,6 +18,8 @@ def test_a_lean_off_by_more_than_5_percent_fails_its_check():
     assert [c.ok for c in good] == [True, True]
     assert [c.ok for c in bad] == [False, True]
     assert checks({"fig2_follower": {"error": "refused"}})[0].ok is False
+    follower = checks({"fig2_follower": {"impedance_rms_rel": 0.2, "fell": False}})
+    assert [(c.quantity, c.ok) for c in follower] == [("impedance_rms_rel", False), ("fell", True)]
 
 
 def test_the_figures_command_runs_the_episodes_and_writes_the_table(tmp_path):
