@@ -67,6 +67,9 @@ SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
 _least = np.minimum.reduce  # ndarray.min() goes through a Python wrapper
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
+_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, _LEFT_HAND, _RIGHT_HAND = range(len(_FRAMES))
+_FRAME_ROWS = 6  # residual rows of a frame task: its body twist error (v [m], omega [rad])
+_COM_ROWS = 3  # residual rows of the CoM task
 
 
 @dataclass
@@ -258,19 +261,20 @@ class WholeBodyIK:
             self.hand_tasks["left"],
             self.hand_tasks["right"],
         ]
-        self._target = np.zeros((6, 7))
+        n_frames = len(self._frame_tasks)
+        self._target = np.zeros((n_frames, 7))
         self._target[:, 0] = 1.0
         for k, task in enumerate(self._frame_tasks):
             task.transform_target_to_world = mink.SE3(wxyz_xyz=self._target[k])
-        self._target_quat = [self._target[k, :4] for k in range(6)]
-        self._target_pos = [self._target[k, 4:] for k in range(6)]
+        self._target_quat = [self._target[k, :4] for k in range(n_frames)]
+        self._target_pos = [self._target[k, 4:] for k in range(n_frames)]
         self.com_task.set_target(np.zeros(3))
         d = self.configuration.data
         self._data, self._qpos, self._subtree_com = d, d.qpos, d.subtree_com[1]
         root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, root_body)
         site_ids = [model.site_id(t.frame_name) for t in self._frame_tasks[1:]]
         nv = m.nv
-        self._jac = np.zeros((6, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
+        self._jac = np.zeros((n_frames, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
         self._frame_args = [  # per frame: Jacobian function, id, its outputs, xmat, xpos, target
             (mujoco.mj_jacBody, root, self._jac[0, :3], self._jac[0, 3:], d.xmat[root], d.xpos[root], self._target[0]),
             *(
@@ -287,29 +291,35 @@ class WholeBodyIK:
             ),
         ]
         self._root_xmat, self._site_xmat, self._site_ids = d.xmat[root], d.site_xmat, np.array(site_ids)
-        rot = np.zeros((6, 3, 3))  # frame rotations R_0b
-        self._rot9, self._rot_t = rot.reshape(6, 9), rot.transpose(0, 2, 1)[:, None]
-        self._jac_body = np.zeros((6, 2, 3, nv))  # [R^T 0; 0 R^T] J
-        self._jac_split, self._jac_body6 = self._jac.reshape(6, 2, 3, nv), self._jac_body.reshape(6, 6, nv)
-        self._jlog = np.zeros((6, 6, 6))
+        rot = np.zeros((n_frames, 3, 3))  # frame rotations R_0b
+        self._rot9, self._rot_t = rot.reshape(n_frames, 9), rot.transpose(0, 2, 1)[:, None]
+        self._jac_body = np.zeros((n_frames, 2, 3, nv))  # [R^T 0; 0 R^T] J
+        self._jac_split = self._jac.reshape(n_frames, 2, 3, nv)
+        self._jac_body6 = self._jac_body.reshape(n_frames, 6, nv)
+        self._jlog = np.zeros((n_frames, 6, 6))
         # Unweighted residual rows: 6 per frame (jlog J_body, error log(T_bt)), then the CoM
         # (J_com, c* - c); the rows with a cost are gathered in mink's task order (CoM,
         # soles, pelvis, torso, hands) and weighted (-cost for frames, cost for the CoM).
-        self._w, self._e = np.zeros((39, nv)), np.zeros(39)
-        self._w_frames, self._err = self._w[:36].reshape(6, 6, nv), self._e[:36].reshape(6, 6)
-        self._w_com, self._e_com = self._w[36:], self._e[36:]
-        frame_cost = np.array([t.cost for t in self._frame_tasks])  # (6, 6)
-        com_cost = np.broadcast_to(self.com_task.cost, (3,))
-        w_act, e_act = np.zeros((39, nv)), np.zeros(39)
-        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, 39), its buffers
-        for hands in ((), (4,), (5,), (4, 5)):
-            sel = [np.arange(36, 39), *(6 * k + np.flatnonzero(frame_cost[k]) for k in (2, 3, 0, 1, *hands))]
+        frame_rows = _FRAME_ROWS * n_frames
+        n_rows = frame_rows + _COM_ROWS
+        self._w, self._e = np.zeros((n_rows, nv)), np.zeros(n_rows)
+        self._w_frames = self._w[:frame_rows].reshape(n_frames, _FRAME_ROWS, nv)
+        self._err = self._e[:frame_rows].reshape(n_frames, _FRAME_ROWS)
+        self._w_com, self._e_com = self._w[frame_rows:], self._e[frame_rows:]
+        frame_cost = np.array([t.cost for t in self._frame_tasks])  # (n_frames, _FRAME_ROWS)
+        com_cost = np.broadcast_to(self.com_task.cost, (_COM_ROWS,))
+        w_act, e_act = np.zeros((n_rows, nv)), np.zeros(n_rows)
+        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, n_rows), its buffers
+        hand_sets = ((), (_LEFT_HAND,), (_RIGHT_HAND,), (_LEFT_HAND, _RIGHT_HAND))
+        for hands in hand_sets:
+            order = (_LEFT_SOLE, _RIGHT_SOLE, _PELVIS, _TORSO, *hands)  # mink's task order
+            sel = [np.arange(frame_rows, n_rows), *(_FRAME_ROWS * k + np.flatnonzero(frame_cost[k]) for k in order)]
             rows = np.concatenate(sel)
-            weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[3:]]])
-            select = np.zeros((len(rows), 39))
+            weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[_COM_ROWS:]]])
+            select = np.zeros((len(rows), n_rows))
             select[np.arange(len(rows)), rows] = weight  # one weight a row: S W is the weighted gather, exactly
             self._rows[hands] = select, -select, w_act[: len(rows)], e_act[: len(rows)]
-        self._active = (0, 1, 2, 3)  # frames with a task this tick (indices in _FRAMES)
+        self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE)  # frames with a task this tick (in _FRAMES)
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
         # The joints after the free root (hinges and slides): qpos[7:], dofs 6: (views, fixed for the data's life).
@@ -355,23 +365,24 @@ class WholeBodyIK:
             self.com_task.set_target(np.asarray(targets.com, dtype=float))  # mink's shape error
         self.com_task.target_com[:] = targets.com
         quat, pos = self._target_quat, self._target_pos
-        _set_yaw(quat[0], targets.torso_yaw)  # pelvis and torso: their positions are unused
-        _set_yaw(quat[1], targets.torso_yaw)
-        _set_yaw(quat[2], targets.left_sole.yaw)
-        pos[2][:] = targets.left_sole.position
-        _set_yaw(quat[3], targets.right_sole.yaw)
-        pos[3][:] = targets.right_sole.position
+        _set_yaw(quat[_PELVIS], targets.torso_yaw)  # pelvis and torso: their positions are unused
+        _set_yaw(quat[_TORSO], targets.torso_yaw)
+        _set_yaw(quat[_LEFT_SOLE], targets.left_sole.yaw)
+        pos[_LEFT_SOLE][:] = targets.left_sole.position
+        _set_yaw(quat[_RIGHT_SOLE], targets.right_sole.yaw)
+        pos[_RIGHT_SOLE][:] = targets.right_sole.position
         hands = []
-        for k, target in ((4, targets.left_hand), (5, targets.right_hand)):
+        for k, target in ((_LEFT_HAND, targets.left_hand), (_RIGHT_HAND, targets.right_hand)):
             if target is not None:
                 pos[k][:] = target  # identity orientation (zero cost)
                 hands.append(k)
-        self._active = (0, 1, 2, 3, *hands)
+        self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, *hands)
 
     def _mink_tasks(self) -> list[mink.Task]:
         """mink's tasks of this tick (after :meth:`_tasks`), in the order of the direct path's rows."""
         f = self._frame_tasks
-        return [self.com_task, f[2], f[3], f[0], f[1], self.posture_task, *(f[k] for k in self._active[4:])]
+        hands = (f[k] for k in self._active[4:])
+        return [self.com_task, f[_LEFT_SOLE], f[_RIGHT_SOLE], f[_PELVIS], f[_TORSO], self.posture_task, *hands]
 
     # One tick -----------------------------------------------------------------------------
     def _objective(self) -> tuple[np.ndarray, np.ndarray]:
