@@ -149,21 +149,119 @@ def test_velocity_limit_bounds_the_joint_step(robot):
     np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
 
 
-def test_python_lie_fallback_matches_mink(robot, monkeypatch):
-    """Without mink's C Lie kernels the direct path uses mink's Python SE3: the same tick."""
+@pytest.mark.parametrize("seed", [0, 3])
+def test_numpy_kernels_match_mink(robot, monkeypatch, seed):
+    """Without mink's C Lie kernels the direct path computes its errors and Jacobians with FrameErrors (numpy): the
+    same tick as mink's solve_ik, from perturbed configurations (every frame off its target) and from the stand."""
     from wholebody import ik as ik_module
 
+    rng = np.random.default_rng(seed)
+    m = robot.mj_model
+    q = robot.keyframe_qpos("stand").copy()
+    if seed:
+        q[:3] += rng.normal(0.0, 0.02, 3)
+        q[3:7] += rng.normal(0.0, 0.05, 4)
+        q[3:7] /= np.linalg.norm(q[3:7])
+        lo, hi = m.jnt_range[1:, 0], m.jnt_range[1:, 1]
+        q[7:] = np.clip(q[7:] + rng.normal(0.0, 0.2, m.nq - 7), lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
     out = {}
-    for solver, lie in (("daqp", ik_module._PyLie), ("mink:daqp", ik_module._lie)):
+    for solver, lie in (("daqp", None), ("mink:daqp", ik_module._lie)):
         monkeypatch.setattr(ik_module, "_lie", lie)
         ik = WholeBodyIK(robot, solver=solver)
+        ik.reset(q)
         t = ik.current_targets()
         t.com = t.com + np.array([0.01, 0.02, -0.01])
         t.left_sole.yaw, t.torso_yaw = 0.1, -0.1
         t.right_hand = ik.site_position("right_hand") + np.array([0.05, 0.0, 0.1])
-        ik.step(t, 0.005)
+        for _ in range(3):
+            ik.step(t, 0.005)
         out[solver] = ik.last_dq
     np.testing.assert_allclose(out["daqp"], out["mink:daqp"], atol=1e-8)
+
+
+def _bernoulli(count):
+    """B_0 .. B_count (B_1 = -1/2), exact."""
+    from fractions import Fraction
+    from math import comb
+
+    b = [Fraction(1)]
+    for m in range(1, count + 1):
+        b.append(-sum(comb(m + 1, k) * b[k] for k in range(m)) / (m + 1))
+    return b
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _ljacinv_series(xi, terms=14):
+    """SE(3)'s left Jacobian inverse sum_n B_n / n! ad^n by matrix powers (Barfoot eq. (7.90)): a reference
+    independent of FrameErrors' closed form, exact to rounding for small angles."""
+    from math import factorial
+
+    ad = np.zeros((6, 6))
+    ad[:3, :3] = ad[3:, 3:] = _skew(xi[3:])
+    ad[:3, 3:] = _skew(xi[:3])
+    out, power = np.eye(6), np.eye(6)
+    for n, b in enumerate(_bernoulli(terms)[1:], start=1):
+        power = power @ ad
+        out += float(b) / factorial(n) * power
+    return out
+
+
+def test_frame_errors_match_mink_se3():
+    """FrameErrors' log, minus and jlog equal mink's public SE3 (log, minus, jlog) on random poses, relative angles
+    0, tiny, moderate and near pi, to 1e-12. Between theta^2 = eps and theta ~ 0.1 rad mink's Python jlog loses
+    digits to cancellation (about 1e-1 at 1e-6 rad, 1e-8 at 1e-4 rad, 1e-12 at 1e-2 rad); there the reference is the
+    Bernoulli series of the Jacobian, and FrameErrors is within 1e-13 of it."""
+    import mink
+
+    from wholebody.ik import FrameErrors
+
+    rng = np.random.default_rng(7)
+    angles = [None] * 8 + [0.0, 1e-12, 1e-9, 1e-6, 1e-4, 1e-2, 0.3, 1.5, 3.0, np.pi - 1e-4, np.pi - 1e-7, np.pi - 1e-10]
+    n = len(angles)
+    frames, targets, rel = [], [], []
+    for angle in angles:
+        frame = mink.SE3.sample_uniform() @ mink.SE3.from_translation(rng.normal(0.0, 0.5, 3))
+        if angle is None:
+            t_bt = mink.SE3.sample_uniform() @ mink.SE3.from_translation(rng.normal(0.0, 0.5, 3))
+        else:
+            axis = rng.normal(size=3)
+            t_bt = mink.SE3.from_rotation_and_translation(
+                mink.SO3.exp(angle * axis / np.linalg.norm(axis)), rng.normal(0.0, 0.5, 3)
+            )
+        frames.append(frame)
+        targets.append(frame @ t_bt)
+        rel.append(t_bt)
+
+    def errors(bs, ts, **options):
+        fe = FrameErrors(len(bs), **options)
+        for k, (b, t) in enumerate(zip(bs, ts, strict=True)):
+            fe.rot[k], fe.pos[k] = b.rotation().as_matrix(), b.translation()
+            fe.target_rot[k], fe.target_pos[k] = t.rotation().as_matrix(), t.translation()
+        fe.update()
+        return fe.log.copy(), fe.jlog.copy()
+
+    eye = [mink.SE3.identity()] * n
+    log_t, _ = errors(eye, targets)  # log(T_0t): frame at the origin
+    _, jlog_b = errors(frames, eye)  # jlog(T_0b): target at the origin
+    minus, jlog_tb = errors(frames, targets)  # t.minus(b) = log(T_bt), jlog(T_tb)
+    for k, angle in enumerate(angles):
+        np.testing.assert_allclose(log_t[k], targets[k].log(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(jlog_b[k], frames[k].jlog(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(minus[k], targets[k].minus(frames[k]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(minus[k], rel[k].log(), rtol=0, atol=1e-12)
+        mink_jlog = (targets[k].inverse() @ frames[k]).jlog()
+        if angle is not None and 1e-8 < angle <= 1e-2:  # mink's own rounding error above 1e-12 there
+            assert np.max(np.abs(jlog_tb[k] - mink_jlog)) > 1e-13
+            np.testing.assert_allclose(jlog_tb[k], _ljacinv_series(minus[k]), rtol=0, atol=1e-13)
+        else:
+            np.testing.assert_allclose(jlog_tb[k], mink_jlog, rtol=0, atol=1e-12)
+    # mink's C kernels (the FrameTask's, when built) take jlog = I below theta^2 = 1e-10: identity_below=1e-10.
+    small = [k for k, a in enumerate(angles) if a is not None and a < 1e-5]
+    _, jlog_c = errors([frames[k] for k in small], [targets[k] for k in small], identity_below=1e-10)
+    np.testing.assert_array_equal(jlog_c, np.broadcast_to(np.eye(6), jlog_c.shape))
 
 
 def test_held_joints_keep_their_configuration(robot):

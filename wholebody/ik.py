@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import daqp
 import mink
@@ -30,46 +31,226 @@ from scipy.linalg.lapack import dposv as _posv
 from .errors import WholeBodyError, unknown_name
 from .model import RobotModel, fast_index
 
-
-class _PyLie:
-    """mink's Python SE3 for the four C kernels of its FrameTask used here (mink's fallback).
-
-    Poses are wxyz_xyz (7,) arrays, tangents (v [m], omega [rad]) (6,).
-    """
-
-    @staticmethod
-    def xmat_xpos_to_wxyz_xyz(xmat: np.ndarray, xpos: np.ndarray) -> np.ndarray:
-        """Pose of a frame from MuJoCo's xmat (9,) and xpos (3,) [m]."""
-        return mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(xmat.reshape(3, 3)), xpos).wxyz_xyz
-
-    @staticmethod
-    def se3_rminus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """log(b^-1 a)."""
-        return mink.SE3(wxyz_xyz=a).minus(mink.SE3(wxyz_xyz=b))
-
-    @staticmethod
-    def se3_inverse_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """a^-1 b."""
-        return (mink.SE3(wxyz_xyz=a).inverse() @ mink.SE3(wxyz_xyz=b)).wxyz_xyz
-
-    @staticmethod
-    def se3_jlog(t: np.ndarray) -> np.ndarray:
-        """Right Jacobian inverse of log at t (6, 6)."""
-        return mink.SE3(wxyz_xyz=t).jlog()
-
-
-try:  # mink's C kernels, which its FrameTask and Configuration use when they are built
+_KERNELS = ("xmat_xpos_to_wxyz_xyz", "se3_rminus", "se3_inverse_multiply", "se3_jlog")
+try:  # mink's C kernels, which its own FrameTask uses when they are built (private: see the module docstring)
     from mink.lie import _lie_ops_c as _lie
+
+    if not all(hasattr(_lie, name) for name in _KERNELS):  # pragma: no cover
+        _lie = None
 except ImportError:  # pragma: no cover
-    _lie = _PyLie
+    _lie = None  # FrameErrors: the same errors and Jacobians from public formulas in numpy
 
 SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
+_EPS = float(np.finfo(float).eps)  # mink's SE3: jlog = I below theta^2 = eps
+_JLOG_IDENTITY_BELOW = 1e-10  # theta^2 [rad^2] below which mink's C kernels take jlog = I
 _least = np.minimum.reduce  # ndarray.min() goes through a Python wrapper
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
 _PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, _LEFT_HAND, _RIGHT_HAND = range(len(_FRAMES))
 _FRAME_ROWS = 6  # residual rows of a frame task: its body twist error (v [m], omega [rad])
 _COM_ROWS = 3  # residual rows of the CoM task
+
+
+def _bernoulli_over_factorial(count: int) -> list[Fraction]:
+    """B_2n / (2n)! for n = 1..count (B_2 = 1/6, B_4 = -1/30, ...), exact."""
+    b = [Fraction(1)]
+    for m in range(1, 2 * count + 1):
+        b.append(-sum(math.comb(m + 1, k) * b[k] for k in range(m)) / (m + 1))
+    return [b[2 * n] / math.factorial(2 * n) for n in range(1, count + 1)]
+
+
+def _jlog_series(degree: int) -> np.ndarray:
+    """Taylor coefficients (degree + 1, 2) in t2 = theta^2 of beta(t2) and c4(t2), exact to float rounding.
+
+    The left Jacobian inverse of SE(3) at xi is the series sum_n B_n / n! ad^n (Barfoot's eq. (7.90); Sola et
+    al. eq. (179) for the blocks): I - ad / 2 + g(ad) with g even. ad = [[W, V], [0, W]] has the minimal
+    polynomial x (x^2 + t2)^2, so ad^2n = alpha_n t2^(n-1) ad^2 + gamma_n t2^(n-2) ad^4, and
+    g(ad) = beta ad^2 + c4 ad^4 - ... reduces to beta [[W^2, WV + VW], [0, W^2]] + c4 [[0, -2 d W^2], [0, 0]]
+    (d = omega . v, W^4 = -t2 W^2, W^3 V + W^2 V W + W V W^2 + V W^3 = -t2 (WV + VW) - 2 d W^2), where beta is
+    SO(3)'s coefficient (1 - (theta / 2) cot(theta / 2)) / theta^2 = sum_n B_2n / (2n)! (-t2)^(n-1). Both
+    series converge for theta < 2 pi; on [0, pi] their terms fall by 4 per degree, without cancellation.
+    """
+    coef = _bernoulli_over_factorial(degree + 2)
+    beta, c4 = [Fraction(0)] * (degree + 1), [Fraction(0)] * (degree + 1)
+    alpha, gamma = Fraction(1), Fraction(0)
+    for n, b in enumerate(coef, start=1):
+        if n - 1 <= degree:
+            beta[n - 1] += b * (-1) ** (n - 1)
+        if 2 <= n <= degree + 2:
+            c4[n - 2] += b * gamma
+        alpha, gamma = -gamma, alpha - 2 * gamma
+    return np.array([[float(x), float(y)] for x, y in zip(beta, c4, strict=True)])
+
+
+def _skew_map() -> np.ndarray:
+    """S (3, 3, 3) with skew(w) = sum_k w_k S[k] (skew(w) a = w x a)."""
+    s = np.zeros((3, 3, 3))
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        s[k, j, i], s[k, i, j] = 1.0, -1.0
+    return s
+
+
+class FrameErrors:
+    """Body twist errors of frames towards their targets and mink's Jacobians of them, batched in numpy.
+
+    For n frames b with targets t (world poses T_0b, T_0t) one :meth:`update` computes, over all frames at once,
+    what mink's FrameTask computes per frame: the error e = log(T_bt) (mink's ``target.minus(frame)``,
+    ``tangent = [v [m], omega [rad]]``) and jlog(T_tb) = rjacinv(log T_tb) = ljacinv(e) (mink's
+    ``(target.inverse() @ frame).jlog()``), the Jacobian of e is -jlog(T_tb) [R^T 0; 0 R^T] J.
+
+    SO(3) log from the rotation matrix R = R_0b^T R_0t: theta = atan2(|vee(R - R^T)|, tr R - 1) (accurate at all
+    angles), omega = theta vee(R - R^T) / |vee(R - R^T)| (0 at theta = 0); near pi (cos theta < -0.995) that
+    axis loses digits and the frame goes through MuJoCo's mju_mat2Quat and the quaternion log instead, as mink.
+    The coefficients are the power series of :func:`_jlog_series` in theta^2 (no small-angle cancellation, no
+    branch). Like mink, jlog is the identity when theta^2 < ``identity_below`` (mink's SE3: float64 eps; its C
+    kernels: 1e-10).
+
+    Args:
+        n: Number of frames.
+        identity_below: jlog is the identity below this theta^2 [rad^2].
+
+    Attributes (buffers, written by the caller before :meth:`update`, read after it):
+        rot: Frame rotations R_0b (n, 3, 3).
+        pos: Frame positions p_0b (n, 3) [m].
+        target_rot: Target rotations R_0t (n, 3, 3).
+        target_pos: Target positions p_0t (n, 3) [m].
+        log: e = log(T_bt) (n, 6), [v, omega].
+        jlog: jlog(T_tb) (n, 6, 6).
+    """
+
+    DEGREE = 28  # terms of the series on [0, pi^2]: the last is 4^-28 of the first
+    NEAR_PI = -1.99  # 2 cos(theta) below which (theta > 3.04 rad) omega comes from the quaternion
+
+    def __init__(self, n: int, identity_below: float = _EPS) -> None:
+        self.n = n
+        self.rot, self.target_rot = np.tile(np.eye(3), (n, 1, 1)), np.tile(np.eye(3), (n, 1, 1))
+        self.pos, self.target_pos = np.zeros((n, 3)), np.zeros((n, 3))
+        self._rot_t = self.rot.transpose(0, 2, 1)
+        self._identity_below, self._identity, self._eye6 = identity_below, np.zeros((n, 1), bool), np.eye(6)
+        # R_bt, augmented by a 1 so that one product gives [vee(R - R^T), tr R - 1] = 2 [sin(theta) u, cos(theta)]
+        self._rel = np.zeros((n, 10))
+        self._rel[:, 9] = 1.0
+        self._rel33 = self._rel[:, :9].reshape(n, 3, 3)
+        vee = np.zeros((10, 4))
+        for col, (a, b) in enumerate(((7, 5), (2, 6), (3, 1))):
+            vee[a, col], vee[b, col] = 1.0, -1.0
+        vee[[0, 4, 8], 3], vee[9, 3] = 1.0, -1.0
+        self._vee = vee
+        self._sc = np.zeros((n, 4))
+        s = self._sc[:, :3]
+        self._s, self._cos2, self._s_row, self._s_col = s, self._sc[:, 3], s[:, None, :], s[:, :, None]
+        self._ns2 = np.zeros((n, 1, 1))
+        self._ns, self._theta, self._ratio = self._ns2.reshape(n), np.zeros(n), np.zeros(n)
+        self._ratio_col, self._tiny = self._ratio[:, None], np.full(n, 1e-300)
+        self._t2 = np.zeros((n, 1))
+        self._theta_col = self._theta[:, None]
+        self._powers = np.arange(self.DEGREE + 1.0)
+        self._vander = np.zeros((n, self.DEGREE + 1))
+        # All coefficients of a frame from one product with the powers of t2:
+        # [1 - t2 beta, -1/2, beta (x d), -2 c4 (x d), beta, 1] (the d products after it, see update).
+        series = _jlog_series(self.DEGREE)
+        poly = np.zeros((self.DEGREE + 1, 6))
+        poly[0, 0], poly[1:, 0] = 1.0, -series[:-1, 0]
+        poly[0, 1] = -0.5
+        poly[:, 2], poly[:, 3], poly[:, 4] = series[:, 0], -2.0 * series[:, 1], series[:, 0]
+        poly[0, 5] = 1.0
+        self._poly = poly
+        self._coef = np.zeros((n, 6))
+        self._coef_v, self._coef_j, self._coef_d = self._coef[:, None, :3], self._coef[:, None, 3:], self._coef[:, 2:4]
+        # One feature row per frame: [outer(e, e) (36), 1, v (3), omega (3), p (3), outer(omega, p) (9)]; the
+        # jlog features are its first 43 columns, the features of v its last 15 (omega, p, outer(omega, p)).
+        self._x = np.zeros((n, 55))
+        x = self._x
+        x[:, 36] = 1.0
+        self._x_jlog, self._x_v = x[:, :43], x[:, 40:]
+        self._ee, self._e_col, self._e_row = x[:, :36].reshape(n, 6, 6), x[:, 37:43, None], x[:, None, 37:43]
+        self.log = x[:, 37:43]
+        self._v_row, self._omega = x[:, None, 37:40], x[:, 40:43]
+        self._omega_col, self._p_col, self._p_row = x[:, 40:43, None], x[:, 43:46, None], x[:, None, 43:46]
+        self._omega_p = x[:, 46:].reshape(n, 3, 3)
+        self._map_v, self._map_jlog = self._v_map(), self._jlog_map()
+        self._v_terms = np.zeros((n, 10))
+        self._v_terms33, self._d = self._v_terms[:, :9].reshape(n, 3, 3), self._v_terms[:, 9:]
+        self._jlog_terms = np.zeros((n, 3 * 36))
+        self._jlog_terms3 = self._jlog_terms.reshape(n, 3, 36)
+        self._jlog_flat = np.zeros((n, 1, 36))
+        self.jlog = self._jlog_flat.reshape(n, 6, 6)
+        self._dp = np.zeros((n, 3))
+        self._dp_col = self._dp[:, :, None]
+
+    @staticmethod
+    def _v_map() -> np.ndarray:
+        """M (15, 10): [omega, p, outer(omega, p)] M = [p, omega x p, omega, d = omega . p]."""
+        m = np.zeros((15, 4, 3))
+        m[3:6, 0] = np.eye(3)
+        for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # (omega x p)_k = omega_i p_j - omega_j p_i
+            m[6 + 3 * i + j, 1, k], m[6 + 3 * j + i, 1, k] = 1.0, -1.0
+        m[0:3, 2] = np.eye(3)
+        m[[6, 10, 14], 3, 0] = 1.0
+        return m.reshape(15, 12)[:, :10]
+
+    @staticmethod
+    def _jlog_map() -> np.ndarray:
+        """M (43, 108): [outer(e, e), 1, e] M = the three terms of jlog, [[0, W^2], [0, 0]],
+        [[W^2, WV + VW], [0, W^2]] and I - ad / 2, with W^2 = omega omega^T - t2 I, WV + VW = v omega^T +
+        omega v^T - 2 d I (V = skew(v), W = skew(omega), ad = [[W, V], [0, W]])."""
+        m = np.zeros((43, 3, 6, 6))
+        ee = m[:36].reshape(6, 6, 3, 6, 6)
+        for i in range(3):
+            for j in range(3):
+                for block in (0, 3):
+                    ee[3 + i, 3 + j, 1, block + i, block + j] += 1.0  # omega omega^T
+                    ee[3 + j, 3 + j, 1, block + i, block + i] -= 1.0  # -t2 I
+                ee[3 + i, 3 + j, 0, i, 3 + j] += 1.0
+                ee[3 + j, 3 + j, 0, i, 3 + i] -= 1.0
+                ee[i, 3 + j, 1, i, 3 + j] += 1.0  # v omega^T
+                ee[3 + i, j, 1, i, 3 + j] += 1.0  # omega v^T
+                ee[j, 3 + j, 1, i, 3 + i] -= 2.0  # -2 d I
+        m[36, 2] = np.eye(6)
+        skew = _skew_map()
+        for k in range(3):
+            m[37 + k, 2, 0:3, 3:6] = -0.5 * skew[k]
+            m[40 + k, 2, 0:3, 0:3] = m[40 + k, 2, 3:6, 3:6] = -0.5 * skew[k]
+        return m.reshape(43, 108)
+
+    def update(self) -> None:
+        """Compute :attr:`log` and :attr:`jlog` from the poses."""
+        np.matmul(self._rot_t, self.target_rot, self._rel33)  # R_bt = R_0b^T R_0t
+        np.matmul(self._rel, self._vee, self._sc)
+        np.matmul(self._s_row, self._s_col, self._ns2)
+        ns = np.sqrt(self._ns, self._ns)
+        theta = np.arctan2(ns, self._cos2, self._theta)
+        ratio = np.maximum(ns, self._tiny, out=self._ratio)
+        np.divide(theta, ratio, ratio)
+        np.multiply(self._s, self._ratio_col, self._omega)
+        if _least(self._cos2) < self.NEAR_PI:
+            self._near_pi()
+        np.multiply(self._theta_col, self._theta_col, self._t2)
+        np.power(self._t2, self._powers, self._vander)
+        np.matmul(self._vander, self._poly, self._coef)
+        np.subtract(self.target_pos, self.pos, self._dp)
+        np.matmul(self._rot_t, self._dp_col, self._p_col)  # p_bt = R_0b^T (p_0t - p_0b)
+        np.matmul(self._omega_col, self._p_row, self._omega_p)
+        np.matmul(self._x_v, self._map_v, self._v_terms)
+        np.multiply(self._coef_d, self._d, self._coef_d)
+        # v = V(omega)^-1 p = (1 - t2 beta) p - (omega x p) / 2 + beta d omega (SO(3)'s ljacinv, d = omega . p)
+        np.matmul(self._coef_v, self._v_terms33, self._v_row)
+        np.matmul(self._e_col, self._e_row, self._ee)
+        np.matmul(self._x_jlog, self._map_jlog, self._jlog_terms)
+        np.matmul(self._coef_j, self._jlog_terms3, self._jlog_flat)
+        identity = np.less(self._t2, self._identity_below, self._identity)
+        if identity.any():
+            np.copyto(self.jlog, self._eye6, where=identity[:, :, None])
+
+    def _near_pi(self) -> None:
+        """omega of the frames near pi from their quaternion (mju_mat2Quat, Shepperd's method), as mink."""
+        quat = np.zeros(4)
+        for k in np.flatnonzero(self._cos2 < self.NEAR_PI):
+            mujoco.mju_mat2Quat(quat, self._rel[k, :9])
+            if quat[0] < 0.0:
+                quat *= -1.0
+            norm = math.hypot(*quat[1:])
+            self._omega[k] = 2.0 * math.atan2(norm, quat[0]) / norm * quat[1:]
 
 
 @dataclass
@@ -142,6 +323,14 @@ def _set_yaw(quat: np.ndarray, yaw: float) -> None:
     """Write the quaternion (w, x, y, z) of a rotation by yaw [rad] about z (x, y stay 0)."""
     quat[0] = math.cos(0.5 * yaw)
     quat[3] = math.sin(0.5 * yaw)
+
+
+def _set_yaw_matrix(rot: np.ndarray, yaw: float) -> None:
+    """Write the rotation matrix (3, 3) of a rotation by yaw [rad] about z (the other entries stay)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot[0, 0] = rot[1, 1] = c
+    rot[1, 0] = s
+    rot[0, 1] = -s
 
 
 @dataclass
@@ -268,6 +457,7 @@ class WholeBodyIK:
             task.transform_target_to_world = mink.SE3(wxyz_xyz=self._target[k])
         self._target_quat = [self._target[k, :4] for k in range(n_frames)]
         self._target_pos = [self._target[k, 4:] for k in range(n_frames)]
+        self._target_xyz = self._target[:, 4:]
         self.com_task.set_target(np.zeros(3))
         d = self.configuration.data
         self._data, self._qpos, self._subtree_com = d, d.qpos, d.subtree_com[1]
@@ -291,7 +481,9 @@ class WholeBodyIK:
             ),
         ]
         self._root_xmat, self._site_xmat, self._site_ids = d.xmat[root], d.site_xmat, np.array(site_ids)
-        rot = np.zeros((n_frames, 3, 3))  # frame rotations R_0b
+        self._frame_errors = FrameErrors(n_frames, identity_below=_JLOG_IDENTITY_BELOW)
+        self._root_xpos, self._site_xpos = d.xpos[root], d.site_xpos
+        rot = self._frame_errors.rot  # frame rotations R_0b
         self._rot9, self._rot_t = rot.reshape(n_frames, 9), rot.transpose(0, 2, 1)[:, None]
         self._jac_body = np.zeros((n_frames, 2, 3, nv))  # [R^T 0; 0 R^T] J
         self._jac_split = self._jac.reshape(n_frames, 2, 3, nv)
@@ -370,6 +562,12 @@ class WholeBodyIK:
         _set_yaw(quat[_LEFT_SOLE], targets.left_sole.yaw)
         pos[_LEFT_SOLE][:] = targets.left_sole.position
         _set_yaw(quat[_RIGHT_SOLE], targets.right_sole.yaw)
+        if _lie is None:  # the numpy kernels read rotation matrices
+            rot = self._frame_errors.target_rot
+            _set_yaw_matrix(rot[_PELVIS], targets.torso_yaw)
+            _set_yaw_matrix(rot[_TORSO], targets.torso_yaw)
+            _set_yaw_matrix(rot[_LEFT_SOLE], targets.left_sole.yaw)
+            _set_yaw_matrix(rot[_RIGHT_SOLE], targets.right_sole.yaw)
         pos[_RIGHT_SOLE][:] = targets.right_sole.position
         hands = []
         for k, target in ((_LEFT_HAND, targets.left_hand), (_RIGHT_HAND, targets.right_hand)):
@@ -402,16 +600,28 @@ class WholeBodyIK:
             H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
         """
         m, d = self.model.mj_model, self._data
-        err, jlog = self._err, self._jlog
-        args, lie = self._frame_args, _lie
-        for k in self._active:  # as mink.FrameTask: error log(T_bt), jlog(T_tb) with T_tb = T_0t^-1 T_0b
-            jac_fn, fid, jp, jr, xmat, xpos, target = args[k]
-            jac_fn(m, d, jp, jr, fid)
-            frame = lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
-            err[k] = lie.se3_rminus(target, frame)
-            jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
-        self._rot9[0] = self._root_xmat
+        err, jlog, args, lie = self._err, self._jlog, self._frame_args, _lie
+        if lie is not None:  # mink's C kernels, as mink.FrameTask: error log(T_bt), jlog(T_tb), T_tb = T_0t^-1 T_0b
+            for k in self._active:
+                jac_fn, fid, jp, jr, xmat, xpos, target = args[k]
+                jac_fn(m, d, jp, jr, fid)
+                frame = lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
+                err[k] = lie.se3_rminus(target, frame)
+                jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
+        else:  # the same from FrameErrors, all frames at once
+            for k in self._active:
+                jac_fn, fid, jp, jr = args[k][:4]
+                jac_fn(m, d, jp, jr, fid)
+            frames = self._frame_errors
+            frames.pos[0] = self._root_xpos
+            self._site_xpos.take(self._site_ids, 0, frames.pos[1:], "clip")
+            np.copyto(frames.target_pos, self._target_xyz)
+        self._rot9[0] = self._root_xmat  # (FrameErrors.rot)
         self._site_xmat.take(self._site_ids, 0, self._rot9[1:], "clip")
+        if lie is None:
+            frames.update()
+            np.copyto(err, frames.log)
+            jlog = frames.jlog
         # Body-frame Jacobians [R^T 0; 0 R^T] J, then jlog times them: mink's operations, in mink's row order.
         np.matmul(self._rot_t, self._jac_split, self._jac_body)
         np.matmul(jlog, self._jac_body6, self._w_frames)
