@@ -3,7 +3,8 @@
 `python benchmarks/ik_tick.py --json` prints one JSON object (see ARCHITECTURE.md).
 The motion: CoM swaying and moving forward at 0.1 m/s, one swing foot on a 0.7 s
 minimum-jerk swing with a 0.05 m apex, both hands tracked, 200 Hz ticks. max_error is the
-largest CoM tracking error [m] over the run.
+largest CoM tracking error [m] over the run. ``--kernels numpy`` times the direct path with
+wholebody.ik.FrameErrors instead of mink's C Lie kernels (what it does without them).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from report import emit, parser, timing
 
+from wholebody import ik as ik_module
 from wholebody.ik import IKTargets, SoleTarget, WholeBodyIK
 from wholebody.model import RobotModel
 from wholebody.swing import SwingTrajectory
@@ -67,7 +69,10 @@ def run(robot: RobotModel, solver: str, ticks: int, dt: float = 0.005) -> dict:
 def main() -> None:
     args_parser = parser(__doc__)
     args_parser.add_argument("--ticks", type=int, default=3000)
+    args_parser.add_argument("--kernels", choices=("mink-c", "numpy"), default="mink-c", help="frame error kernels")
     args = args_parser.parse_args()
+    if args.kernels == "numpy":
+        ik_module._lie = None  # as without mink's C module
     robot = RobotModel(SCENE)
     results = [run(robot, s, args.ticks) for s in ("daqp", "mink:daqp", "mink:proxqp")]
     emit(

@@ -11,7 +11,21 @@ Jacobians with preallocated buffers (same errors and Jacobians as mink's ComTask
 FrameTask, see :meth:`WholeBodyIK._objective`), with the joint limits as simple bounds: the
 unconstrained minimiser (a Cholesky solve) when it satisfies them, daqp called directly
 otherwise. ``mink:<solver>`` (e.g. ``mink:daqp``, ``mink:proxqp``) goes through
-:func:`mink.solve_ik` and qpsolvers: the reference.
+:func:`mink.solve_ik` and qpsolvers: the reference. The residual rows are sized from the
+frame list: 6 per frame task (:data:`_FRAME_ROWS`), 3 for the CoM (:data:`_COM_ROWS`).
+
+The frame errors log(T_bt) and Jacobians jlog(T_tb) come from mink's C Lie kernels
+(``mink.lie._lie_ops_c``, four calls a frame, the kernels mink's own FrameTask calls when they
+are built): the one private mink name used here, kept because no public route keeps the speed.
+Per IK step of benchmarks/ik_tick.py (6 frames; median of 3000 ticks, 2 loaded cores): with the
+C kernels 56 us (9 us of it in the kernels); with :class:`FrameErrors`, the same quantities in
+numpy from public formulas for all frames at once, 80 us (a chain of ~20 dependent array
+operations, 0.3-2 us each, against 24 C calls of ~0.4 us); through mink's public
+``FrameTask.compute_error`` / ``compute_jacobian`` the frame part takes 46 us instead of 17 us
+(per-frame allocations, the frame pose fetched twice); through mink's public ``SE3`` (pure
+Python, mink's own fallback) 568 us. Without the C module, or if it lacks one of the four
+kernels, the IK uses :class:`FrameErrors`: the same ticks as ``mink:daqp`` to 1e-8 (tests), and
+walk_forward's 3 s rows within 4e-11 of the C kernels'.
 """
 
 from __future__ import annotations
@@ -62,13 +76,17 @@ def _bernoulli_over_factorial(count: int) -> list[Fraction]:
 def _jlog_series(degree: int) -> np.ndarray:
     """Taylor coefficients (degree + 1, 2) in t2 = theta^2 of beta(t2) and c4(t2), exact to float rounding.
 
-    The left Jacobian inverse of SE(3) at xi is the series sum_n B_n / n! ad^n (Barfoot's eq. (7.90); Sola et
-    al. eq. (179) for the blocks): I - ad / 2 + g(ad) with g even. ad = [[W, V], [0, W]] has the minimal
-    polynomial x (x^2 + t2)^2, so ad^2n = alpha_n t2^(n-1) ad^2 + gamma_n t2^(n-2) ad^4, and
-    g(ad) = beta ad^2 + c4 ad^4 - ... reduces to beta [[W^2, WV + VW], [0, W^2]] + c4 [[0, -2 d W^2], [0, 0]]
-    (d = omega . v, W^4 = -t2 W^2, W^3 V + W^2 V W + W V W^2 + V W^3 = -t2 (WV + VW) - 2 d W^2), where beta is
-    SO(3)'s coefficient (1 - (theta / 2) cot(theta / 2)) / theta^2 = sum_n B_2n / (2n)! (-t2)^(n-1). Both
-    series converge for theta < 2 pi; on [0, pi] their terms fall by 4 per degree, without cancellation.
+    SE(3)'s left Jacobian inverse at xi = [v, omega] is the series sum_n B_n / n! ad^n = I - ad / 2 + g(ad), g even
+    (Barfoot, State Estimation for Robotics; Sola et al., A micro Lie theory). ad = [[W, V], [0, W]] (W =
+    skew(omega), V = skew(v)) has the minimal polynomial x (x^2 + t2)^2, so ad^2n = alpha_n t2^(n-1) ad^2 +
+    gamma_n t2^(n-2) ad^4, and with W^4 = -t2 W^2, W^3 V + W^2 V W + W V W^2 + V W^3 = -t2 (WV + VW) - 2 d W^2
+    (d = omega . v):
+
+        g(ad) = beta [[W^2, WV + VW], [0, W^2]] - 2 c4 d [[0, W^2], [0, 0]],
+
+    beta = sum_n B_2n / (2n)! (-t2)^(n-1) = (1 - (theta / 2) cot(theta / 2)) / theta^2 (SO(3)'s coefficient, and
+    that of V(omega)^-1 in the log). Both series converge for theta < 2 pi; on [0, pi] their terms fall by 4 a
+    degree, without the cancellation of the closed forms at small angles.
     """
     coef = _bernoulli_over_factorial(degree + 2)
     beta, c4 = [Fraction(0)] * (degree + 1), [Fraction(0)] * (degree + 1)
@@ -101,9 +119,11 @@ class FrameErrors:
     SO(3) log from the rotation matrix R = R_0b^T R_0t: theta = atan2(|vee(R - R^T)|, tr R - 1) (accurate at all
     angles), omega = theta vee(R - R^T) / |vee(R - R^T)| (0 at theta = 0); near pi (cos theta < -0.995) that
     axis loses digits and the frame goes through MuJoCo's mju_mat2Quat and the quaternion log instead, as mink.
-    The coefficients are the power series of :func:`_jlog_series` in theta^2 (no small-angle cancellation, no
-    branch). Like mink, jlog is the identity when theta^2 < ``identity_below`` (mink's SE3: float64 eps; its C
-    kernels: 1e-10).
+    v = V(omega)^-1 p_bt and jlog from the power series of :func:`_jlog_series` (no small-angle branch: mink's
+    closed forms lose digits to cancellation between theta^2 = eps and theta ~ 0.1 rad, these do not). As mink
+    does, jlog is the identity when theta^2 < ``identity_below`` (mink's SE3: float64 eps; its C kernels: 1e-10).
+
+    Cost: ~20 dependent numpy operations, ~23 us for 6 frames (mink's C kernels: 4 calls of ~0.4 us a frame).
 
     Args:
         n: Number of frames.
