@@ -30,6 +30,7 @@ walk_forward's 3 s rows within 4e-11 of the C kernels'.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -73,6 +74,7 @@ def _bernoulli_over_factorial(count: int) -> list[Fraction]:
     return [b[2 * n] / math.factorial(2 * n) for n in range(1, count + 1)]
 
 
+@functools.cache
 def _jlog_series(degree: int) -> np.ndarray:
     """Taylor coefficients (degree + 1, 2) in t2 = theta^2 of beta(t2) and c4(t2), exact to float rounding.
 
@@ -97,7 +99,9 @@ def _jlog_series(degree: int) -> np.ndarray:
         if 2 <= n <= degree + 2:
             c4[n - 2] += b * gamma
         alpha, gamma = -gamma, alpha - 2 * gamma
-    return np.array([[float(x), float(y)] for x, y in zip(beta, c4, strict=True)])
+    series = np.array([[float(x), float(y)] for x, y in zip(beta, c4, strict=True)])
+    series.setflags(write=False)  # cached
+    return series
 
 
 def _skew_map() -> np.ndarray:
@@ -168,7 +172,7 @@ class FrameErrors:
         self._vander = np.zeros((n, self.DEGREE + 1))
         # All coefficients of a frame from one product with the powers of t2:
         # [1 - t2 beta, -1/2, beta (x d), -2 c4 (x d), beta, 1] (the d products after it, see update).
-        series = _jlog_series(self.DEGREE)
+        series = _jlog_series(self.DEGREE)  # (cached: 6 ms)
         poly = np.zeros((self.DEGREE + 1, 6))
         poly[0, 0], poly[1:, 0] = 1.0, -series[:-1, 0]
         poly[0, 1] = -0.5
