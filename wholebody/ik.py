@@ -11,14 +11,30 @@ Jacobians with preallocated buffers (same errors and Jacobians as mink's ComTask
 FrameTask, see :meth:`WholeBodyIK._objective`), with the joint limits as simple bounds: the
 unconstrained minimiser (a Cholesky solve) when it satisfies them, daqp called directly
 otherwise. ``mink:<solver>`` (e.g. ``mink:daqp``, ``mink:proxqp``) goes through
-:func:`mink.solve_ik` and qpsolvers: the reference.
+:func:`mink.solve_ik` and qpsolvers: the reference. The residual rows are sized from the
+frame list: 6 per frame task (:data:`_FRAME_ROWS`), 3 for the CoM (:data:`_COM_ROWS`).
+
+The frame errors log(T_bt) and Jacobians jlog(T_tb) come from mink's C Lie kernels
+(``mink.lie._lie_ops_c``, four calls a frame, the kernels mink's own FrameTask calls when they
+are built): the one private mink name used here, kept because no public route keeps the speed.
+Per IK step of benchmarks/ik_tick.py (6 frames; median of 3000 ticks, 2 loaded cores): with the
+C kernels 56 us (9 us of it in the kernels); with :class:`FrameErrors`, the same quantities in
+numpy from public formulas for all frames at once, 80 us (a chain of ~20 dependent array
+operations, 0.3-2 us each, against 24 C calls of ~0.4 us); through mink's public
+``FrameTask.compute_error`` / ``compute_jacobian`` the frame part takes 46 us instead of 17 us
+(per-frame allocations, the frame pose fetched twice); through mink's public ``SE3`` (pure
+Python, mink's own fallback) 568 us. Without the C module, or if it lacks one of the four
+kernels, the IK uses :class:`FrameErrors`: the same ticks as ``mink:daqp`` to 1e-8 (tests), and
+walk_forward's 3 s rows within 4e-11 of the C kernels'.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import daqp
 import mink
@@ -30,43 +46,235 @@ from scipy.linalg.lapack import dposv as _posv
 from .errors import WholeBodyError, unknown_name
 from .model import RobotModel, fast_index
 
-
-class _PyLie:
-    """mink's Python SE3 for the four C kernels of its FrameTask used here (mink's fallback).
-
-    Poses are wxyz_xyz (7,) arrays, tangents (v [m], omega [rad]) (6,).
-    """
-
-    @staticmethod
-    def xmat_xpos_to_wxyz_xyz(xmat: np.ndarray, xpos: np.ndarray) -> np.ndarray:
-        """Pose of a frame from MuJoCo's xmat (9,) and xpos (3,) [m]."""
-        return mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(xmat.reshape(3, 3)), xpos).wxyz_xyz
-
-    @staticmethod
-    def se3_rminus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """log(b^-1 a)."""
-        return mink.SE3(wxyz_xyz=a).minus(mink.SE3(wxyz_xyz=b))
-
-    @staticmethod
-    def se3_inverse_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """a^-1 b."""
-        return (mink.SE3(wxyz_xyz=a).inverse() @ mink.SE3(wxyz_xyz=b)).wxyz_xyz
-
-    @staticmethod
-    def se3_jlog(t: np.ndarray) -> np.ndarray:
-        """Right Jacobian inverse of log at t (6, 6)."""
-        return mink.SE3(wxyz_xyz=t).jlog()
-
-
-try:  # mink's C kernels, which its FrameTask and Configuration use when they are built
+_KERNELS = ("xmat_xpos_to_wxyz_xyz", "se3_rminus", "se3_inverse_multiply", "se3_jlog")
+try:  # mink's C kernels, which its own FrameTask uses when they are built (private: see the module docstring)
     from mink.lie import _lie_ops_c as _lie
+
+    if not all(hasattr(_lie, name) for name in _KERNELS):  # pragma: no cover
+        _lie = None
 except ImportError:  # pragma: no cover
-    _lie = _PyLie
+    _lie = None  # FrameErrors: the same errors and Jacobians from public formulas in numpy
 
 SOLVERS = ("daqp", "mink:daqp", "mink:proxqp")
+_EPS = float(np.finfo(float).eps)  # mink's SE3: jlog = I below theta^2 = eps
+_JLOG_IDENTITY_BELOW = 1e-10  # theta^2 [rad^2] below which mink's C kernels take jlog = I
 _least = np.minimum.reduce  # ndarray.min() goes through a Python wrapper
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
+_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, _LEFT_HAND, _RIGHT_HAND = range(len(_FRAMES))
+_FRAME_ROWS = 6  # residual rows of a frame task: its body twist error (v [m], omega [rad])
+_COM_ROWS = 3  # residual rows of the CoM task
+
+
+def _bernoulli_over_factorial(count: int) -> list[Fraction]:
+    """B_2n / (2n)! for n = 1..count (B_2 = 1/6, B_4 = -1/30, ...), exact."""
+    b = [Fraction(1)]
+    for m in range(1, 2 * count + 1):
+        b.append(-sum(math.comb(m + 1, k) * b[k] for k in range(m)) / (m + 1))
+    return [b[2 * n] / math.factorial(2 * n) for n in range(1, count + 1)]
+
+
+@functools.cache
+def _jlog_series(degree: int) -> np.ndarray:
+    """Taylor coefficients (degree + 1, 2) in t2 = theta^2 of beta(t2) and c4(t2), exact to float rounding.
+
+    SE(3)'s left Jacobian inverse at xi = [v, omega] is the series sum_n B_n / n! ad^n = I - ad / 2 + g(ad), g even
+    (Barfoot, State Estimation for Robotics; Sola et al., A micro Lie theory). ad = [[W, V], [0, W]] (W =
+    skew(omega), V = skew(v)) has the minimal polynomial x (x^2 + t2)^2, so ad^2n = alpha_n t2^(n-1) ad^2 +
+    gamma_n t2^(n-2) ad^4, and with W^4 = -t2 W^2, W^3 V + W^2 V W + W V W^2 + V W^3 = -t2 (WV + VW) - 2 d W^2
+    (d = omega . v):
+
+        g(ad) = beta [[W^2, WV + VW], [0, W^2]] - 2 c4 d [[0, W^2], [0, 0]],
+
+    beta = sum_n B_2n / (2n)! (-t2)^(n-1) = (1 - (theta / 2) cot(theta / 2)) / theta^2 (SO(3)'s coefficient, and
+    that of V(omega)^-1 in the log). Both series converge for theta < 2 pi; on [0, pi] their terms fall by 4 a
+    degree, without the cancellation of the closed forms at small angles.
+    """
+    coef = _bernoulli_over_factorial(degree + 2)
+    beta, c4 = [Fraction(0)] * (degree + 1), [Fraction(0)] * (degree + 1)
+    alpha, gamma = Fraction(1), Fraction(0)
+    for n, b in enumerate(coef, start=1):
+        if n - 1 <= degree:
+            beta[n - 1] += b * (-1) ** (n - 1)
+        if 2 <= n <= degree + 2:
+            c4[n - 2] += b * gamma
+        alpha, gamma = -gamma, alpha - 2 * gamma
+    series = np.array([[float(x), float(y)] for x, y in zip(beta, c4, strict=True)])
+    series.setflags(write=False)  # cached
+    return series
+
+
+def _skew_map() -> np.ndarray:
+    """S (3, 3, 3) with skew(w) = sum_k w_k S[k] (skew(w) a = w x a)."""
+    s = np.zeros((3, 3, 3))
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        s[k, j, i], s[k, i, j] = 1.0, -1.0
+    return s
+
+
+class FrameErrors:
+    """Body twist errors of frames towards their targets and mink's Jacobians of them, batched in numpy.
+
+    For n frames b with targets t (world poses T_0b, T_0t) one :meth:`update` computes, over all frames at once,
+    what mink's FrameTask computes per frame: the error e = log(T_bt) (mink's ``target.minus(frame)``,
+    ``tangent = [v [m], omega [rad]]``) and jlog(T_tb) = rjacinv(log T_tb) = ljacinv(e) (mink's
+    ``(target.inverse() @ frame).jlog()``), the Jacobian of e is -jlog(T_tb) [R^T 0; 0 R^T] J.
+
+    SO(3) log from the rotation matrix R = R_0b^T R_0t: theta = atan2(|vee(R - R^T)|, tr R - 1) (accurate at all
+    angles), omega = theta vee(R - R^T) / |vee(R - R^T)| (0 at theta = 0); near pi (cos theta < -0.995) that
+    axis loses digits and the frame goes through MuJoCo's mju_mat2Quat and the quaternion log instead, as mink.
+    v = V(omega)^-1 p_bt and jlog from the power series of :func:`_jlog_series` (no small-angle branch: mink's
+    closed forms lose digits to cancellation between theta^2 = eps and theta ~ 0.1 rad, these do not). As mink
+    does, jlog is the identity when theta^2 < ``identity_below`` (mink's SE3: float64 eps; its C kernels: 1e-10).
+
+    Cost: ~20 dependent numpy operations, ~23 us for 6 frames (mink's C kernels: 4 calls of ~0.4 us a frame).
+
+    Args:
+        n: Number of frames.
+        identity_below: jlog is the identity below this theta^2 [rad^2].
+
+    Attributes (buffers, written by the caller before :meth:`update`, read after it):
+        rot: Frame rotations R_0b (n, 3, 3).
+        pos: Frame positions p_0b (n, 3) [m].
+        target_rot: Target rotations R_0t (n, 3, 3).
+        target_pos: Target positions p_0t (n, 3) [m].
+        log: e = log(T_bt) (n, 6), [v, omega].
+        jlog: jlog(T_tb) (n, 6, 6).
+    """
+
+    DEGREE = 28  # terms of the series on [0, pi^2]: the last is 4^-28 of the first
+    NEAR_PI = -1.99  # 2 cos(theta) below which (theta > 3.04 rad) omega comes from the quaternion
+
+    def __init__(self, n: int, identity_below: float = _EPS) -> None:
+        self.n = n
+        self.rot, self.target_rot = np.tile(np.eye(3), (n, 1, 1)), np.tile(np.eye(3), (n, 1, 1))
+        self.pos, self.target_pos = np.zeros((n, 3)), np.zeros((n, 3))
+        self._rot_t = self.rot.transpose(0, 2, 1)
+        self._identity_below, self._identity, self._eye6 = identity_below, np.zeros((n, 1), bool), np.eye(6)
+        # R_bt, augmented by a 1 so that one product gives [vee(R - R^T), tr R - 1] = 2 [sin(theta) u, cos(theta)]
+        self._rel = np.zeros((n, 10))
+        self._rel[:, 9] = 1.0
+        self._rel33 = self._rel[:, :9].reshape(n, 3, 3)
+        vee = np.zeros((10, 4))
+        for col, (a, b) in enumerate(((7, 5), (2, 6), (3, 1))):
+            vee[a, col], vee[b, col] = 1.0, -1.0
+        vee[[0, 4, 8], 3], vee[9, 3] = 1.0, -1.0
+        self._vee = vee
+        self._sc = np.zeros((n, 4))
+        s = self._sc[:, :3]
+        self._s, self._cos2, self._s_row, self._s_col = s, self._sc[:, 3], s[:, None, :], s[:, :, None]
+        self._ns2 = np.zeros((n, 1, 1))
+        self._ns, self._theta, self._ratio = self._ns2.reshape(n), np.zeros(n), np.zeros(n)
+        self._ratio_col, self._tiny = self._ratio[:, None], np.full(n, 1e-300)
+        self._t2 = np.zeros((n, 1))
+        self._theta_col = self._theta[:, None]
+        self._powers = np.arange(self.DEGREE + 1.0)
+        self._vander = np.zeros((n, self.DEGREE + 1))
+        # All coefficients of a frame from one product with the powers of t2:
+        # [1 - t2 beta, -1/2, beta (x d), -2 c4 (x d), beta, 1] (the d products after it, see update).
+        series = _jlog_series(self.DEGREE)  # (cached: 6 ms)
+        poly = np.zeros((self.DEGREE + 1, 6))
+        poly[0, 0], poly[1:, 0] = 1.0, -series[:-1, 0]
+        poly[0, 1] = -0.5
+        poly[:, 2], poly[:, 3], poly[:, 4] = series[:, 0], -2.0 * series[:, 1], series[:, 0]
+        poly[0, 5] = 1.0
+        self._poly = poly
+        self._coef = np.zeros((n, 6))
+        self._coef_v, self._coef_j, self._coef_d = self._coef[:, None, :3], self._coef[:, None, 3:], self._coef[:, 2:4]
+        # One feature row per frame: [outer(e, e) (36), 1, v (3), omega (3), p (3), outer(omega, p) (9)]; the
+        # jlog features are its first 43 columns, the features of v its last 15 (omega, p, outer(omega, p)).
+        self._x = np.zeros((n, 55))
+        x = self._x
+        x[:, 36] = 1.0
+        self._x_jlog, self._x_v = x[:, :43], x[:, 40:]
+        self._ee, self._e_col, self._e_row = x[:, :36].reshape(n, 6, 6), x[:, 37:43, None], x[:, None, 37:43]
+        self.log = x[:, 37:43]
+        self._v_row, self._omega = x[:, None, 37:40], x[:, 40:43]
+        self._omega_col, self._p_col, self._p_row = x[:, 40:43, None], x[:, 43:46, None], x[:, None, 43:46]
+        self._omega_p = x[:, 46:].reshape(n, 3, 3)
+        self._map_v, self._map_jlog = self._v_map(), self._jlog_map()
+        self._v_terms = np.zeros((n, 10))
+        self._v_terms33, self._d = self._v_terms[:, :9].reshape(n, 3, 3), self._v_terms[:, 9:]
+        self._jlog_terms = np.zeros((n, 3 * 36))
+        self._jlog_terms3 = self._jlog_terms.reshape(n, 3, 36)
+        self._jlog_flat = np.zeros((n, 1, 36))
+        self.jlog = self._jlog_flat.reshape(n, 6, 6)
+        self._dp = np.zeros((n, 3))
+        self._dp_col = self._dp[:, :, None]
+
+    @staticmethod
+    def _v_map() -> np.ndarray:
+        """M (15, 10): [omega, p, outer(omega, p)] M = [p, omega x p, omega, d = omega . p]."""
+        m = np.zeros((15, 4, 3))
+        m[3:6, 0] = np.eye(3)
+        for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # (omega x p)_k = omega_i p_j - omega_j p_i
+            m[6 + 3 * i + j, 1, k], m[6 + 3 * j + i, 1, k] = 1.0, -1.0
+        m[0:3, 2] = np.eye(3)
+        m[[6, 10, 14], 3, 0] = 1.0
+        return m.reshape(15, 12)[:, :10]
+
+    @staticmethod
+    def _jlog_map() -> np.ndarray:
+        """M (43, 108): [outer(e, e), 1, e] M = the three terms of jlog, [[0, W^2], [0, 0]],
+        [[W^2, WV + VW], [0, W^2]] and I - ad / 2, with W^2 = omega omega^T - t2 I, WV + VW = v omega^T +
+        omega v^T - 2 d I (V = skew(v), W = skew(omega), ad = [[W, V], [0, W]])."""
+        m = np.zeros((43, 3, 6, 6))
+        ee = m[:36].reshape(6, 6, 3, 6, 6)
+        for i in range(3):
+            for j in range(3):
+                for block in (0, 3):
+                    ee[3 + i, 3 + j, 1, block + i, block + j] += 1.0  # omega omega^T
+                    ee[3 + j, 3 + j, 1, block + i, block + i] -= 1.0  # -t2 I
+                ee[3 + i, 3 + j, 0, i, 3 + j] += 1.0
+                ee[3 + j, 3 + j, 0, i, 3 + i] -= 1.0
+                ee[i, 3 + j, 1, i, 3 + j] += 1.0  # v omega^T
+                ee[3 + i, j, 1, i, 3 + j] += 1.0  # omega v^T
+                ee[j, 3 + j, 1, i, 3 + i] -= 2.0  # -2 d I
+        m[36, 2] = np.eye(6)
+        skew = _skew_map()
+        for k in range(3):
+            m[37 + k, 2, 0:3, 3:6] = -0.5 * skew[k]
+            m[40 + k, 2, 0:3, 0:3] = m[40 + k, 2, 3:6, 3:6] = -0.5 * skew[k]
+        return m.reshape(43, 108)
+
+    def update(self) -> None:
+        """Compute :attr:`log` and :attr:`jlog` from the poses."""
+        np.matmul(self._rot_t, self.target_rot, self._rel33)  # R_bt = R_0b^T R_0t
+        np.matmul(self._rel, self._vee, self._sc)
+        np.matmul(self._s_row, self._s_col, self._ns2)
+        ns = np.sqrt(self._ns, self._ns)
+        theta = np.arctan2(ns, self._cos2, self._theta)
+        ratio = np.maximum(ns, self._tiny, out=self._ratio)
+        np.divide(theta, ratio, ratio)
+        np.multiply(self._s, self._ratio_col, self._omega)
+        if _least(self._cos2) < self.NEAR_PI:
+            self._near_pi()
+        np.multiply(self._theta_col, self._theta_col, self._t2)
+        np.power(self._t2, self._powers, self._vander)
+        np.matmul(self._vander, self._poly, self._coef)
+        np.subtract(self.target_pos, self.pos, self._dp)
+        np.matmul(self._rot_t, self._dp_col, self._p_col)  # p_bt = R_0b^T (p_0t - p_0b)
+        np.matmul(self._omega_col, self._p_row, self._omega_p)
+        np.matmul(self._x_v, self._map_v, self._v_terms)
+        np.multiply(self._coef_d, self._d, self._coef_d)
+        # v = V(omega)^-1 p = (1 - t2 beta) p - (omega x p) / 2 + beta d omega (SO(3)'s ljacinv, d = omega . p)
+        np.matmul(self._coef_v, self._v_terms33, self._v_row)
+        np.matmul(self._e_col, self._e_row, self._ee)
+        np.matmul(self._x_jlog, self._map_jlog, self._jlog_terms)
+        np.matmul(self._coef_j, self._jlog_terms3, self._jlog_flat)
+        identity = np.less(self._t2, self._identity_below, self._identity)
+        if identity.any():
+            np.copyto(self.jlog, self._eye6, where=identity[:, :, None])
+
+    def _near_pi(self) -> None:
+        """omega of the frames near pi from their quaternion (mju_mat2Quat, Shepperd's method), as mink."""
+        quat = np.zeros(4)
+        for k in np.flatnonzero(self._cos2 < self.NEAR_PI):
+            mujoco.mju_mat2Quat(quat, self._rel[k, :9])
+            if quat[0] < 0.0:
+                quat *= -1.0
+            norm = math.hypot(*quat[1:])
+            self._omega[k] = 2.0 * math.atan2(norm, quat[0]) / norm * quat[1:]
 
 
 @dataclass
@@ -139,6 +347,14 @@ def _set_yaw(quat: np.ndarray, yaw: float) -> None:
     """Write the quaternion (w, x, y, z) of a rotation by yaw [rad] about z (x, y stay 0)."""
     quat[0] = math.cos(0.5 * yaw)
     quat[3] = math.sin(0.5 * yaw)
+
+
+def _set_yaw_matrix(rot: np.ndarray, yaw: float) -> None:
+    """Write the rotation matrix (3, 3) of a rotation by yaw [rad] about z (the other entries stay)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot[0, 0] = rot[1, 1] = c
+    rot[1, 0] = s
+    rot[0, 1] = -s
 
 
 @dataclass
@@ -258,19 +474,21 @@ class WholeBodyIK:
             self.hand_tasks["left"],
             self.hand_tasks["right"],
         ]
-        self._target = np.zeros((6, 7))
+        n_frames = len(self._frame_tasks)
+        self._target = np.zeros((n_frames, 7))
         self._target[:, 0] = 1.0
         for k, task in enumerate(self._frame_tasks):
             task.transform_target_to_world = mink.SE3(wxyz_xyz=self._target[k])
-        self._target_quat = [self._target[k, :4] for k in range(6)]
-        self._target_pos = [self._target[k, 4:] for k in range(6)]
+        self._target_quat = [self._target[k, :4] for k in range(n_frames)]
+        self._target_pos = [self._target[k, 4:] for k in range(n_frames)]
+        self._target_xyz = self._target[:, 4:]
         self.com_task.set_target(np.zeros(3))
         d = self.configuration.data
         self._data, self._qpos, self._subtree_com = d, d.qpos, d.subtree_com[1]
         root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, root_body)
         site_ids = [model.site_id(t.frame_name) for t in self._frame_tasks[1:]]
         nv = m.nv
-        self._jac = np.zeros((6, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
+        self._jac = np.zeros((n_frames, 6, nv))  # world-aligned [linear; angular] Jacobians at the frames
         self._frame_args = [  # per frame: Jacobian function, id, its outputs, xmat, xpos, target
             (mujoco.mj_jacBody, root, self._jac[0, :3], self._jac[0, 3:], d.xmat[root], d.xpos[root], self._target[0]),
             *(
@@ -287,29 +505,37 @@ class WholeBodyIK:
             ),
         ]
         self._root_xmat, self._site_xmat, self._site_ids = d.xmat[root], d.site_xmat, np.array(site_ids)
-        rot = np.zeros((6, 3, 3))  # frame rotations R_0b
-        self._rot9, self._rot_t = rot.reshape(6, 9), rot.transpose(0, 2, 1)[:, None]
-        self._jac_body = np.zeros((6, 2, 3, nv))  # [R^T 0; 0 R^T] J
-        self._jac_split, self._jac_body6 = self._jac.reshape(6, 2, 3, nv), self._jac_body.reshape(6, 6, nv)
-        self._jlog = np.zeros((6, 6, 6))
+        self._frame_errors = FrameErrors(n_frames, identity_below=_JLOG_IDENTITY_BELOW)
+        self._root_xpos, self._site_xpos = d.xpos[root], d.site_xpos
+        rot = self._frame_errors.rot  # frame rotations R_0b
+        self._rot9, self._rot_t = rot.reshape(n_frames, 9), rot.transpose(0, 2, 1)[:, None]
+        self._jac_body = np.zeros((n_frames, 2, 3, nv))  # [R^T 0; 0 R^T] J
+        self._jac_split = self._jac.reshape(n_frames, 2, 3, nv)
+        self._jac_body6 = self._jac_body.reshape(n_frames, 6, nv)
+        self._jlog = np.zeros((n_frames, 6, 6))
         # Unweighted residual rows: 6 per frame (jlog J_body, error log(T_bt)), then the CoM
         # (J_com, c* - c); the rows with a cost are gathered in mink's task order (CoM,
         # soles, pelvis, torso, hands) and weighted (-cost for frames, cost for the CoM).
-        self._w, self._e = np.zeros((39, nv)), np.zeros(39)
-        self._w_frames, self._err = self._w[:36].reshape(6, 6, nv), self._e[:36].reshape(6, 6)
-        self._w_com, self._e_com = self._w[36:], self._e[36:]
-        frame_cost = np.array([t.cost for t in self._frame_tasks])  # (6, 6)
-        com_cost = np.broadcast_to(self.com_task.cost, (3,))
-        w_act, e_act = np.zeros((39, nv)), np.zeros(39)
-        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, 39), its buffers
-        for hands in ((), (4,), (5,), (4, 5)):
-            sel = [np.arange(36, 39), *(6 * k + np.flatnonzero(frame_cost[k]) for k in (2, 3, 0, 1, *hands))]
+        frame_rows = _FRAME_ROWS * n_frames
+        n_rows = frame_rows + _COM_ROWS
+        self._w, self._e = np.zeros((n_rows, nv)), np.zeros(n_rows)
+        self._w_frames = self._w[:frame_rows].reshape(n_frames, _FRAME_ROWS, nv)
+        self._err = self._e[:frame_rows].reshape(n_frames, _FRAME_ROWS)
+        self._w_com, self._e_com = self._w[frame_rows:], self._e[frame_rows:]
+        frame_cost = np.array([t.cost for t in self._frame_tasks])  # (n_frames, _FRAME_ROWS)
+        com_cost = np.broadcast_to(self.com_task.cost, (_COM_ROWS,))
+        w_act, e_act = np.zeros((n_rows, nv)), np.zeros(n_rows)
+        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, n_rows), its buffers
+        hand_sets = ((), (_LEFT_HAND,), (_RIGHT_HAND,), (_LEFT_HAND, _RIGHT_HAND))
+        for hands in hand_sets:
+            order = (_LEFT_SOLE, _RIGHT_SOLE, _PELVIS, _TORSO, *hands)  # mink's task order
+            sel = [np.arange(frame_rows, n_rows), *(_FRAME_ROWS * k + np.flatnonzero(frame_cost[k]) for k in order)]
             rows = np.concatenate(sel)
-            weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[3:]]])
-            select = np.zeros((len(rows), 39))
+            weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[_COM_ROWS:]]])
+            select = np.zeros((len(rows), n_rows))
             select[np.arange(len(rows)), rows] = weight  # one weight a row: S W is the weighted gather, exactly
             self._rows[hands] = select, -select, w_act[: len(rows)], e_act[: len(rows)]
-        self._active = (0, 1, 2, 3)  # frames with a task this tick (indices in _FRAMES)
+        self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE)  # frames with a task this tick (in _FRAMES)
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
         # The joints after the free root (hinges and slides): qpos[7:], dofs 6: (views, fixed for the data's life).
@@ -355,23 +581,30 @@ class WholeBodyIK:
             self.com_task.set_target(np.asarray(targets.com, dtype=float))  # mink's shape error
         self.com_task.target_com[:] = targets.com
         quat, pos = self._target_quat, self._target_pos
-        _set_yaw(quat[0], targets.torso_yaw)  # pelvis and torso: their positions are unused
-        _set_yaw(quat[1], targets.torso_yaw)
-        _set_yaw(quat[2], targets.left_sole.yaw)
-        pos[2][:] = targets.left_sole.position
-        _set_yaw(quat[3], targets.right_sole.yaw)
-        pos[3][:] = targets.right_sole.position
+        _set_yaw(quat[_PELVIS], targets.torso_yaw)  # pelvis and torso: their positions are unused
+        _set_yaw(quat[_TORSO], targets.torso_yaw)
+        _set_yaw(quat[_LEFT_SOLE], targets.left_sole.yaw)
+        pos[_LEFT_SOLE][:] = targets.left_sole.position
+        _set_yaw(quat[_RIGHT_SOLE], targets.right_sole.yaw)
+        if _lie is None:  # the numpy kernels read rotation matrices
+            rot = self._frame_errors.target_rot
+            _set_yaw_matrix(rot[_PELVIS], targets.torso_yaw)
+            _set_yaw_matrix(rot[_TORSO], targets.torso_yaw)
+            _set_yaw_matrix(rot[_LEFT_SOLE], targets.left_sole.yaw)
+            _set_yaw_matrix(rot[_RIGHT_SOLE], targets.right_sole.yaw)
+        pos[_RIGHT_SOLE][:] = targets.right_sole.position
         hands = []
-        for k, target in ((4, targets.left_hand), (5, targets.right_hand)):
+        for k, target in ((_LEFT_HAND, targets.left_hand), (_RIGHT_HAND, targets.right_hand)):
             if target is not None:
                 pos[k][:] = target  # identity orientation (zero cost)
                 hands.append(k)
-        self._active = (0, 1, 2, 3, *hands)
+        self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, *hands)
 
     def _mink_tasks(self) -> list[mink.Task]:
         """mink's tasks of this tick (after :meth:`_tasks`), in the order of the direct path's rows."""
         f = self._frame_tasks
-        return [self.com_task, f[2], f[3], f[0], f[1], self.posture_task, *(f[k] for k in self._active[4:])]
+        hands = (f[k] for k in self._active[4:])
+        return [self.com_task, f[_LEFT_SOLE], f[_RIGHT_SOLE], f[_PELVIS], f[_TORSO], self.posture_task, *hands]
 
     # One tick -----------------------------------------------------------------------------
     def _objective(self) -> tuple[np.ndarray, np.ndarray]:
@@ -391,16 +624,28 @@ class WholeBodyIK:
             H (nv, nv) and c (nv,), views of buffers overwritten at the next call.
         """
         m, d = self.model.mj_model, self._data
-        err, jlog = self._err, self._jlog
-        args, lie = self._frame_args, _lie
-        for k in self._active:  # as mink.FrameTask: error log(T_bt), jlog(T_tb) with T_tb = T_0t^-1 T_0b
-            jac_fn, fid, jp, jr, xmat, xpos, target = args[k]
-            jac_fn(m, d, jp, jr, fid)
-            frame = lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
-            err[k] = lie.se3_rminus(target, frame)
-            jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
-        self._rot9[0] = self._root_xmat
+        err, jlog, args, lie = self._err, self._jlog, self._frame_args, _lie
+        if lie is not None:  # mink's C kernels, as mink.FrameTask: error log(T_bt), jlog(T_tb), T_tb = T_0t^-1 T_0b
+            for k in self._active:
+                jac_fn, fid, jp, jr, xmat, xpos, target = args[k]
+                jac_fn(m, d, jp, jr, fid)
+                frame = lie.xmat_xpos_to_wxyz_xyz(xmat, xpos)
+                err[k] = lie.se3_rminus(target, frame)
+                jlog[k] = lie.se3_jlog(lie.se3_inverse_multiply(target, frame))
+        else:  # the same from FrameErrors, all frames at once
+            for k in self._active:
+                jac_fn, fid, jp, jr = args[k][:4]
+                jac_fn(m, d, jp, jr, fid)
+            frames = self._frame_errors
+            frames.pos[0] = self._root_xpos
+            self._site_xpos.take(self._site_ids, 0, frames.pos[1:], "clip")
+            np.copyto(frames.target_pos, self._target_xyz)
+        self._rot9[0] = self._root_xmat  # (FrameErrors.rot)
         self._site_xmat.take(self._site_ids, 0, self._rot9[1:], "clip")
+        if lie is None:
+            frames.update()
+            np.copyto(err, frames.log)
+            jlog = frames.jlog
         # Body-frame Jacobians [R^T 0; 0 R^T] J, then jlog times them: mink's operations, in mink's row order.
         np.matmul(self._rot_t, self._jac_split, self._jac_body)
         np.matmul(jlog, self._jac_body6, self._w_frames)
