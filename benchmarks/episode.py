@@ -1,6 +1,6 @@
 """Real-time factor of a whole closed-loop episode on MuJoCo, recording on.
 
-Usage: python benchmarks/episode.py --json [--scenario walk_forward] [--duration 20] [--repeats 3]
+Usage: python benchmarks/episode.py --json [--scenario walk_forward fig3_leader] [--duration 20] [--repeats 3]
 
 Physics at 1 kHz, whole-body IK at 200 Hz, WPG at 10 Hz, rerun recording written to a temporary
 folder (the default ``viz=file``), and the same episode without recording. ``real_time_factor`` = simulated
@@ -10,7 +10,10 @@ figure is ``first_episode_real_time_factor``, what a ``cowalk`` run sees); each 
 ``real_time_factor_runs``: the machine's speed varies from run to run);
 ``median_us`` / ``p99_us`` are those of the plant's part of one WPG period (20 control steps with their physics),
 over all the episodes; ``mj_step_us``, the median bare ``mj_step`` time measured before each episode, tells how
-fast the machine was meanwhile (~26 us on a quiet one here).
+fast the machine was meanwhile (~26 us on a quiet one here), and ``physics_share`` = real-time factor x bare
+``mj_step`` time per simulated ms, the loop's speed relative to bare physics (less sensitive to the host's load).
+With several scenarios, each case's ``ratio_to_first`` compares its real-time factor with the first scenario's
+(the collaboration case ``fig3_leader`` against ``walk_forward``).
 """
 
 from __future__ import annotations
@@ -94,23 +97,30 @@ def summary(scenario: str, solver: str, record: bool, episodes: list[tuple]) -> 
         "fell": any(e[2] for e in episodes),
         "duration_s": episodes[0][3],
         "mj_step_us": round(float(np.median([e[4] for e in episodes])), 1),
+        "physics_share": round(float(np.median([e[0] * e[4] * 1e-3 for e in episodes])), 3),
     }
 
 
 def main() -> None:
     args_parser = parser(__doc__)
-    args_parser.add_argument("--scenario", default="walk_forward")
+    args_parser.add_argument("--scenario", nargs="+", default=["walk_forward", "fig3_leader"])
     args_parser.add_argument("--duration", type=float, default=20.0)
     args_parser.add_argument("--repeats", type=int, default=3)
     args = args_parser.parse_args()
-    first = run(args.scenario, args.duration, True)  # the process's first episode, as the CLI runs it
-    episodes: dict[bool, list] = {True: [], False: []}
-    for _ in range(args.repeats):
-        for record in (True, False):
-            episodes[record].append(run(args.scenario, args.duration, record))
-    solver = compose_run([f"scenario={args.scenario}"]).wpg.solver
-    results = [summary(args.scenario, solver, record, episodes[record]) for record in (True, False)]
+    first = run(args.scenario[0], args.duration, True)  # the process's first episode, as the CLI runs it
+    episodes = {(name, record): [] for name in args.scenario for record in (True, False)}
+    for _ in range(args.repeats):  # the cases alternate, so that the host's load drifts over all of them alike
+        for name, record in episodes:
+            episodes[name, record].append(run(name, args.duration, record))
+    solver = compose_run([f"scenario={args.scenario[0]}"]).wpg.solver
+    results = [
+        summary(name, solver, record and name == args.scenario[0], runs) for (name, record), runs in episodes.items()
+    ]
+    for r, (name, record) in zip(results, episodes, strict=True):
+        r["case"] = name + ("" if record else "_no_recording")
     results[0]["first_episode_real_time_factor"] = round(first[0], 2)
+    for r in results:
+        r["ratio_to_first"] = round(r["real_time_factor"] / results[0]["real_time_factor"], 3)
     emit(
         "episode",
         results,
