@@ -84,13 +84,13 @@ def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float
     return out.duration / out.wall_time, plant.periods, out.fell, out.duration, step_us
 
 
-def summary(scenario: str, solver: str, record: bool, episodes: list[tuple]) -> dict:
-    """The contract's result object of the episodes of one case."""
+def summary(scenario: str, solver: str, record: bool, episodes: list[tuple], default: bool) -> dict:
+    """The contract's result object of the episodes of one case (``default``: what a user gets)."""
     factors = [e[0] for e in episodes]
     return {
         "case": scenario + ("" if record else "_no_recording"),
         "solver": solver,
-        "default": record,
+        "default": default,
         "real_time_factor": round(float(np.median(factors)), 2),
         "real_time_factor_runs": [round(f, 2) for f in factors],
         **timing(np.concatenate([e[1] for e in episodes])),
@@ -114,10 +114,9 @@ def main() -> None:
             episodes[name, record].append(run(name, args.duration, record))
     solver = compose_run([f"scenario={args.scenario[0]}"]).wpg.solver
     results = [
-        summary(name, solver, record and name == args.scenario[0], runs) for (name, record), runs in episodes.items()
+        summary(name, solver, record, runs, default=record and name == args.scenario[0])
+        for (name, record), runs in episodes.items()
     ]
-    for r, (name, record) in zip(results, episodes, strict=True):
-        r["case"] = name + ("" if record else "_no_recording")
     results[0]["first_episode_real_time_factor"] = round(first[0], 2)
     for r in results:
         r["ratio_to_first"] = round(r["real_time_factor"] / results[0]["real_time_factor"], 3)
