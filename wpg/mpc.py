@@ -11,7 +11,12 @@ A tick has three parts, each its own method:
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
 the relaxable constraints (the leg's reach, an approximation; counted in ``relaxations``, the plan is
-marked ``relaxed``). If that fails too, :meth:`WalkingPatternGenerator.tick` raises
+marked ``relaxed``). With ``WpgConfig(viability=True)`` every plan must end capturable instead
+(:class:`wpg.terms.TerminalCapturePoint`), and no bound is ever dropped: when no such plan exists the
+tick says so (counted in ``nonviable``, the plan is marked ``viable = False``) and plays the least-bad
+plan, the one that keeps the ZMP support and the footstep box and violates the least (an exact penalty,
+:func:`wpg.solver.softened`) first the terminal condition alone, then it and the leg's reach.
+If that fails too, :meth:`WalkingPatternGenerator.tick` raises
 :class:`wpg.errors.QpError`; the WPG's own state stays consistent and the previous plan (``wpg.plan``)
 remains valid until its horizon ends (1.6 s by default). The loop keeps playing it, counts the failure
 and ticks again at the next period.
@@ -19,6 +24,7 @@ and ticks again at the next period.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -33,8 +39,12 @@ from .model import LipmModel, check_state
 from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
-from .solver import QpProblem, QpSolver
-from .terms import FreeStep, Kinematics, Layout, ParamLayout, TickData
+from .solver import QpProblem, QpSolver, softened
+from .terms import FreeStep, Kinematics, Layout, LegReach, ParamLayout, TerminalCapturePoint, TickData
+
+# The least-bad plan's penalty on each violation [1/m, 1/m^2 in cost units]: above any multiplier of the
+# rows it softens in the walks measured (their largest is ~1e1), so a row that can hold does.
+SOFT_LINEAR, SOFT_QUADRATIC = 1e3, 1e3
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,9 @@ class WpgConfig:
             the QP structure, ~40 us from scratch) or 'proxsuite' (~165 us warm-started, at the
             tolerance that makes its answers verify).
         prediction: wrench prediction ('constant', 'linear', 'none').
+        viability: every plan ends capturable (:class:`wpg.terms.TerminalCapturePoint`) and a tick with no
+            such plan plays the least-bad one instead of dropping bounds (see the module docstring); False
+            keeps the paper's QP and the relaxation of the leg's reach.
     """
 
     period: float = 0.1
@@ -62,6 +75,7 @@ class WpgConfig:
     weights: Weights = field(default_factory=Weights)
     solver: str = QpSolver.DEFAULT
     prediction: str = "constant"
+    viability: bool = False
 
     def __post_init__(self):
         require_positive("period", self.period)
@@ -180,6 +194,7 @@ class WalkingPatternGenerator:
         self.plan: Plan | None = None
         self.last_problem: QpProblem | None = None
         self.relaxations = 0  # ticks solved only without the relaxable constraints
+        self.nonviable = 0  # ticks with no plan that ends capturable (viability): the least-bad one played
         self._last_tick: float | None = None
         self._warm: tuple[np.ndarray, np.ndarray] | None = None
         self._history: np.ndarray | None = None  # (w, 2) CoM positions of the last w ticks, oldest first
@@ -208,6 +223,10 @@ class WalkingPatternGenerator:
         stay; so the next plan starts from the measured state and the planned CoM does not jump."""
         if isinstance(formulation, str):
             formulation = make_formulation(formulation, self.config.weights, self.config.feet)
+        if self.config.viability and not any(isinstance(c, TerminalCapturePoint) for c in formulation.constraints):
+            formulation = dataclasses.replace(
+                formulation, constraints=(*formulation.constraints, TerminalCapturePoint())
+            )
         self.formulation = formulation
         self.predictor = self._configured_predictor if formulation.sees_wrench else NoWrench()
         self.window = formulation.window
@@ -282,26 +301,62 @@ class WalkingPatternGenerator:
         problem = self._problem(tick)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (tick.layout.size,) else None
+        viable = True
         try:
             solution = self.solver.solve(problem, warm)
             relaxed = False
         except QpError:
-            if not self.formulation.relaxable:
+            if self.config.viability:
+                self.last_problem = problem
+                solution, problem = self._least_bad(tick, problem)
+                viable, relaxed = False, False
+                self.nonviable += 1
+            elif not self.formulation.relaxable:
                 raise
-            # Second chance without the approximate constraints (the leg's reach): a plan that may ask
-            # the whole-body controller for a long step beats none.
-            self.last_problem = problem
-            problem = self._problem(tick, relax=True)
-            solution = self.solver.solve(problem, None)
-            relaxed = True
-            self.relaxations += 1
-        self._warm = (solution.x, solution.y) if not relaxed else None
+            else:
+                # Second chance without the approximate constraints (the leg's reach): a plan that may ask
+                # the whole-body controller for a long step beats none.
+                self.last_problem = problem
+                problem = self._problem(tick, relax=True)
+                solution = self.solver.solve(problem, None)
+                relaxed = True
+                self.relaxations += 1
+        self._warm = (solution.x, solution.y) if not relaxed and viable else None
         plan = self._plan(tick, state, solution)
-        plan.relaxed = relaxed
+        plan.relaxed, plan.viable = relaxed, viable
         plan.build_us, plan.solve_us = build_us, solution.solve_time_us
         self.plan = plan
         self.last_problem = problem
         return plan
+
+    def _least_bad(self, tick: _Tick, problem: QpProblem):
+        """The plan when none ends capturable: the tick's QP with the terminal condition soft, then with the
+        leg's reach soft too (:func:`wpg.solver.softened`); the ZMP support and footstep box stay hard.
+
+        Returns:
+            The verified solution (x, then the slacks) and the softened problem.
+
+        Raises:
+            QpError: no level could be solved.
+        """
+        data = self._data(tick)
+        column = tick.p[:, None]
+        kinds, start = [], 0
+        for c in self.formulation.constraints:  # the rows of each constraint, in the QP's order
+            rows = c.bounds(data, column)[0].shape[0]
+            kinds.append((c, np.arange(start, start + rows)))
+            start += rows
+        error = None
+        for soft in ((TerminalCapturePoint,), (TerminalCapturePoint, LegReach)):
+            rows = np.concatenate([r for c, r in kinds if isinstance(c, soft)])
+            relaxed = softened(problem, rows, SOFT_LINEAR, SOFT_QUADRATIC)
+            try:
+                solution = self.solver.solve(relaxed, None)
+            except QpError as exc:
+                error = exc
+                continue
+            return solution, relaxed
+        raise error
 
     def build(self, t: float, com_state, wrench=None, command=(0.0, 0.0, 0.0)) -> tuple[QpProblem, TickData]:
         """The QP that a tick at t [s] would solve now, and its :class:`TickData`, without changing the WPG
@@ -517,6 +572,7 @@ class WalkingPatternGenerator:
             contact_free=tick.pattern.contact_free,
             contact_yaw=tick.contact_yaw,
             p=tick.p,
+            zmp_height=tick.zmp_height,
         )
 
     def _problem(self, tick: _Tick, relax: bool = False) -> QpProblem:
@@ -572,8 +628,8 @@ class WalkingPatternGenerator:
         return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0])
 
     def _plan(self, tick: _Tick, state: np.ndarray, solution) -> Plan:
-        x = solution.x
         layout, timing = tick.layout, self.config.gait
+        x = solution.x[: layout.size]  # (a least-bad plan's slacks follow)
         N, M = layout.horizon, layout.free_steps
         jerk = x[: 2 * N].reshape(2, N).T
         positions = x[2 * N : 2 * (N + M)].reshape(2, M).T.copy()  # (M, 2) landing positions

@@ -61,6 +61,7 @@ class Plan:
     build_us: float = 0.0
     solve_us: float = 0.0
     relaxed: bool = False  # solved without the relaxable constraints
+    viable: bool = True  # False: no plan ended capturable, this one violates the least (WpgConfig.viability)
     sample_states: np.ndarray | None = None  # (N + 1, 2, 3) at t0 .. t0 + N T; rolled out if None
     wrench_reference: np.ndarray | None = None  # (N, 6) when the wrench is a QP variable (leader): = wrench
     com_reference: np.ndarray | None = None  # (N, 2, 3) the leader's CoM reference at t0 + T .. t0 + N T

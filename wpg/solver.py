@@ -44,7 +44,8 @@ class QpProblem:
         stationarity += y @ self.C  # C^T y
         dual = float(np.abs(stationarity).max(initial=0.0))
         # a multiplier may only push on an active bound: y > 0 needs slack_up = 0, y < 0 slack_lo = 0
-        comp = float(np.abs(y * np.where(y > 0.0, slack_up, slack_lo)).max(initial=0.0))
+        with np.errstate(invalid="ignore"):  # 0 inf, handled below
+            comp = float(np.abs(y * np.where(y > 0.0, slack_up, slack_lo)).max(initial=0.0))
         if not np.isfinite(comp):  # y = 0 against an infinite slack (0 inf), or a non-finite y
             up, lo = y > 0.0, y < 0.0
             comp = max(
@@ -52,6 +53,28 @@ class QpProblem:
                 float(np.abs(y[lo] * slack_lo[lo]).max(initial=0.0)),
             )
         return primal, dual, comp if np.isfinite(comp) else np.inf
+
+
+def softened(problem: QpProblem, rows: np.ndarray, linear: float, quadratic: float) -> QpProblem:
+    """``problem`` with its ``rows`` made soft: a slack ``s_i >= 0`` per row,
+    ``lower_i - s_i <= C_i x <= upper_i + s_i``, costing ``linear s_i + quadratic s_i^2 / 2`` (an exact
+    penalty: s = 0 when the rows can hold and ``linear`` exceeds their multipliers). The other rows stay
+    hard; the answer is x, then s."""
+    n, m = problem.size
+    rows = np.asarray(rows, dtype=int)
+    k = len(rows)
+    H = np.zeros((n + k, n + k))
+    H[:n, :n] = problem.H
+    H[n:, n:] = quadratic * np.eye(k)
+    g = np.concatenate([problem.g, np.full(k, linear)])
+    hard = np.setdiff1d(np.arange(m), rows)
+    Cr = problem.C[rows]
+    eye, zeros = np.eye(k), np.zeros((len(hard), k))
+    C = np.block([[problem.C[hard], zeros], [Cr, eye], [Cr, -eye], [np.zeros((k, n)), eye]])
+    inf = np.full(k, np.inf)
+    lower = np.concatenate([problem.lower[hard], problem.lower[rows], -inf, np.zeros(k)])
+    upper = np.concatenate([problem.upper[hard], inf, problem.upper[rows], inf])
+    return QpProblem(H, g, C, lower, upper)
 
 
 @dataclass

@@ -179,6 +179,8 @@ class TickData:
         contact_sample, contact_free, contact_yaw: (K,) every sole on the ground at every sample: its
             sample, its free step (-1: a known foot, whose position is in P) and its yaw [rad].
         p: the parameter vector of the tick it was built for.
+        zmp_height: (N,) ``m c^z / (m g - f^z)`` of each interval [m], eq. (6) (the pendulum's, for the
+            capture point of :class:`TerminalCapturePoint`).
     """
 
     layout: Layout
@@ -191,6 +193,7 @@ class TickData:
     contact_free: np.ndarray
     contact_yaw: np.ndarray
     p: np.ndarray | None = None
+    zmp_height: np.ndarray | None = None
 
     def _affine(self, pair: tuple[np.ndarray, np.ndarray], shift: slice | None = None) -> Affine:
         return Affine(pair[0], pair[1], self.params.state, shift)
@@ -480,6 +483,35 @@ class LegReach(Constraint):
         offset = _rotated(yaw, known[:, 0] - com[k], known[:, 1] - com[N + k])  # of p_known - c_k
         bound = np.repeat(np.asarray(self.reach, dtype=float), len(k))[:, None] * p[data.params.one]
         return _rotated(yaw, Jx, Jy), -bound - offset, bound - offset
+
+
+@dataclass(frozen=True)
+class TerminalCapturePoint(Constraint):
+    """The plan ends capturable: its capture point at the last sample, shifted by the wrench, lies in that
+    sample's support region (a stability / terminal condition, as IS-MPC's for its horizon).
+
+    From eq. (6), ``c'' = (c - z + offset) / h`` with ``h = m c^z / (m g - f^z)``: with ``omega = 1 / sqrt(h)``
+    [1/s] the capture point ``xi = c + c' / omega`` [m] diverges from ``z - offset`` and stays put when the ZMP
+    is held there. The rows ``R^T (xi_N + offset_N - centre_N)`` within the region's half-size: a ZMP held in
+    the last support region (where it is anyway, by eq. 13-14) then brings the CoM to rest over it, so a plan
+    that satisfies them has a viable continuation with no further step. Written from the ZMP's own rows:
+    ``xi + offset = z + h c'' + c' / omega``.
+    """
+
+    equation = "6 (terminal capture point)"
+
+    def bounds(self, data, p):
+        N = data.layout.horizon
+        rows = [N - 1, 2 * N - 1]  # x and y of the last sample
+        zmp, velocity, acceleration = data.zmp_from_centre, data.com_velocity, data.com_acceleration
+        h = float(data.zmp_height[-1])
+        root_h = np.sqrt(h)  # 1 / omega [s]
+        J = zmp.J[rows] + h * acceleration.J[rows] + root_h * velocity.J[rows]
+        c = zmp.at(p)[rows] + h * acceleration.at(p)[rows] + root_h * velocity.at(p)[rows]
+        yaw = data.region_yaw[-1:]
+        c = _rotated(yaw, c[:1], c[1:])
+        half = p[data.params.half_size][rows]
+        return _rotated(yaw, J[:1], J[1:]), -half - c, half - c
 
 
 @dataclass(frozen=True)

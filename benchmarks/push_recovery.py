@@ -1,0 +1,178 @@
+"""Push recovery on the ideal plant: the largest step push held at the CoM that the walk survives, per direction.
+
+Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
+
+Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
+applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
+tick on: onsets are whole ticks, 2.0 s + k 1.6 s / onsets, k = 0 .. onsets - 1, one gait cycle). The episode
+runs 4 s past the onset on :class:`wpg.lipm_plant.LipmPlant`, each tick playing the plan's first jerk; a failed
+tick plays the previous plan.
+
+Survives: over every sub-step (10 a tick) (1) a plan covers the time (no QP failure exhausts it), (2) the CoM's
+ground projection stays within 1 m of a sole on the ground, and (3) the plant's true ZMP (eq. 6, the applied
+wrench) lies within 1 cm of the support polygon, the convex hull of the full soles on the ground
+(``sole_half_length`` x ``sole_half_width``, no margins). The threshold is found by bisection on F in
+[0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
+
+Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
+reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
+dropped bounds). Per case and direction: worst / median / best threshold over the onsets [N], and the
+thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from report import emit, parser
+
+from wpg.errors import QpError, WpgError
+from wpg.gait import rotation
+from wpg.lipm_plant import LipmPlant
+from wpg.mpc import WalkingPatternGenerator, WpgConfig
+
+CASES = {"fixed": {}, "viable": {"viability": True}}
+DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
+SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of points (n, 2)."""
+    pts = sorted(map(tuple, points))
+    lower: list = []
+    upper: list = []
+    for chain, seq in ((lower, pts), (upper, pts[::-1])):
+        for p in seq:
+            while len(chain) >= 2 and np.cross(np.subtract(chain[-1], chain[-2]), np.subtract(p, chain[-2])) <= 0:
+                chain.pop()
+            chain.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def outside(point: np.ndarray, hull: np.ndarray) -> float:
+    """Distance [m] from ``point`` to the convex polygon ``hull`` (counter-clockwise), 0 inside."""
+    edges = np.roll(hull, -1, axis=0) - hull
+    rel = point - hull
+    if np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= 0.0):
+        return 0.0
+    s = np.clip(np.einsum("ij,ij->i", rel, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(rel - s[:, None] * edges, axis=1)))
+
+
+def support(plan, t: float, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (k, 2) of the soles on the ground at t [s] and their hull (full soles)."""
+    corners, centres = [], []
+    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
+    for side in ("left", "right"):
+        kind, foot = plan.foot(side, t)
+        if kind == "stance":
+            centres.append(foot.position)
+            corners.append(foot.position + (signs * half) @ rotation(foot.yaw).T)
+    return np.array(centres), _hull(np.vstack(corners))
+
+
+def survives(case: str, force: float, direction: str, onset: float) -> bool:
+    """One episode (see the module docstring); True when it survives."""
+    config = WpgConfig(**CASES[case])
+    wpg = WalkingPatternGenerator(config)
+    half = np.array([config.feet.sole_half_length, config.feet.sole_half_width])
+    push = np.zeros(6)
+    push[:2] = force * np.array(DIRECTIONS[direction])
+    plant = LipmPlant(config.model, np.zeros((2, 3)))
+    T, substeps = config.period, 10
+    for i in range(round((onset + AFTER) / T)):
+        t = i * T
+        wrench = push if t >= onset - 1e-9 else np.zeros(6)
+        try:
+            wpg.tick(t, plant.state, wrench, (SPEED, 0.0, 0.0))
+        except QpError:
+            pass
+        plan = wpg.plan
+        for s in range(substeps):
+            tau = t + s * T / substeps
+            try:
+                jerk = plan.jerk[min(int((tau - plan.t0) / T + 1e-9), len(plan.jerk) - 1)]
+                centres, hull = support(plan, tau, half)
+                plan.sample(tau)  # raises once the plan no longer covers tau
+            except WpgError:
+                return False
+            com = plant.state[:, 0]
+            if np.min(np.linalg.norm(centres - com, axis=1)) > 1.0 or outside(plant.zmp(wrench), hull) > 0.01:
+                return False
+            plant.advance(jerk, T / substeps)
+    return True
+
+
+def threshold(case: str, direction: str, onset: float, tolerance: float) -> float:
+    """Largest surviving F [N] by bisection in [0, CEILING]."""
+    if survives(case, CEILING, direction, onset):
+        return CEILING
+    lo, hi = 0.0, CEILING
+    while hi - lo > tolerance:
+        mid = (lo + hi) / 2.0
+        lo, hi = (mid, hi) if survives(case, mid, direction, onset) else (lo, mid)
+    return lo
+
+
+def limits(config: WpgConfig) -> dict[str, float]:
+    """The capture-point arithmetic of the issue [N], lateral, for the default model and feet.
+
+    - ``fixed_gait_lateral``: the ZMP held on the sole's edge (half-width minus margin, b) through a single
+      support of duration T_ss while the push shifts the ZMP by c^z F / (m g) (eq. 6): the capture point,
+      starting at the stance foot's centre at rest, must not pass the edge before the other foot can take
+      the load one step later (2 T_ss + T_ds), ``F <= m g b / c^z (1 - e^{-omega (2 T_ss + T_ds)})``... with
+      the ZMP at the edge the capture point stays bounded when the push's ZMP shift is below b:
+      ``F_0 = m g b / c^z`` (standing on one foot, no step, unbounded time) is the floor;
+    - ``stance_only``: that floor, ``m g b / c^z``;
+    - ``stepping_reach``: a sustained force while stepping, bounded by the leg's lateral reach:
+      ``m g reach_y / c^z``.
+    """
+    m, g, cz = config.model.mass, config.model.gravity, config.model.com_height
+    b = config.feet.zmp_half_size[1]
+    return {"stance_only": round(m * g * b / cz, 1), "stepping_reach": round(m * g * config.feet.reach_y / cz, 1)}
+
+
+def main() -> None:
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--onsets", type=int, default=8)
+    args_parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    args_parser.add_argument("--tolerance", type=float, default=2.5)
+    args = args_parser.parse_args()
+    cycle = 2 * WpgConfig().gait.step_period
+    onsets = [round(FIRST_ONSET + k * cycle / args.onsets, 6) for k in range(args.onsets)]
+    jobs = [(c, d, o) for c in args.cases for d in DIRECTIONS for o in onsets]
+    with ProcessPoolExecutor() as pool:
+        found = list(pool.map(threshold, *zip(*jobs, strict=True), [args.tolerance] * len(jobs)))
+    results = []
+    for case in args.cases:
+        for direction in DIRECTIONS:
+            values = [f for (c, d, _), f in zip(jobs, found, strict=True) if c == case and d == direction]
+            results.append(
+                {
+                    "case": case,
+                    "direction": direction,
+                    "default": case == "fixed",
+                    "worst_n": min(values),
+                    "median_n": float(np.median(values)),
+                    "best_n": max(values),
+                    "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
+                    "limits_n": limits(WpgConfig()),
+                    "tolerance_n": args.tolerance,
+                }
+            )
+    emit(
+        "push_recovery",
+        results,
+        args.json,
+        lambda r: (
+            f"{r['case']:>7} {r['direction']}: worst {r['worst_n']:.1f} N, median {r['median_n']:.1f} N, "
+            f"best {r['best_n']:.1f} N"
+        ),
+    )
+
+
+if __name__ == "__main__":
+    assert math.isfinite(CEILING)
+    main()
