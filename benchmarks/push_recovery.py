@@ -11,8 +11,10 @@ tick plays the previous plan.
 Survives: over every sub-step (10 a tick) (1) a plan covers the time (no QP failure exhausts it), (2) the CoM's
 ground projection stays within 1 m of a sole on the ground, and (3) the plant's true ZMP (eq. 6, the applied
 wrench) lies within 1 cm of the support polygon, the convex hull of the full soles on the ground
-(``sole_half_length`` x ``sole_half_width``, no margins). The threshold is found by bisection on F in
-[0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
+(``sole_half_length`` x ``sole_half_width``, no margins), but in the first period after the onset: the plant's
+CoM acceleration is continuous (jerk input, eq. 8), so its ZMP jumps by ``c^z F / (m g)`` when the push arrives
+(eq. 6) and the plan can only bring it back into the support by the next sample. The threshold is found by
+bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
 
 Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
 reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
@@ -29,13 +31,18 @@ import numpy as np
 from report import emit, parser
 
 from wpg.errors import QpError, WpgError
-from wpg.gait import rotation
+from wpg.gait import GaitTiming, rotation
 from wpg.lipm_plant import LipmPlant
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 
-CASES = {"fixed": {}, "viable": {"viability": True}}
+CASES = {"fixed": {}, "viable": {"viability": True}, "adaptive": {"viability": True, "gait": GaitTiming(adapt=True)}}
 DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
 SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
+
+
+def _turn(o, a, b) -> float:
+    """z of (a - o) x (b - o): > 0 for a left turn."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
@@ -45,7 +52,7 @@ def _hull(points: np.ndarray) -> np.ndarray:
     upper: list = []
     for chain, seq in ((lower, pts), (upper, pts[::-1])):
         for p in seq:
-            while len(chain) >= 2 and np.cross(np.subtract(chain[-1], chain[-2]), np.subtract(p, chain[-2])) <= 0:
+            while len(chain) >= 2 and _turn(chain[-2], chain[-1], p) <= 0.0:
                 chain.pop()
             chain.append(p)
     return np.array(lower[:-1] + upper[:-1])
@@ -99,7 +106,9 @@ def survives(case: str, force: float, direction: str, onset: float) -> bool:
             except WpgError:
                 return False
             com = plant.state[:, 0]
-            if np.min(np.linalg.norm(centres - com, axis=1)) > 1.0 or outside(plant.zmp(wrench), hull) > 0.01:
+            if np.min(np.linalg.norm(centres - com, axis=1)) > 1.0:
+                return False
+            if not onset <= tau < onset + T and outside(plant.zmp(wrench), hull) > 0.01:
                 return False
             plant.advance(jerk, T / substeps)
     return True

@@ -62,6 +62,11 @@ class GaitTiming:
         double_support: transitional double support between steps [s].
         first_swing: the foot that swings first, "left" or "right".
         steps: number of steps before the final double support; None walks on.
+        adapt: re-time the current and next steps when the plan of the current timing cannot end
+            capturable (see :class:`Timeline`; needs ``WpgConfig(viability=True)``); False keeps this
+            fixed timing (the paper's).
+        min_single_support, max_single_support: the single supports a re-timed step may take [s]: the
+            fastest swing the leg's servos carry, and the longest stance held.
     """
 
     first_ds: float = 0.3
@@ -69,20 +74,28 @@ class GaitTiming:
     double_support: float = 0.1
     first_swing: str = "right"
     steps: int | None = None
+    adapt: bool = False
+    min_single_support: float = 0.3
+    max_single_support: float = 1.0
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
             raise ConfigError(f"first_swing must be one of {list(SIDES)}, got {self.first_swing!r}")
-        for name in ("first_ds", "single_support", "double_support"):
+        for name in ("first_ds", "single_support", "double_support", "min_single_support", "max_single_support"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"gait.{name} must be a finite duration > 0 [s], got {value!r}")
+        if self.adapt and not self.min_single_support <= self.single_support <= self.max_single_support:
+            raise ConfigError(
+                f"gait.single_support = {self.single_support:g} s must lie in [min_single_support, "
+                f"max_single_support] = [{self.min_single_support:g}, {self.max_single_support:g}] s"
+            )
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):
             raise ConfigError(f"gait.steps must be a non-negative integer or null, got {self.steps!r}")
 
     def check_period(self, period: float) -> None:
         """Refuse durations that are not whole multiples of the WPG period ``period`` [s]."""
-        for name in ("first_ds", "single_support", "double_support"):
+        for name in ("first_ds", "single_support", "double_support", "min_single_support", "max_single_support"):
             value = getattr(self, name)
             if not is_multiple(value, period):
                 raise ConfigError(f"gait.{name} = {value:g} s must be a whole multiple of the WPG period {period:g} s")
@@ -136,10 +149,80 @@ class GaitTiming:
         """Support of the samples at times t [s]: the phase of the interval ``(t - period, t]``, except
         that the sample at the first lift-off already lies on the stance foot (the initial double support
         ends with the ZMP on it, not between the feet while a foot leaves the ground)."""
-        kinds, js = self.phases(np.asarray(t) - period / 2.0)
-        at_t = self.phases(t)
-        lift = (kinds == 0) & (at_t[0] == 1)
-        return np.where(lift, 1, kinds), np.where(lift, at_t[1], js)
+        return _sample_phases(self.phases, t, period)
+
+
+def _sample_phases(phases, t: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`GaitTiming.sample_phases` of a timing whose vectorised phases are ``phases``."""
+    kinds, js = phases(np.asarray(t) - period / 2.0)
+    at_t = phases(t)
+    lift = (kinds == 0) & (at_t[0] == 1)
+    return np.where(lift, 1, kinds), np.where(lift, at_t[1], js)
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """A gait re-timed from step ``anchor`` on (``GaitTiming.adapt``): step ``anchor`` lifts off at ``liftoff``
+    [s, gait time] and the single supports of steps ``anchor, anchor + 1, ..`` are ``single`` [s], the base's
+    after them; every double support stays the base's. Defined from the landing of step ``anchor - 1`` on
+    (earlier steps have landed); the base's step order and count.
+
+    Step j >= anchor: ``liftoff_j = liftoff + sum_{i < j} (single_i + double_support)``,
+    ``landing_j = liftoff_j + single_j``.
+    """
+
+    base: GaitTiming
+    anchor: int
+    liftoff: float
+    single: tuple[float, ...]
+
+    @property
+    def steps(self) -> int | None:
+        return self.base.steps
+
+    def swing_side(self, j: int) -> str:
+        return self.base.swing_side(j)
+
+    def _single(self, j: int) -> float:
+        i = j - self.anchor
+        return self.single[i] if i < len(self.single) else self.base.single_support
+
+    def liftoff_time(self, j: int) -> float:
+        """Start of the single support of step j >= anchor [s]."""
+        if j < self.anchor:
+            raise ValueError(f"step {j} landed before the re-timing of step {self.anchor}")
+        ds = self.base.double_support
+        return self.liftoff + sum(self._single(i) + ds for i in range(self.anchor, j))
+
+    def landing_time(self, j: int) -> float:
+        """Touch-down of step j >= anchor [s]."""
+        return self.liftoff_time(j) + self._single(j)
+
+    def phases(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kind codes (index in PHASES) and step indices at times t [s] after the landing of step anchor - 1
+        (as :meth:`GaitTiming.phases`)."""
+        t = np.asarray(t, dtype=float)
+        explicit = self.anchor + len(self.single)  # the base's period from this step's lift-off on
+        steps = range(self.anchor, explicit + 1)
+        lifts = np.array([self.liftoff_time(j) for j in steps])
+        singles = np.array([self._single(j) for j in steps])
+        i = np.searchsorted(lifts, t + 1e-9, side="right") - 1  # -1: before step anchor lifts off
+        periodic = i == len(lifts) - 1
+        beyond = np.floor((t - lifts[-1]) / self.base.step_period + 1e-9).astype(int)
+        k = np.maximum(i, 0)
+        j = np.where(periodic, explicit + beyond, self.anchor + i)
+        start = np.where(periodic, lifts[-1] + beyond * self.base.step_period, lifts[k])
+        kind = np.where(t - start < singles[k] - 1e-9, 1, 2)
+        kind = np.where(i < 0, 0 if self.anchor == 0 else 2, kind)  # the double support after step anchor - 1
+        if self.steps is not None:
+            final = j >= self.steps
+            kind = np.where(final, 3, kind)
+            j = np.where(final, self.steps - 1, j)
+        return kind, j
+
+    def sample_phases(self, t: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`GaitTiming.sample_phases`."""
+        return _sample_phases(self.phases, t, period)
 
 
 PHASES = (INITIAL_DS, SINGLE, DOUBLE, FINAL_DS)

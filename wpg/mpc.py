@@ -34,7 +34,17 @@ import numpy as np
 from .cache import BoundedCache
 from .errors import ConfigError, ModelError, QpError, require_finite, require_positive
 from .formulations import Formulation, Weights, make_formulation
-from .gait import FootGeometry, Footprint, GaitTiming, SupportPattern, SupportSchedule, double_support_box, rotation
+from .gait import (
+    FootGeometry,
+    Footprint,
+    GaitTiming,
+    SupportPattern,
+    SupportSchedule,
+    Timeline,
+    double_support_box,
+    rotation,
+    support_pattern,
+)
 from .model import LipmModel, check_state
 from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
@@ -82,6 +92,8 @@ class WpgConfig:
         if int(self.horizon) != self.horizon or self.horizon < 2:
             raise ConfigError(f"horizon must be an integer >= 2, got {self.horizon!r}")
         self.gait.check_period(self.period)
+        if self.gait.adapt and not self.viability:
+            raise ConfigError("gait.adapt re-times the steps when no plan ends capturable: it needs viability=True")
 
 
 def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> dict[str, Footprint]:
@@ -141,6 +153,7 @@ class _Tick:
     region_yaw: np.ndarray
     contact_yaw: np.ndarray
     yaws: np.ndarray
+    timeline: GaitTiming | Timeline
 
     @property
     def structure(self) -> tuple:
@@ -202,9 +215,8 @@ class WalkingPatternGenerator:
         self._step_boxes = {side: cfg.feet.step_box(side) for side in ("left", "right")}
         self._sole_half = np.tile(cfg.feet.zmp_half_size, (cfg.horizon, 1))
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
-        steps = cfg.gait.steps  # a finite gait: the landing of its last step [s] (or its start); else None
-        last_landing = cfg.gait.landing_time(steps - 1) if steps else 0.0
-        self._stop_time = None if steps is None else self.start_time + last_landing
+        self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
+        self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
@@ -212,6 +224,7 @@ class WalkingPatternGenerator:
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
         self._wrench_terms: BoundedCache[tuple] = BoundedCache(min(cache_size, 4))
         self._layouts: BoundedCache[Layout] = BoundedCache(cache_size)
+        self._patterns: BoundedCache[SupportPattern] = BoundedCache(cache_size)  # of re-timed gaits
         self._param_layouts: BoundedCache[ParamLayout] = BoundedCache(cache_size)
         self._times = self.preview.times  # sample times after the tick [s]
         self.set_formulation(formulation)
@@ -244,7 +257,7 @@ class WalkingPatternGenerator:
 
     def _commit_landings(self, t: float) -> None:
         """Steps whose landing time has passed become known footprints (from the last plan)."""
-        timing = self.config.gait
+        timing = self.timeline
         while timing.steps is None or self.steps_done < timing.steps:
             landing = self.start_time + timing.landing_time(self.steps_done)
             if landing > t + 1e-9:
@@ -297,7 +310,7 @@ class WalkingPatternGenerator:
             self._history[:-1] = self._history[1:]
             self._history[-1] = state[:, 0]
 
-        tick = self._numbers(t, state, wrench, command, self._history)
+        tick = self._numbers(t, state, wrench, command, self._history, self.timeline)
         problem = self._problem(tick)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (tick.layout.size,) else None
@@ -306,11 +319,18 @@ class WalkingPatternGenerator:
             solution = self.solver.solve(problem, warm)
             relaxed = False
         except QpError:
+            relaxed = False
             if self.config.viability:
                 self.last_problem = problem
-                solution, problem = self._least_bad(tick, problem)
-                viable, relaxed = False, False
-                self.nonviable += 1
+                retimed = self._retimed(t, state, wrench, command) if self.config.gait.adapt else None
+                if retimed is not None:
+                    tick, problem, solution = retimed
+                    self.timeline = tick.timeline
+                    self.retimings += 1
+                else:
+                    solution, problem = self._least_bad(tick, problem)
+                    viable = False
+                    self.nonviable += 1
             elif not self.formulation.relaxable:
                 raise
             else:
@@ -328,6 +348,50 @@ class WalkingPatternGenerator:
         self.plan = plan
         self.last_problem = problem
         return plan
+
+    def _retimed(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray):
+        """The first candidate timing (:meth:`_candidates`, nearest the timing in force first) whose QP, the
+        terminal capture point included, has a verified answer: (its tick, QP, solution), or None."""
+        for timeline in self._candidates(t0):
+            tick = self._numbers(t0, state, wrench, command, self._history, timeline)
+            problem = self._problem(tick)
+            try:
+                return tick, problem, self.solver.solve(problem, None)
+            except QpError:
+                continue
+        return None
+
+    def _candidates(self, t0: float) -> list[Timeline]:
+        """Re-timings of the next step to land (a) and of the one after it (``GaitTiming.adapt``), nearest the
+        timing in force first (landing of a, then single support of a + 1, then lift-off of a).
+
+        Step a lifts off when the timing in force says or, still on the ground, now; its single support is a
+        whole number of periods in ``[min_single_support, max_single_support]`` [s] and it lands one period
+        from now at the earliest (the swing foot is re-timed, not teleported); step a + 1 swings for the base's
+        single support or the shortest one. The double supports stay the base's.
+        """
+        gait, T, timing = self.config.gait, self.config.period, self.timeline
+        a = self.steps_done
+        if gait.steps is not None and a >= gait.steps:
+            return []
+        now = t0 - self.start_time
+        lift, land = timing.liftoff_time(a), timing.landing_time(a)
+        following = (
+            (timing.landing_time(a + 1) - timing.liftoff_time(a + 1))
+            if gait.steps is None or a + 1 < gait.steps
+            else 0.0
+        )
+        singles = T * np.arange(round(gait.min_single_support / T), round(gait.max_single_support / T) + 1)
+        ranked = []
+        for start in (lift,) if lift <= now + 1e-9 else (lift, now):
+            for single in singles:
+                if start + single < now + T - 1e-9:
+                    continue
+                for after in dict.fromkeys((gait.single_support, gait.min_single_support)):
+                    change = (abs(start + single - land), abs(after - following), abs(start - lift), single)
+                    if max(change[:3]) > 1e-9:
+                        ranked.append((change, Timeline(gait, a, start, (float(single), after))))
+        return [timeline for _, timeline in sorted(ranked, key=lambda r: r[0])]
 
     def _least_bad(self, tick: _Tick, problem: QpProblem):
         """The plan when none ends capturable: the tick's QP with the terminal condition soft, then with the
@@ -363,13 +427,13 @@ class WalkingPatternGenerator:
         (inspection and tests; :meth:`tick` also advances the heading, landings and CoM history first)."""
         state = check_state(com_state)
         wrench = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
-        tick = self._numbers(t, state, wrench, np.asarray(command, dtype=float), self._shifted_history(state))
+        command = np.asarray(command, dtype=float)
+        tick = self._numbers(t, state, wrench, command, self._shifted_history(state), self.timeline)
         return self._problem(tick), self._data(tick)
 
     # ----------------------------------------------------------------------------------------------
-    def _free_steps(self, t0: float) -> dict[int, int]:
+    def _free_steps(self, t0: float, timing: GaitTiming | Timeline) -> dict[int, int]:
         """Steps not landed yet that land strictly inside the horizon: {step index: free variable index}."""
-        timing = self.config.gait
         end = t0 + float(self._times[-1]) - 1e-9
         free: dict[int, int] = {}
         j = self.steps_done
@@ -382,10 +446,12 @@ class WalkingPatternGenerator:
         """The footprint on the ground of the foot that moves in step j (for j < steps_done + 2)."""
         return self.feet[self.config.gait.swing_side(j)]
 
-    def _foot_yaws(self, t0: float, free: dict[int, int], yaw_rate: float) -> dict[int, float]:
+    def _foot_yaws(
+        self, t0: float, free: dict[int, int], yaw_rate: float, timing: GaitTiming | Timeline
+    ) -> dict[int, float]:
         """Yaw [rad] of the known feet and of each free step, fixed before the QP from the yaw-rate command
         (keeps the problem linear, eq. 10), each within ``step_yaw_max`` of the previous foot."""
-        timing, limit = self.config.gait, self.config.feet.step_yaw_max
+        limit = self.config.feet.step_yaw_max
         yaw_of = {j: self._known(j).yaw for j in range(self.steps_done - 2, self.steps_done)}
         for j in free:
             desired = self.heading + yaw_rate * (self.start_time + timing.landing_time(j) - t0)
@@ -393,13 +459,18 @@ class WalkingPatternGenerator:
             yaw_of[j] = yaw_of[j - 1] + min(max(delta, -limit), limit)
         return yaw_of
 
-    def _velocity_reference(self, t0: float, command: np.ndarray) -> np.ndarray:
+    def _velocity_reference(self, t0: float, command: np.ndarray, timing: GaitTiming | Timeline) -> np.ndarray:
         """The velocity reference block of P (2N): per sample, or its mean over the objective's window,
         in the world frame; zero after the last step of a finite gait has landed (with no step left, the
         CoM must come to rest over the feet)."""
         N, T, w = self.config.horizon, self.config.period, self.window
         k = np.arange(2 - w, N + 1)  # samples 2 - w .. N: the past ones for windowed tracking
-        walking = len(k) if self._stop_time is None else int(np.count_nonzero(t0 + T * k <= self._stop_time + 1e-9))
+        steps = timing.steps  # a finite gait stops at the landing of its last step (or at its start)
+        if steps is None:
+            walking = len(k)
+        else:
+            stop = self.start_time + (timing.landing_time(steps - 1) if steps else 0.0)
+            walking = int(np.count_nonzero(t0 + T * k <= stop + 1e-9))
 
         def build():
             heading = self.heading + command[2] * T * k
@@ -414,17 +485,23 @@ class WalkingPatternGenerator:
         return self._references.get((self.heading, *command.tolist(), walking, w), build)
 
     def _numbers(
-        self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, history: np.ndarray
+        self,
+        t0: float,
+        state: np.ndarray,
+        wrench: np.ndarray,
+        command: np.ndarray,
+        history: np.ndarray,
+        timing: GaitTiming | Timeline,
     ) -> _Tick:
-        """The tick's parameter vector P and the pieces of its QP's structure."""
-        cfg, timing = self.config, self.config.gait
+        """The tick's parameter vector P and the pieces of its QP's structure, with the step timing ``timing``."""
+        cfg = self.config
         N = cfg.horizon
-        free = self._free_steps(t0)
+        free = self._free_steps(t0, timing)
         form = self.formulation
         bounds = form.wrench_bounds
         layout_key = (len(free), bounds is not None, bounds is not None and bounds.torque > 0.0)
         layout = self._layouts.get(layout_key, lambda: Layout(N, *layout_key))
-        yaw_of = self._foot_yaws(t0, free, float(command[2]))
+        yaw_of = self._foot_yaws(t0, free, float(command[2]), timing)
 
         steps, step_params = [], []  # the free steps, and their (previous position, lower, upper)
         for j in free:
@@ -434,7 +511,7 @@ class WalkingPatternGenerator:
             step_params += (self._known(j - 1).position if previous_free < 0 else np.zeros(2), *self._step_boxes[side])
 
         # Support region of each sample: centre, yaw, half-size; then every contact's position and yaw.
-        pattern = self.supports.pattern(t0, self.steps_done, len(free))
+        pattern = self._pattern(t0, timing, len(free))
         feet = np.zeros((2 + len(free), 2))  # the feet on the ground, then free steps (0: variables)
         feet[0] = self._known(self.steps_done - 2).position
         feet[1] = self._known(self.steps_done - 1).position
@@ -460,7 +537,7 @@ class WalkingPatternGenerator:
         sizes = (N, self.window, len(free), len(pattern.contact_sample), form.trajectory is not None, impedance)
         params = self._param_layouts.get(sizes, lambda: ParamLayout(*sizes))
         p = np.empty(params.size)
-        p[params.velocity_ref] = self._velocity_reference(t0, command)
+        p[params.velocity_ref] = self._velocity_reference(t0, command, timing)
         p[params.past_positions] = history.reshape(-1)
         p[params.state] = state.reshape(-1)
         np.subtract(offset.T, centre.T, out=p[params.zmp_shift].reshape(2, N))
@@ -489,7 +566,18 @@ class WalkingPatternGenerator:
             region_yaw,
             contact_yaw,
             yaws,
+            timing,
         )
+
+    def _pattern(self, t0: float, timing: GaitTiming | Timeline, free: int) -> SupportPattern:
+        """The support pattern of the tick at t0 [s] with ``free`` free steps: the schedule's for the base gait,
+        else from the re-timed phases of the samples (cached by what it depends on)."""
+        if timing is self.config.gait:
+            return self.supports.pattern(t0, self.steps_done, free)
+        times = t0 - self.start_time + self._times
+        kinds, js = timing.sample_phases(times, self.config.period)
+        rel = js - self.steps_done
+        return self._patterns.get((kinds.tobytes(), rel.tobytes(), free), lambda: support_pattern(kinds, rel, free))
 
     def _kinematics_of(self, tick: _Tick) -> Kinematics:
         """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure (cached)."""
@@ -628,7 +716,7 @@ class WalkingPatternGenerator:
         return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0])
 
     def _plan(self, tick: _Tick, state: np.ndarray, solution) -> Plan:
-        layout, timing = tick.layout, self.config.gait
+        layout, timing = tick.layout, tick.timeline
         x = solution.x[: layout.size]  # (a least-bad plan's slacks follow)
         N, M = layout.horizon, layout.free_steps
         jerk = x[: 2 * N].reshape(2, N).T

@@ -1,0 +1,221 @@
+"""Viability (terminal capture point, least-bad plan) and the adaptive step timing (issue 11)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from wpg.errors import ConfigError, QpError, WpgError
+from wpg.gait import GaitTiming, Timeline, double_support_box, other, rotation
+from wpg.lipm_plant import run_lipm
+from wpg.mpc import WalkingPatternGenerator, WpgConfig
+from wpg.solver import QpProblem, QpSolver, softened
+
+FIXED = WpgConfig()
+VIABLE = WpgConfig(viability=True)
+ADAPTIVE = WpgConfig(viability=True, gait=GaitTiming(adapt=True))
+SIDES = ("left", "right")
+
+
+def held(force, onset=2.0):
+    """A step push [N] at the CoM from ``onset`` [s] on, held."""
+    push = np.array([*force, 0.0, 0.0, 0.0, 0.0])[:6]
+    return lambda t: push if t >= onset - 1e-9 else np.zeros(6)
+
+
+def region(plan, geometry, t):
+    """Support region (centre, yaw, half-size) of the sample whose interval holds t [s], from the plan's own
+    steps: the stance sole in single support, the landing sole after a landing, the initial box before."""
+    where = {side: plan.foot(side, t) for side in SIDES}
+    swinging = [side for side, (kind, _) in where.items() if kind == "swing"]
+    if swinging:
+        foot = where[other(swinging[0])][1]
+        return foot.position, foot.yaw, geometry.zmp_half_size
+    landed = [s for s in plan.steps if s.landing_time <= t]
+    if landed:
+        foot = landed[-1].target
+    elif plan.steps[0].index == 0:  # before the first lift-off
+        return double_support_box(plan.feet["right"], plan.feet["left"], geometry)
+    else:  # the foot that landed last, before the plan
+        foot = plan.feet[other(plan.steps[0].side)]
+    return foot.position, foot.yaw, geometry.zmp_half_size
+
+
+def local(point, centre, yaw):
+    return rotation(yaw).T @ (np.asarray(point) - centre)
+
+
+def terminal_capture_point(plan):
+    """xi_N + offset_N [m]: eq. (6), omega = 1 / sqrt(h) of the last interval."""
+    state = plan.sample_states[-1]
+    omega = 1.0 / math.sqrt(plan.zmp_height[-1])
+    return state[:, 0] + state[:, 1] / omega + plan.zmp_offset[-1]
+
+
+def record(config, duration, command, wrench_at):
+    """Run on the ideal plant, keeping every tick's plan; a plan running out ends the run early."""
+    wpg = WalkingPatternGenerator(config)
+    plans = []
+    original = wpg.tick
+
+    def tick(*args, **kwargs):
+        plan = original(*args, **kwargs)
+        plans.append(plan)
+        return plan
+
+    wpg.tick = tick
+    try:
+        log = run_lipm(wpg, duration, command, wrench_at)
+    except WpgError:
+        log = None
+    return wpg, plans, log
+
+
+def fell(wpg, log):
+    """The run ended early, or its CoM is more than 1 m from the feet."""
+    if log is None:
+        return True
+    com = log.arrays()["com"][-1][:, 0]
+    return min(np.linalg.norm(wpg.feet[s].position - com) for s in SIDES) > 1.0
+
+
+# --------------------------------------------------------------------------------------------------
+def test_softened_rows_give_the_hard_answer_when_feasible_and_the_least_violation_when_not():
+    H, g = np.eye(2), np.array([-1.0, -1.0])
+    C = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    solver = QpSolver("daqp")
+    feasible = QpProblem(H, g, C, np.array([-1.0, -1.0, -1.0]), np.array([0.5, 2.0, 1.0]))
+    hard = solver.solve(feasible)
+    soft = solver.solve(softened(feasible, np.array([2]), 1e3, 1e3))
+    np.testing.assert_allclose(soft.x[:2], hard.x, atol=1e-9)
+    np.testing.assert_allclose(soft.x[2:], 0.0, atol=1e-9)
+    # x_0 <= 0.5 hard, x_0 + x_1 >= 2 soft, x_1 <= 1 hard: the violation is 0.5 at best
+    infeasible = QpProblem(H, g, C, np.array([-1.0, -1.0, 2.0]), np.array([0.5, 1.0, 10.0]))
+    with pytest.raises(QpError):
+        solver.solve(infeasible)
+    answer = solver.solve(softened(infeasible, np.array([2]), 1e3, 1e3))
+    np.testing.assert_allclose(answer.x, [0.5, 1.0, 0.5], atol=1e-7)
+
+
+def test_a_timeline_that_keeps_the_base_durations_has_the_base_phases():
+    base, finite = GaitTiming(), GaitTiming(steps=5)
+    for gait, anchor in ((base, 0), (base, 1), (base, 4), (finite, 2), (finite, 4)):
+        # the samples after the landing of step anchor - 1 (each looks half a period back)
+        t = np.arange(gait.landing_time(anchor - 1) if anchor else 0.0, 12.0, 0.05) + 0.05
+        for single in ((), (gait.single_support,), (gait.single_support,) * 3):
+            timeline = Timeline(gait, anchor, gait.liftoff_time(anchor), single)
+            for got, want in zip(timeline.sample_phases(t, 0.1), gait.sample_phases(t, 0.1), strict=True):
+                np.testing.assert_array_equal(got, want)
+            assert timeline.landing_time(anchor + 3) == pytest.approx(gait.landing_time(anchor + 3), abs=1e-12)
+
+
+def test_a_retimed_step_lands_early_and_the_next_ones_keep_the_double_support():
+    gait = GaitTiming()
+    timeline = Timeline(gait, 2, gait.liftoff_time(2), (0.3, 0.4))
+    times = [(timeline.liftoff_time(j), timeline.landing_time(j)) for j in (2, 3, 4)]
+    np.testing.assert_allclose(times, [(1.9, 2.2), (2.3, 2.7), (2.8, 3.5)], atol=1e-12)
+    kinds, steps = timeline.phases(np.array([2.15, 2.25, 2.35, 2.75, 3.45, 3.55]))
+    np.testing.assert_array_equal(kinds, [1, 2, 1, 2, 1, 2])
+    np.testing.assert_array_equal(steps, [2, 2, 3, 3, 4, 4])
+    with pytest.raises(ValueError):
+        timeline.liftoff_time(1)
+
+
+def test_the_adaptive_gait_needs_viability_and_a_nominal_single_support_within_its_limits():
+    with pytest.raises(ConfigError, match="viability"):
+        WpgConfig(gait=GaitTiming(adapt=True))
+    with pytest.raises(ConfigError, match="max_single_support"):
+        GaitTiming(adapt=True, single_support=1.2)
+    with pytest.raises(ConfigError, match="min_single_support"):
+        WpgConfig(viability=True, gait=GaitTiming(adapt=True, min_single_support=0.25))
+
+
+# --------------------------------------------------------------------------------------------------
+PUSHES = {  # (force [N], onset [s]): a walk the default WPG relaxes, and pushes that the viable plans survive
+    "pushed_forward": ((150.0, 0.0), 1.0),
+    "lateral_20": ((0.0, 20.0), 2.0),
+    "lateral_-20": ((0.0, -20.0), 2.6),
+    "lateral_30": ((0.0, 30.0), 2.0),
+}
+
+
+@pytest.mark.parametrize("config", [VIABLE, ADAPTIVE], ids=["viable", "adaptive"])
+@pytest.mark.parametrize("name", sorted(PUSHES))
+def test_every_viable_plan_ends_capturable_and_none_drops_a_bound(config, name):
+    force, onset = PUSHES[name]
+    wpg, plans, _ = record(config, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+    geometry = config.feet
+    assert wpg.relaxations == 0 and not any(p.relaxed for p in plans)
+    assert sum(not p.viable for p in plans) == wpg.nonviable
+    for plan in plans:
+        end = plan.horizon_end - plan.period / 2.0
+        if plan.viable:  # the stability condition: xi_N + offset_N in the last sample's region
+            centre, yaw, half = region(plan, geometry, end)
+            assert np.all(np.abs(local(terminal_capture_point(plan), centre, yaw)) <= half + 1e-7), plan.t0
+        samples = plan.t0 + plan.period * (np.arange(len(plan.jerk)) + 0.5)
+        for t, zmp in zip(samples, plan.zmp_samples, strict=True):  # the ZMP support holds on every plan
+            centre, yaw, half = region(plan, geometry, t)
+            assert np.all(np.abs(local(zmp, centre, yaw)) <= half + 1e-7), (plan.t0, t)
+
+
+def test_the_default_relaxes_the_pushed_walk_where_the_viable_wpg_reports_it():
+    force, onset = PUSHES["lateral_30"]
+    fixed, _, _ = record(FIXED, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+    viable, plans, _ = record(VIABLE, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+    assert fixed.relaxations > 0
+    assert viable.relaxations == 0 and viable.nonviable > 0
+
+
+COMMANDS = {"forward_0.1": (0.1, 0.0, 0.0), "lateral_0.1": (0.0, 0.1, 0.0), "turning_0.2": (0.1, 0.0, 0.2)}
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_the_adaptive_gait_keeps_the_nominal_timing_without_pushes(name):
+    viable, plans_v, log_v = record(VIABLE, 12.0, COMMANDS[name], None)
+    adaptive, plans_a, log_a = record(ADAPTIVE, 12.0, COMMANDS[name], None)
+    assert adaptive.retimings == 0 and adaptive.nonviable == 0 and adaptive.timeline is ADAPTIVE.gait
+    gait = ADAPTIVE.gait
+    for plan in plans_a:
+        for step in plan.steps:
+            assert step.liftoff_time == gait.liftoff_time(step.index)
+            assert step.landing_time == gait.landing_time(step.index)
+    a, v = log_a.arrays(), log_v.arrays()
+    np.testing.assert_array_equal(a["com"], v["com"])
+    assert [(j, f.position.tolist()) for j, f in log_a.landings] == [
+        (j, f.position.tolist()) for j, f in log_v.landings
+    ]
+
+
+def test_the_viable_wpg_changes_an_unpushed_walk_by_millimetres_only():
+    fixed, _, log_f = record(FIXED, 12.0, (0.1, 0.0, 0.0), None)
+    viable, _, log_v = record(VIABLE, 12.0, (0.1, 0.0, 0.0), None)
+    assert viable.nonviable == 0
+    landed = [(np.array([f.position for _, f in log.landings])) for log in (log_f, log_v)]
+    assert np.abs(landed[0] - landed[1]).max() < 0.01
+    assert np.abs(log_f.arrays()["com"][:, :, 0] - log_v.arrays()["com"][:, :, 0]).max() < 0.05
+
+
+def test_the_adaptive_gait_retimes_the_steps_and_survives_a_push_the_fixed_gait_does_not():
+    force, onset = PUSHES["lateral_30"]
+    results = {}
+    for label, config in (("fixed", FIXED), ("viable", VIABLE), ("adaptive", ADAPTIVE)):
+        wpg, plans, log = record(config, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+        results[label] = (wpg, plans, log)
+    assert fell(*results["fixed"][::2]) and fell(*results["viable"][::2])
+    wpg, plans, log = results["adaptive"]
+    assert not fell(wpg, log) and wpg.retimings > 0
+    gait = ADAPTIVE.gait
+    retimed = False
+    for plan in plans:  # every planned step within the swing's limits, double supports kept, times on the grid
+        for step, following in zip(plan.steps, plan.steps[1:], strict=False):
+            assert following.liftoff_time - step.landing_time == pytest.approx(gait.double_support, abs=1e-9)
+        for step in plan.steps:
+            single = step.landing_time - step.liftoff_time
+            assert gait.min_single_support - 1e-9 <= single <= gait.max_single_support + 1e-9
+            assert abs(step.landing_time / 0.1 - round(step.landing_time / 0.1)) < 1e-6
+            retimed |= abs(step.landing_time - gait.landing_time(step.index)) > 1e-6
+    assert retimed
+    # the landings happen when the plan of the tick before said
+    for j, foot in log.landings:
+        planned = [s for p in plans for s in p.steps if s.index == j]
+        assert np.allclose(planned[-1].target.position, foot.position)
