@@ -18,13 +18,13 @@ bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone i
 
 Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
 reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
-dropped bounds). Per case and direction: worst / median / best threshold over the onsets [N], and the
+dropped bounds); ``adaptive`` adds ``GaitTiming(adapt=True)`` (the next steps re-timed when no plan of the
+timing in force ends capturable). Per case and direction: worst / median / best threshold over the onsets [N], and the
 thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for comparison.
 """
 
 from __future__ import annotations
 
-import math
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -125,22 +125,22 @@ def threshold(case: str, direction: str, onset: float, tolerance: float) -> floa
     return lo
 
 
-def limits(config: WpgConfig) -> dict[str, float]:
-    """The capture-point arithmetic of the issue [N], lateral, for the default model and feet.
+def limits(config: WpgConfig, direction: str) -> dict[str, float]:
+    """Capture-point bounds [N] on a push held along ``direction``, from eq. (6) with f^z = 0: the push shifts
+    the pendulum's pivot by ``c^z F / (m g)``.
 
-    - ``fixed_gait_lateral``: the ZMP held on the sole's edge (half-width minus margin, b) through a single
-      support of duration T_ss while the push shifts the ZMP by c^z F / (m g) (eq. 6): the capture point,
-      starting at the stance foot's centre at rest, must not pass the edge before the other foot can take
-      the load one step later (2 T_ss + T_ds), ``F <= m g b / c^z (1 - e^{-omega (2 T_ss + T_ds)})``... with
-      the ZMP at the edge the capture point stays bounded when the push's ZMP shift is below b:
-      ``F_0 = m g b / c^z`` (standing on one foot, no step, unbounded time) is the floor;
-    - ``stance_only``: that floor, ``m g b / c^z``;
-    - ``stepping_reach``: a sustained force while stepping, bounded by the leg's lateral reach:
-      ``m g reach_y / c^z``.
+    - ``stance_only``: no step at all: the ZMP held on the edge of the sole's ZMP box (half-size b after the
+      margins), the CoM at rest leans by at most b: ``F = m g b / c^z`` (the phase where no step can help in time);
+    - ``reach``: stepping freely, the CoM leans ``c^z F / (m g)`` from the ZMP in steady state, at most the leg's
+      reach from the sole: ``F = m g reach / c^z``.
     """
     m, g, cz = config.model.mass, config.model.gravity, config.model.com_height
-    b = config.feet.zmp_half_size[1]
-    return {"stance_only": round(m * g * b / cz, 1), "stepping_reach": round(m * g * config.feet.reach_y / cz, 1)}
+    axis = 0 if direction.endswith("x") else 1
+    reach = (config.feet.reach_x, config.feet.reach_y)[axis]
+    return {
+        "stance_only": round(m * g * float(config.feet.zmp_half_size[axis]) / cz, 1),
+        "reach": round(m * g * reach / cz, 1),
+    }
 
 
 def main() -> None:
@@ -167,7 +167,7 @@ def main() -> None:
                     "median_n": float(np.median(values)),
                     "best_n": max(values),
                     "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
-                    "limits_n": limits(WpgConfig()),
+                    "limits_n": limits(WpgConfig(), direction),
                     "tolerance_n": args.tolerance,
                 }
             )
@@ -183,5 +183,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    assert math.isfinite(CEILING)
     main()

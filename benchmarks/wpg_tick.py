@@ -4,6 +4,9 @@ Usage: python benchmarks/wpg_tick.py --json [--ticks 400] [--case standard follo
 
 Cases, each replayed by every solver; every tick is timed with perf_counter:
 - ``standard``: forward at 0.2 m/s after a 150 N push ramps in;
+- ``standard_adaptive``: the same walk with ``WpgConfig(viability=True, gait=GaitTiming(adapt=True))`` (the
+  terminal capture point in every QP, candidate step timings solved when a plan cannot end capturable);
+  ``ratio_to_standard`` is the issue's speed criterion (<= 2.5);
 - ``follower``: critically damped, k = 50 N/m, a 10 N push ramping in over 1 s (the paper's Fig. 2);
 - ``leader``: 1 m forward in 10 s with the wrench as a QP variable, +-20 N, +-20 N m (Fig. 3; ~100 variables),
   its wrench reference realised by the plant.
@@ -19,18 +22,19 @@ import numpy as np
 from report import emit, parser, timing
 
 from wpg.formulations import Weights, make_formulation
+from wpg.gait import GaitTiming
 from wpg.lipm_plant import LipmPlant
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 from wpg.solver import QpProblem, QpSolver
 from wpg.terms import Impedance, WrenchBox
 from wpg.trajectory import ComTrajectory
 
-CASES = ("standard", "follower", "leader")
+CASES = ("standard", "standard_adaptive", "follower", "leader")
 
 
 def setup(case: str, config: WpgConfig):
     """The WPG of a case, its applied wrench (t, plan) -> (6,) and its velocity command."""
-    if case == "standard":
+    if case in ("standard", "standard_adaptive"):
         push = np.array([150.0, 0, 0, 0, 0, 0])
         return WalkingPatternGenerator(config), lambda t, plan: push * min(max((t - 1.0) / 3.0, 0.0), 1.0), (0.2, 0, 0)
     if case == "follower":
@@ -56,7 +60,8 @@ def exact_solution(problem: QpProblem, y: np.ndarray) -> np.ndarray:
 
 
 def run(solver: str, ticks: int, case: str) -> dict:
-    config = WpgConfig(solver=solver)
+    adaptive = dict(viability=True, gait=GaitTiming(adapt=True)) if case == "standard_adaptive" else {}
+    config = WpgConfig(solver=solver, **adaptive)
     wpg, wrench_at, command = setup(case, config)
     plant = LipmPlant(config.model, np.zeros((2, 3)))
     reference = QpSolver("daqp")
@@ -85,6 +90,9 @@ def run(solver: str, ticks: int, case: str) -> dict:
         "solve_median_us": round(float(np.median(solve[20:])), 1),
         "ticks": ticks,
         "variables": int(wpg.last_problem.size[0]),
+        "relaxations": wpg.relaxations,
+        "nonviable": wpg.nonviable,
+        "retimings": wpg.retimings,
     }
 
 

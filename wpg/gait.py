@@ -165,7 +165,8 @@ class Timeline:
     """A gait re-timed from step ``anchor`` on (``GaitTiming.adapt``): step ``anchor`` lifts off at ``liftoff``
     [s, gait time] and the single supports of steps ``anchor, anchor + 1, ..`` are ``single`` [s], the base's
     after them; every double support stays the base's. Defined from the landing of step ``anchor - 1`` on
-    (earlier steps have landed); the base's step order and count.
+    (earlier steps have landed); the base's step count, and its order unless ``swapped``: then every step
+    moves the other foot, so the foot that moved in step ``anchor - 1`` moves again in step ``anchor``.
 
     Step j >= anchor: ``liftoff_j = liftoff + sum_{i < j} (single_i + double_support)``,
     ``landing_j = liftoff_j + single_j``.
@@ -175,13 +176,16 @@ class Timeline:
     anchor: int
     liftoff: float
     single: tuple[float, ...]
+    swapped: bool = False
 
     @property
     def steps(self) -> int | None:
         return self.base.steps
 
     def swing_side(self, j: int) -> str:
-        return self.base.swing_side(j)
+        """The foot that moves in step j."""
+        side = self.base.swing_side(j)
+        return other(side) if self.swapped else side
 
     def _single(self, j: int) -> float:
         i = j - self.anchor

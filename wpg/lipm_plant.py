@@ -88,9 +88,9 @@ def run_lipm(
             log.failures += 1
             plan = wpg.plan
         log.tick_times.append(t)
-        while landed < wpg.steps_done:
-            log.landings.append((landed, wpg.feet[wpg.config.gait.swing_side(landed)]))
-            landed += 1
+        for step in wpg.landed[landed:]:
+            log.landings.append((step.index, step.target))
+        landed = len(wpg.landed)
         dt = period / substeps
         for i in range(substeps):
             tau = t + i * dt

@@ -204,6 +204,7 @@ class WalkingPatternGenerator:
         self.heading = float(heading)
         self.start_time = float(start_time)
         self.steps_done = 0  # steps that have landed
+        self.landed: list[PlannedStep] = []  # each step as planned when it landed, in order
         self.plan: Plan | None = None
         self.last_problem: QpProblem | None = None
         self.relaxations = 0  # ticks solved only without the relaxable constraints
@@ -266,6 +267,7 @@ class WalkingPatternGenerator:
             if step is None:
                 raise ModelError(f"step {self.steps_done} landed at {landing:.3f} s but no plan holds it")
             self.feet[step.side] = step.target
+            self.landed.append(step)
             self.steps_done += 1
 
     def _shifted_history(self, state: np.ndarray) -> np.ndarray:
@@ -368,7 +370,9 @@ class WalkingPatternGenerator:
         Step a lifts off when the timing in force says or, still on the ground, now; its single support is a
         whole number of periods in ``[min_single_support, max_single_support]`` [s] and it lands one period
         from now at the earliest (the swing foot is re-timed, not teleported); step a + 1 swings for the base's
-        single support or the shortest one. The double supports stay the base's.
+        single support or the shortest one. The double supports stay the base's. With both feet on the ground,
+        the step order may swap too: the foot that landed last steps again (after the timing changes of the
+        same landing time).
         """
         gait, T, timing = self.config.gait, self.config.period, self.timeline
         a = self.steps_done
@@ -382,15 +386,19 @@ class WalkingPatternGenerator:
             else 0.0
         )
         singles = T * np.arange(round(gait.min_single_support / T), round(gait.max_single_support / T) + 1)
+        swapped = getattr(timing, "swapped", False)
+        grounded = lift > now + 1e-9
         ranked = []
-        for start in (lift,) if lift <= now + 1e-9 else (lift, now):
+        for start in (lift, now) if grounded else (lift,):
             for single in singles:
                 if start + single < now + T - 1e-9:
                     continue
                 for after in dict.fromkeys((gait.single_support, gait.min_single_support)):
-                    change = (abs(start + single - land), abs(after - following), abs(start - lift), single)
-                    if max(change[:3]) > 1e-9:
-                        ranked.append((change, Timeline(gait, a, start, (float(single), after))))
+                    for swap in (False, True) if grounded else (False,):
+                        change = (abs(start + single - land), swap, abs(after - following), abs(start - lift), single)
+                        if swap or max(change[0], *change[2:4]) > 1e-9:
+                            timeline = Timeline(gait, a, start, (float(single), after), swapped != swap)
+                            ranked.append((change, timeline))
         return [timeline for _, timeline in sorted(ranked, key=lambda r: r[0])]
 
     def _least_bad(self, tick: _Tick, problem: QpProblem):
@@ -442,9 +450,10 @@ class WalkingPatternGenerator:
             j += 1
         return free
 
-    def _known(self, j: int) -> Footprint:
-        """The footprint on the ground of the foot that moves in step j (for j < steps_done + 2)."""
-        return self.feet[self.config.gait.swing_side(j)]
+    def _known(self, j: int, timing: GaitTiming | Timeline) -> Footprint:
+        """The footprint on the ground of the foot that moves in step j (for j < steps_done + 2) in ``timing``
+        (a step order swapped at step a: the foot that moved in step a - 1 moves again)."""
+        return self.feet[timing.swing_side(j)]
 
     def _foot_yaws(
         self, t0: float, free: dict[int, int], yaw_rate: float, timing: GaitTiming | Timeline
@@ -452,7 +461,7 @@ class WalkingPatternGenerator:
         """Yaw [rad] of the known feet and of each free step, fixed before the QP from the yaw-rate command
         (keeps the problem linear, eq. 10), each within ``step_yaw_max`` of the previous foot."""
         limit = self.config.feet.step_yaw_max
-        yaw_of = {j: self._known(j).yaw for j in range(self.steps_done - 2, self.steps_done)}
+        yaw_of = {j: self._known(j, timing).yaw for j in range(self.steps_done - 2, self.steps_done)}
         for j in free:
             desired = self.heading + yaw_rate * (self.start_time + timing.landing_time(j) - t0)
             delta = math.remainder(desired - yaw_of[j - 1], math.tau)
@@ -508,13 +517,14 @@ class WalkingPatternGenerator:
             side = timing.swing_side(j)
             previous_free = free.get(j - 1, -1)
             steps.append(FreeStep(j, side, yaw_of[j], previous_free, yaw_of[j - 1]))
-            step_params += (self._known(j - 1).position if previous_free < 0 else np.zeros(2), *self._step_boxes[side])
+            previous = self._known(j - 1, timing).position if previous_free < 0 else np.zeros(2)
+            step_params += (previous, *self._step_boxes[side])
 
         # Support region of each sample: centre, yaw, half-size; then every contact's position and yaw.
         pattern = self._pattern(t0, timing, len(free))
         feet = np.zeros((2 + len(free), 2))  # the feet on the ground, then free steps (0: variables)
-        feet[0] = self._known(self.steps_done - 2).position
-        feet[1] = self._known(self.steps_done - 1).position
+        feet[0] = self._known(self.steps_done - 2, timing).position
+        feet[1] = self._known(self.steps_done - 1, timing).position
         yaws = np.array([yaw_of[j] for j in range(self.steps_done - 2, self.steps_done + len(free))])
         positions, yaws_at = feet[pattern.rows], yaws[pattern.rows]  # of the samples, then the contacts
         centre, contact_position = positions[:N], positions[N:]
@@ -523,7 +533,9 @@ class WalkingPatternGenerator:
         if pattern.double:
             half = half.copy()
             for k, a, b in pattern.double:
-                box = double_support_box(self._known(self.steps_done + a), self._known(self.steps_done + b), cfg.feet)
+                box = double_support_box(
+                    self._known(self.steps_done + a, timing), self._known(self.steps_done + b, timing), cfg.feet
+                )
                 centre[k], region_yaw[k], half[k] = box
 
         # The wrench over the horizon and its part of eq. (8): ZMP heights and offsets.
