@@ -119,11 +119,13 @@ def test_a_retimed_step_lands_early_and_the_next_ones_keep_the_double_support():
     np.testing.assert_array_equal(steps, [2, 2, 3, 3, 4, 4])
     with pytest.raises(ValueError):
         timeline.liftoff_time(1)
+    swapped = Timeline(gait, 2, gait.liftoff_time(2), (0.7,), swapped=True)
+    assert [swapped.swing_side(j) for j in (1, 2, 3)] == ["right", "left", "right"]
+    assert [gait.swing_side(j) for j in (1, 2, 3)] == ["left", "right", "left"]
 
 
-def test_the_adaptive_gait_needs_viability_and_a_nominal_single_support_within_its_limits():
-    with pytest.raises(ConfigError, match="viability"):
-        WpgConfig(gait=GaitTiming(adapt=True))
+def test_the_adaptive_gait_turns_viability_on_and_needs_a_nominal_single_support_within_its_limits():
+    assert WpgConfig(gait=GaitTiming(adapt=True)) == ADAPTIVE and not FIXED.viability
     with pytest.raises(ConfigError, match="max_single_support"):
         GaitTiming(adapt=True, single_support=1.2)
     with pytest.raises(ConfigError, match="min_single_support"):

@@ -63,8 +63,8 @@ class GaitTiming:
         first_swing: the foot that swings first, "left" or "right".
         steps: number of steps before the final double support; None walks on.
         adapt: re-time the current and next steps when the plan of the current timing cannot end
-            capturable (see :class:`Timeline`; needs ``WpgConfig(viability=True)``); False keeps this
-            fixed timing (the paper's).
+            capturable (see :class:`Timeline`; sets ``WpgConfig.viability``); False keeps this fixed
+            timing (the paper's).
         min_single_support, max_single_support: the single supports a re-timed step may take [s]: the
             fastest swing the leg's servos carry, and the longest stance held.
     """

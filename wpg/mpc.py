@@ -74,7 +74,7 @@ class WpgConfig:
         prediction: wrench prediction ('constant', 'linear', 'none').
         viability: every plan ends capturable (:class:`wpg.terms.TerminalCapturePoint`) and a tick with no
             such plan plays the least-bad one instead of dropping bounds (see the module docstring); False
-            keeps the paper's QP and the relaxation of the leg's reach.
+            keeps the paper's QP and the relaxation of the leg's reach. ``gait.adapt`` sets it.
     """
 
     period: float = 0.1
@@ -92,8 +92,8 @@ class WpgConfig:
         if int(self.horizon) != self.horizon or self.horizon < 2:
             raise ConfigError(f"horizon must be an integer >= 2, got {self.horizon!r}")
         self.gait.check_period(self.period)
-        if self.gait.adapt and not self.viability:
-            raise ConfigError("gait.adapt re-times the steps when no plan ends capturable: it needs viability=True")
+        if self.gait.adapt:  # re-timing is triggered by the terminal condition: it needs it
+            object.__setattr__(self, "viability", True)
 
 
 def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> dict[str, Footprint]:
