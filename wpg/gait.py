@@ -177,6 +177,7 @@ class Timeline:
     liftoff: float
     single: tuple[float, ...]
     swapped: bool = False
+    crossing: bool = False  # step anchor is a cross-over step (FootGeometry.cross_box)
 
     @property
     def steps(self) -> int | None:
@@ -247,6 +248,9 @@ class FootGeometry:
         reach_x, reach_y: largest distance of a landing foot from the CoM at touch-down, in the foot's
             frame [m]: the leg's reach, the part of the whole-body constraints that eq. (19) approximates
             (a robot leaning 0.28 m back cannot put a foot 0.55 m ahead of its CoM).
+        cross_y: how far a cross-over step (``GaitTiming.adapt`` only) may land past the previous support
+            foot's centre line, laterally [m]; 0: no cross-over. It lands behind that foot, clear of its sole
+            by ``cross_clearance`` [m] and at most ``cross_x_max`` behind [m] (see :meth:`cross_box`).
     """
 
     sole_half_length: float = 0.112
@@ -259,6 +263,9 @@ class FootGeometry:
     step_yaw_max: float = 0.4
     reach_x: float = 0.30
     reach_y: float = 0.25
+    cross_y: float = 0.05
+    cross_clearance: float = 0.01
+    cross_x_max: float = 0.30
 
     def __post_init__(self):
         require_nonnegative_fields("feet", self)
@@ -279,6 +286,14 @@ class FootGeometry:
         sign = 1.0 if side == "left" else -1.0
         lat = sorted((sign * self.lateral_min, sign * self.lateral_max))
         return np.array([-self.step_x_max, lat[0]]), np.array([self.step_x_max, lat[1]])
+
+    def cross_box(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of a cross-over step of the ``side`` foot relative to the previous foot, in its frame: behind
+        it by a sole length plus the clearance (the soles cannot overlap), up to ``cross_y`` past its centre."""
+        x = (-self.cross_x_max, -2.0 * self.sole_half_length - self.cross_clearance)
+        sign = 1.0 if side == "left" else -1.0
+        lat = sorted((sign * self.lateral_min, -sign * self.cross_y))
+        return np.array([x[0], lat[0]]), np.array([x[1], lat[1]])
 
 
 @dataclass(frozen=True)

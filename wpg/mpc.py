@@ -25,6 +25,7 @@ and ticks again at the next period.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -214,6 +215,7 @@ class WalkingPatternGenerator:
         self._history: np.ndarray | None = None  # (w, 2) CoM positions of the last w ticks, oldest first
         self.supports = SupportSchedule(cfg.gait, cfg.period, cfg.horizon, self.start_time)
         self._step_boxes = {side: cfg.feet.step_box(side) for side in ("left", "right")}
+        self._cross_boxes = {side: cfg.feet.cross_box(side) for side in ("left", "right")}
         self._sole_half = np.tile(cfg.feet.zmp_half_size, (cfg.horizon, 1))
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
         self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
@@ -387,6 +389,7 @@ class WalkingPatternGenerator:
         )
         singles = T * np.arange(round(gait.min_single_support / T), round(gait.max_single_support / T) + 1)
         swapped = getattr(timing, "swapped", False)
+        crosses = (False, True) if self.config.feet.cross_y > 0.0 else (False,)
         grounded = lift > now + 1e-9
         ranked = []
         for start in (lift, now) if grounded else (lift,):
@@ -394,10 +397,11 @@ class WalkingPatternGenerator:
                 if start + single < now + T - 1e-9:
                     continue
                 for after in dict.fromkeys((gait.single_support, gait.min_single_support)):
-                    for swap in (False, True) if grounded else (False,):
-                        change = (abs(start + single - land), swap, abs(after - following), abs(start - lift), single)
-                        if swap or max(change[0], *change[2:4]) > 1e-9:
-                            timeline = Timeline(gait, a, start, (float(single), after), swapped != swap)
+                    for swap, cross in itertools.product((False, True) if grounded else (False,), crosses):
+                        deviation = (abs(start + single - land), abs(after - following), abs(start - lift))
+                        if swap or cross or max(deviation) > 1e-9:
+                            change = (cross, deviation[0], swap, *deviation[1:], single)
+                            timeline = Timeline(gait, a, start, (float(single), after), swapped != swap, cross)
                             ranked.append((change, timeline))
         return [timeline for _, timeline in sorted(ranked, key=lambda r: r[0])]
 
@@ -518,7 +522,8 @@ class WalkingPatternGenerator:
             previous_free = free.get(j - 1, -1)
             steps.append(FreeStep(j, side, yaw_of[j], previous_free, yaw_of[j - 1]))
             previous = self._known(j - 1, timing).position if previous_free < 0 else np.zeros(2)
-            step_params += (previous, *self._step_boxes[side])
+            crossing = getattr(timing, "crossing", False) and j == timing.anchor
+            step_params += (previous, *(self._cross_boxes if crossing else self._step_boxes)[side])
 
         # Support region of each sample: centre, yaw, half-size; then every contact's position and yaw.
         pattern = self._pattern(t0, timing, len(free))
