@@ -13,7 +13,9 @@ ground projection stays within 1 m of a sole on the ground, and (3) the plant's 
 wrench) lies within 1 cm of the support polygon, the convex hull of the full soles on the ground
 (``sole_half_length`` x ``sole_half_width``, no margins), but in the first period after the onset: the plant's
 CoM acceleration is continuous (jerk input, eq. 8), so its ZMP jumps by ``c^z F / (m g)`` when the push arrives
-(eq. 6) and the plan can only bring it back into the support by the next sample. The threshold is found by
+(eq. 6) and the plan can only bring it back into the support by the next sample. With ``--reach``, also (4)
+every sole on the ground within the leg's reach of the CoM plus 1 cm (``|R^T (p - c)| <= (reach_x, reach_y)``,
+the rows that the default WPG drops and a least-bad plan may violate). The threshold is found by
 bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
 
 Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
@@ -68,23 +70,24 @@ def outside(point: np.ndarray, hull: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(rel - s[:, None] * edges, axis=1)))
 
 
-def support(plan, t: float, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Centres (k, 2) of the soles on the ground at t [s] and their hull (full soles)."""
-    corners, centres = [], []
+def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
+    """The soles on the ground at t [s] (footprints) and their hull (full soles)."""
+    corners, feet = [], []
     signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
     for side in ("left", "right"):
         kind, foot = plan.foot(side, t)
         if kind == "stance":
-            centres.append(foot.position)
+            feet.append(foot)
             corners.append(foot.position + (signs * half) @ rotation(foot.yaw).T)
-    return np.array(centres), _hull(np.vstack(corners))
+    return feet, _hull(np.vstack(corners))
 
 
-def survives(case: str, force: float, direction: str, onset: float) -> bool:
-    """One episode (see the module docstring); True when it survives."""
+def survives(case: str, force: float, direction: str, onset: float, reach: bool = False) -> bool:
+    """One episode (see the module docstring); True when it survives ((4) too with ``reach``)."""
     config = WpgConfig(**CASES[case])
     wpg = WalkingPatternGenerator(config)
     half = np.array([config.feet.sole_half_length, config.feet.sole_half_width])
+    limit = np.array([config.feet.reach_x, config.feet.reach_y]) + 0.01
     push = np.zeros(6)
     push[:2] = force * np.array(DIRECTIONS[direction])
     plant = LipmPlant(config.model, np.zeros((2, 3)))
@@ -101,12 +104,14 @@ def survives(case: str, force: float, direction: str, onset: float) -> bool:
             tau = t + s * T / substeps
             try:
                 jerk = plan.jerk[min(int((tau - plan.t0) / T + 1e-9), len(plan.jerk) - 1)]
-                centres, hull = support(plan, tau, half)
+                feet, hull = support(plan, tau, half)
                 plan.sample(tau)  # raises once the plan no longer covers tau
             except WpgError:
                 return False
             com = plant.state[:, 0]
-            if np.min(np.linalg.norm(centres - com, axis=1)) > 1.0:
+            if min(np.linalg.norm(foot.position - com) for foot in feet) > 1.0:
+                return False
+            if reach and any(np.any(np.abs(rotation(f.yaw).T @ (f.position - com)) > limit) for f in feet):
                 return False
             if not onset <= tau < onset + T and outside(plant.zmp(wrench), hull) > 0.01:
                 return False
@@ -114,14 +119,14 @@ def survives(case: str, force: float, direction: str, onset: float) -> bool:
     return True
 
 
-def threshold(case: str, direction: str, onset: float, tolerance: float) -> float:
+def threshold(case: str, direction: str, onset: float, tolerance: float, reach: bool) -> float:
     """Largest surviving F [N] by bisection in [0, CEILING]."""
-    if survives(case, CEILING, direction, onset):
+    if survives(case, CEILING, direction, onset, reach):
         return CEILING
     lo, hi = 0.0, CEILING
     while hi - lo > tolerance:
         mid = (lo + hi) / 2.0
-        lo, hi = (mid, hi) if survives(case, mid, direction, onset) else (lo, mid)
+        lo, hi = (mid, hi) if survives(case, mid, direction, onset, reach) else (lo, mid)
     return lo
 
 
@@ -148,12 +153,14 @@ def main() -> None:
     args_parser.add_argument("--onsets", type=int, default=8)
     args_parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     args_parser.add_argument("--tolerance", type=float, default=2.5)
+    args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too")
     args = args_parser.parse_args()
     cycle = 2 * WpgConfig().gait.step_period
     onsets = [round(FIRST_ONSET + k * cycle / args.onsets, 6) for k in range(args.onsets)]
     jobs = [(c, d, o) for c in args.cases for d in DIRECTIONS for o in onsets]
     with ProcessPoolExecutor() as pool:
-        found = list(pool.map(threshold, *zip(*jobs, strict=True), [args.tolerance] * len(jobs)))
+        settings = ([args.tolerance] * len(jobs), [args.reach] * len(jobs))
+        found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
     results = []
     for case in args.cases:
         for direction in DIRECTIONS:
@@ -169,6 +176,7 @@ def main() -> None:
                     "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
                     "limits_n": limits(WpgConfig(), direction),
                     "tolerance_n": args.tolerance,
+                    "reach_criterion": args.reach,
                 }
             )
     emit(

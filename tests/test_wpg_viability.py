@@ -221,3 +221,29 @@ def test_the_adaptive_gait_retimes_the_steps_and_survives_a_push_the_fixed_gait_
     for j, foot in log.landings:
         planned = [s for p in plans for s in p.steps if s.index == j]
         assert np.allclose(planned[-1].target.position, foot.position)
+
+
+@pytest.mark.parametrize("force, onset", [((0.0, 50.0), 3.4), ((0.0, -50.0), 2.6), ((0.0, 50.0), 2.0)])
+def test_the_adaptive_gait_survives_a_50_n_lateral_push_with_steps_inside_their_boxes(force, onset):
+    """Twice the fixed gait's worst lateral push: a cross-over step (behind the stance foot, clear of its sole)
+    or a re-timed, re-ordered one; every landing inside its footstep box or its cross-over box (eq. 19)."""
+    fixed, _, log_fixed = record(FIXED, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+    wpg, plans, log = record(ADAPTIVE, onset + 4.0, (0.1, 0.0, 0.0), held(force, onset))
+    assert fell(fixed, log_fixed) and not fell(wpg, log)
+    assert wpg.relaxations == 0 and wpg.retimings > 0
+    geometry = ADAPTIVE.feet
+    feet = dict(WalkingPatternGenerator(ADAPTIVE).feet)
+    crossed = 0
+    for _, foot in log.landings:
+        previous = feet[other(foot.side)]
+        dx, dy = local(foot.position, previous.position, previous.yaw)
+        lateral = dy if foot.side == "left" else -dy  # outward of the previous foot > 0
+        normal = abs(dx) <= geometry.step_x_max + 1e-9 and geometry.lateral_min - 1e-9 <= lateral
+        cross = (
+            -geometry.cross_x_max - 1e-9 <= dx <= -2 * geometry.sole_half_length - geometry.cross_clearance + 1e-9
+            and -geometry.cross_y - 1e-9 <= lateral
+        )
+        assert lateral <= geometry.lateral_max + 1e-9 and (normal or cross), (foot, previous)
+        crossed += not normal
+        feet[foot.side] = foot
+    assert crossed == 1  # one cross-over step, then side steps inside the footstep box
