@@ -374,7 +374,8 @@ class WalkingPatternGenerator:
         from now at the earliest (the swing foot is re-timed, not teleported); step a + 1 swings for the base's
         single support or the shortest one. The double supports stay the base's. With both feet on the ground,
         the step order may swap too: the foot that landed last steps again (after the timing changes of the
-        same landing time).
+        same landing time). Last come the same candidates with step a a cross-over step
+        (:meth:`wpg.gait.FootGeometry.cross_box`), when ``feet.cross_y > 0``.
         """
         gait, T, timing = self.config.gait, self.config.period, self.timeline
         a = self.steps_done

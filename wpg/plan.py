@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import WpgError
-from .gait import Footprint, GaitTiming
+from .gait import Footprint, GaitTiming, Timeline
 from .model import LipmModel, triple_integrator, zmp_of
 from .solver import QpSolution
 
@@ -42,7 +42,7 @@ class Plan:
         zmp_offset: (N, 2) ZMP shift from the wrench of each interval [m].
         feet: the footprints on the ground at t0 (a swinging foot: where it lifted off).
         steps: the step in the air at t0 (if any), then the free steps of the horizon.
-        timing: the gait timing.
+        timing: the step timing the plan was made with (a :class:`wpg.gait.Timeline` once re-timed).
     """
 
     t0: float
@@ -54,7 +54,7 @@ class Plan:
     zmp_offset: np.ndarray
     feet: dict[str, Footprint]
     steps: tuple[PlannedStep, ...]
-    timing: GaitTiming
+    timing: GaitTiming | Timeline
     model: LipmModel
     formulation: str = ""
     solution: QpSolution | None = None
