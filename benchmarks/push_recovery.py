@@ -136,16 +136,13 @@ def limits(config: WpgConfig, direction: str) -> dict[str, float]:
 
     - ``stance_only``: no step at all: the ZMP held on the edge of the sole's ZMP box (half-size b after the
       margins), the CoM at rest leans by at most b: ``F = m g b / c^z`` (the phase where no step can help in time);
-    - ``reach``: stepping freely, the CoM leans ``c^z F / (m g)`` from the ZMP in steady state, at most the leg's
-      reach from the sole: ``F = m g reach / c^z``.
+    - ``reach``: stepping freely, the CoM leans ``c^z F / (m g)`` from the ZMP in steady state, the ZMP at most b
+      from the sole's centre and the CoM at most the leg's reach from it: ``F = m g (reach + b) / c^z``.
     """
     m, g, cz = config.model.mass, config.model.gravity, config.model.com_height
     axis = 0 if direction.endswith("x") else 1
-    reach = (config.feet.reach_x, config.feet.reach_y)[axis]
-    return {
-        "stance_only": round(m * g * float(config.feet.zmp_half_size[axis]) / cz, 1),
-        "reach": round(m * g * reach / cz, 1),
-    }
+    reach, b = (config.feet.reach_x, config.feet.reach_y)[axis], float(config.feet.zmp_half_size[axis])
+    return {"stance_only": round(m * g * b / cz, 1), "reach": round(m * g * (reach + b) / cz, 1)}
 
 
 def main() -> None:
