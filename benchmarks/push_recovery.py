@@ -14,8 +14,9 @@ wrench) lies within 1 cm of the support polygon, the convex hull of the full sol
 (``sole_half_length`` x ``sole_half_width``, no margins), but in the first period after the onset: the plant's
 CoM acceleration is continuous (jerk input, eq. 8), so its ZMP jumps by ``c^z F / (m g)`` when the push arrives
 (eq. 6) and the plan can only bring it back into the support by the next sample. With ``--reach``, also (4)
-every sole on the ground within the leg's reach of the CoM plus 1 cm (``|R^T (p - c)| <= (reach_x, reach_y)``,
-the rows that the default WPG drops and a least-bad plan may violate). The threshold is found by
+at every tick, every sole on the ground over the period that ends there within the leg's reach of the CoM plus
+1 cm (``|R^T (p - c)| <= (reach_x, reach_y)``: the sampled rows of ``LegReach``, which the default WPG drops
+and a least-bad plan may violate). The threshold is found by
 bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
 
 Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
@@ -82,6 +83,16 @@ def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
     return feet, _hull(np.vstack(corners))
 
 
+def reachable(plan, t: float, com: np.ndarray, limit: np.ndarray) -> bool:
+    """Every sole on the ground over the period that ends at t [s] (by the plan that covered it) within ``limit``
+    (x, y) [m] of the CoM, in the sole's frame (the sampled rows of :class:`wpg.terms.LegReach`)."""
+    for side in ("left", "right"):
+        kind, foot = plan.foot(side, t - 1e-6)
+        if kind == "stance" and np.any(np.abs(rotation(foot.yaw).T @ (foot.position - com)) > limit):
+            return False
+    return True
+
+
 def survives(case: str, force: float, direction: str, onset: float, reach: bool = False) -> bool:
     """One episode (see the module docstring); True when it survives ((4) too with ``reach``)."""
     config = WpgConfig(**CASES[case])
@@ -95,6 +106,8 @@ def survives(case: str, force: float, direction: str, onset: float, reach: bool 
     for i in range(round((onset + AFTER) / T)):
         t = i * T
         wrench = push if t >= onset - 1e-9 else np.zeros(6)
+        if reach and wpg.plan is not None and not reachable(wpg.plan, t, plant.state[:, 0], limit):
+            return False
         try:
             wpg.tick(t, plant.state, wrench, (SPEED, 0.0, 0.0))
         except QpError:
@@ -110,8 +123,6 @@ def survives(case: str, force: float, direction: str, onset: float, reach: bool 
                 return False
             com = plant.state[:, 0]
             if min(np.linalg.norm(foot.position - com) for foot in feet) > 1.0:
-                return False
-            if reach and any(np.any(np.abs(rotation(f.yaw).T @ (f.position - com)) > limit) for f in feet):
                 return False
             if not onset <= tau < onset + T and outside(plant.zmp(wrench), hull) > 0.01:
                 return False

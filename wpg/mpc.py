@@ -326,15 +326,15 @@ class WalkingPatternGenerator:
             relaxed = False
             if self.config.viability:
                 self.last_problem = problem
-                retimed = self._retimed(t, state, wrench, command) if self.config.gait.adapt else None
+                retimed, tried = self._retimed(t, state, wrench, command) if self.config.gait.adapt else (None, [])
                 if retimed is not None:
                     tick, problem, solution = retimed
-                    self.timeline = tick.timeline
                     self.retimings += 1
                 else:
-                    solution, problem = self._least_bad(tick, problem)
+                    tick, solution, problem = self._least_bad([(tick, problem), *tried])
                     viable = False
                     self.nonviable += 1
+                self.timeline = tick.timeline
             elif not self.formulation.relaxable:
                 raise
             else:
@@ -355,15 +355,17 @@ class WalkingPatternGenerator:
 
     def _retimed(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray):
         """The first candidate timing (:meth:`_candidates`, nearest the timing in force first) whose QP, the
-        terminal capture point included, has a verified answer: (its tick, QP, solution), or None."""
+        terminal capture point included, has a verified answer: (its tick, QP, solution), or None; and the
+        (tick, QP) of the candidates that failed."""
+        tried = []
         for timeline in self._candidates(t0):
             tick = self._numbers(t0, state, wrench, command, self._history, timeline)
             problem = self._problem(tick)
             try:
-                return tick, problem, self.solver.solve(problem, None)
+                return (tick, problem, self.solver.solve(problem, None)), tried
             except QpError:
-                continue
-        return None
+                tried.append((tick, problem))
+        return None, tried
 
     def _candidates(self, t0: float) -> list[Timeline]:
         """Re-timings of the next step to land (a) and of the one after it (``GaitTiming.adapt``), nearest the
@@ -406,34 +408,36 @@ class WalkingPatternGenerator:
                             ranked.append((change, timeline))
         return [timeline for _, timeline in sorted(ranked, key=lambda r: r[0])]
 
-    def _least_bad(self, tick: _Tick, problem: QpProblem):
-        """The plan when none ends capturable: the tick's QP with the terminal condition soft, then with the
-        leg's reach soft too (:func:`wpg.solver.softened`); the ZMP support and footstep box stay hard.
+    def _least_bad(self, options: list[tuple[_Tick, QpProblem]]):
+        """The plan when none ends capturable: a tick's QP with the terminal condition soft, at the timing in
+        force (``options[0]``) and then at each candidate timing; else with the leg's reach soft too, at the
+        timing in force (:func:`wpg.solver.softened`). The ZMP support and the footstep box stay hard.
 
         Returns:
-            The verified solution (x, then the slacks) and the softened problem.
+            The tick, the verified solution (x, then the slacks) and the softened problem.
 
         Raises:
             QpError: no level could be solved.
         """
-        data = self._data(tick)
-        column = tick.p[:, None]
-        kinds, start = [], 0
-        for c in self.formulation.constraints:  # the rows of each constraint, in the QP's order
-            rows = c.bounds(data, column)[0].shape[0]
-            kinds.append((c, np.arange(start, start + rows)))
-            start += rows
         error = None
-        for soft in ((TerminalCapturePoint,), (TerminalCapturePoint, LegReach)):
-            rows = np.concatenate([r for c, r in kinds if isinstance(c, soft)])
-            relaxed = softened(problem, rows, SOFT_LINEAR, SOFT_QUADRATIC)
-            try:
-                solution = self.solver.solve(relaxed, None)
-            except QpError as exc:
-                error = exc
-                continue
-            return solution, relaxed
+        for soft, choices in (((TerminalCapturePoint,), options), ((TerminalCapturePoint, LegReach), options[:1])):
+            for tick, problem in choices:
+                relaxed = softened(problem, self._rows(tick, soft), SOFT_LINEAR, SOFT_QUADRATIC)
+                try:
+                    return tick, self.solver.solve(relaxed, None), relaxed
+                except QpError as exc:
+                    error = exc
         raise error
+
+    def _rows(self, tick: _Tick, kinds: tuple[type, ...]) -> np.ndarray:
+        """Rows of the tick's QP that belong to constraints of the types ``kinds``, in the QP's order."""
+        data, column, rows, start = self._data(tick), tick.p[:, None], [], 0
+        for c in self.formulation.constraints:
+            count = c.bounds(data, column)[0].shape[0]
+            if isinstance(c, kinds):
+                rows.append(np.arange(start, start + count))
+            start += count
+        return np.concatenate(rows)
 
     def build(self, t: float, com_state, wrench=None, command=(0.0, 0.0, 0.0)) -> tuple[QpProblem, TickData]:
         """The QP that a tick at t [s] would solve now, and its :class:`TickData`, without changing the WPG
