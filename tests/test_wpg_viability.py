@@ -188,7 +188,7 @@ def test_the_adaptive_gait_keeps_the_nominal_timing_without_pushes(name):
     ]
 
 
-def test_the_viable_wpg_changes_an_unpushed_walk_by_millimetres_only():
+def test_the_viable_wpg_moves_the_landings_of_an_unpushed_walk_by_less_than_a_centimetre():
     fixed, _, log_f = record(FIXED, 12.0, (0.1, 0.0, 0.0), None)
     viable, _, log_v = record(VIABLE, 12.0, (0.1, 0.0, 0.0), None)
     assert viable.nonviable == 0
