@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import WpgError
-from .gait import Footprint, GaitTiming
+from .gait import Footprint, GaitTiming, Timeline
 from .model import LipmModel, triple_integrator, zmp_of
 from .solver import QpSolution
 
@@ -42,7 +42,7 @@ class Plan:
         zmp_offset: (N, 2) ZMP shift from the wrench of each interval [m].
         feet: the footprints on the ground at t0 (a swinging foot: where it lifted off).
         steps: the step in the air at t0 (if any), then the free steps of the horizon.
-        timing: the gait timing.
+        timing: the step timing the plan was made with (a :class:`wpg.gait.Timeline` once re-timed).
     """
 
     t0: float
@@ -54,13 +54,14 @@ class Plan:
     zmp_offset: np.ndarray
     feet: dict[str, Footprint]
     steps: tuple[PlannedStep, ...]
-    timing: GaitTiming
+    timing: GaitTiming | Timeline
     model: LipmModel
     formulation: str = ""
     solution: QpSolution | None = None
     build_us: float = 0.0
     solve_us: float = 0.0
     relaxed: bool = False  # solved without the relaxable constraints
+    viable: bool = True  # False: no plan ended capturable, this one violates the least (WpgConfig.viability)
     sample_states: np.ndarray | None = None  # (N + 1, 2, 3) at t0 .. t0 + N T; rolled out if None
     wrench_reference: np.ndarray | None = None  # (N, 6) when the wrench is a QP variable (leader): = wrench
     com_reference: np.ndarray | None = None  # (N, 2, 3) the leader's CoM reference at t0 + T .. t0 + N T
