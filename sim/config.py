@@ -27,7 +27,7 @@ from wpg.prediction import make_predictor
 from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
-from .partner import PARTNER_KINDS, SpringPartnerSpec, make_partner
+from .partner import HANDS, PARTNER_KINDS, SpringPartnerSpec, TableSpec, make_partner
 from .wrenches import WrenchSchedule
 
 SOLVERS = ("daqp", "proxsuite")
@@ -149,6 +149,24 @@ class PathSection:
 
 
 @dataclass
+class AdmittanceSection:
+    """A following partner's admittance (sim.partner.MujocoPartner): b_a g' = -f + k_a (path - g)."""
+
+    damping: float = 100.0  # b_a [N s/m], > 0
+    stiffness: float = 0.0  # k_a [N/m] back to its own path; 0 = none
+
+
+@dataclass
+class TableSection:
+    """A table carried by the robot's hands and the partner's grip (sim.partner.TableSpec); kind null = none."""
+
+    kind: Optional[str] = None  # table | null  # noqa: UP045
+    mass: float = 5.0  # [kg]
+    length: float = 1.2  # [m]
+    width: float = 0.6  # [m]
+
+
+@dataclass
 class PartnerSection:
     """The simulated partner (sim/partner.py)."""
 
@@ -157,6 +175,9 @@ class PartnerSection:
     damping: float = 40.0  # [N s/m]
     path: PathSection = field(default_factory=PathSection)
     release: Optional[float] = None  # [N]: the partner lets go once its pull exceeds it; null = never  # noqa: UP045
+    admittance: AdmittanceSection = field(default_factory=AdmittanceSection)
+    hands: list[str] = field(default_factory=lambda: list(HANDS))  # the hand sites the grip holds (MuJoCo)
+    object: TableSection = field(default_factory=TableSection)
 
 
 @dataclass
@@ -395,12 +416,21 @@ def build_collaboration(sc: Any) -> dict[str, Any]:
         path = p.path
         if not (math.isfinite(float(path.start)) and float(path.start) >= 0.0):
             raise SimError(f"scenario.partner.path.start must be >= 0 [s], got {path.start!r}")
+        table = None
+        if p.object.kind is not None:
+            if p.object.kind != "table":
+                raise unknown_name("carried object kind", p.object.kind, ("table",))
+            table = TableSpec(float(p.object.mass), float(p.object.length), float(p.object.width))
         partner = make_partner(
             p.kind,
             float(p.stiffness),
             float(p.damping),
             _trajectory("partner.path", path, start_time=float(path.start)),
             None if p.release is None else float(p.release),
+            admittance_damping=float(p.admittance.damping),
+            admittance_stiffness=float(p.admittance.stiffness),
+            hands=tuple(str(h) for h in p.hands),
+            table=table,
         )
     return {
         "impedance": impedance,
@@ -450,20 +480,13 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
     )
 
 
-def _refuse_on_mujoco(scenario: Scenario) -> None:
-    """The MuJoCo plant has no hands that feel or realise a wrench yet: collaboration runs on plant=lipm."""
-    reasons = {
-        "follower": "formulation 'follower' needs hands that feel the partner",
-        "leader": "formulation 'leader' needs hands that realise a wrench",
-    }
-    if scenario.formulation in reasons:
-        reason = reasons[scenario.formulation]
-        valid = ", ".join(f for f in sorted(FORMULATIONS) if f not in COLLABORATION)
-    elif scenario.partner is not None:
-        reason, valid = "scenario.partner needs hands to hold", "partner null"
-    else:
-        return
-    raise SimError(f"{reason}: it runs on plant=lipm for now (valid here: {valid})")
+def _refuse_on_lipm(scenario: Scenario) -> None:
+    """The ideal plant is a point mass: it has no hands to carry an object with."""
+    if scenario.partner is not None and scenario.partner.table is not None:
+        raise SimError(
+            "scenario.partner.object (a carried table) needs hands: plant=lipm has none "
+            "(valid there: partner.object.kind null; or plant=mujoco)"
+        )
 
 
 def build_run(cfg: DictConfig) -> RunConfig:
@@ -483,8 +506,8 @@ def build_run(cfg: DictConfig) -> RunConfig:
     wpg = dataclasses.replace(wpg, weights=build_weights(wpg.weights, cfg.scenario.weights))
     if wpg.prediction == "partner" and scenario.partner is None:
         raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")
-    if cfg.plant.get("name") == "mujoco":
-        _refuse_on_mujoco(scenario)
+    if cfg.plant.get("name") == "lipm":
+        _refuse_on_lipm(scenario)
     robot = RobotSection(**OmegaConf.to_container(cfg.robot))
     if not robot.feet_width > 0.0:
         raise SimError(f"robot.feet_width must be > 0 [m], got {robot.feet_width}")

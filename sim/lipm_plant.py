@@ -66,7 +66,8 @@ class LipmPlantAdapter(Plant):
         feet = standing_feet(width=self.feet_width)
         mid = (feet["left"].position + feet["right"].position) / 2.0
         self.plant = LipmPlant(self.model, np.array([[mid[0], 0.0, 0.0], [mid[1], 0.0, 0.0]]))
-        self.partner = None if self.partner_spec is None else self.partner_spec.attach(mid)
+        spec = self.partner_spec  # a following partner is the ideal one here: it yields the wrench reference
+        self.partner = None if spec is None or spec.kind != "spring" else spec.attach(mid)
         self.plan = None
         self._cause = None
         m = self.measure(0.0)

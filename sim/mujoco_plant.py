@@ -25,6 +25,7 @@ import numpy as np
 
 from wholebody.controller import SOLES, ControllerOptions, WalkingController
 from wholebody.errors import WholeBodyError
+from wholebody.hands import HandGains
 from wholebody.ik import IKWeights
 from wholebody.model import RobotModel
 from wholebody.stabilizer import StabilizerGains
@@ -32,6 +33,7 @@ from wpg.plan import Plan
 
 from .assets import scene_path
 from .errors import SimError
+from .partner import MujocoPartner, add_table
 from .plant import SIDES, Measurement, Plant, Rows
 from .sensing import SensorChannel, SensorNoise
 from .world import World
@@ -55,7 +57,14 @@ class MujocoPlant(Plant):
             ``sag_gain`` [1/s] (integral action on each joint's tracking error, 0 = off), ``noise``
             (:class:`sim.sensing.SensorNoise` fields), ``sensing_delay`` and ``actuation_delay`` [s] (whole
             multiples of the control period), ``model_error`` (a list of {body, mass [kg], com [m]}: what the
-            simulated robot has more than the model file, see :meth:`sim.world.World.alter_body`).
+            simulated robot has more than the model file, see :meth:`sim.world.World.alter_body`), ``hands``
+            (:class:`wholebody.hands.HandGains` fields: the hand admittance, used with a partner or a leader).
+
+    A scenario's partner (:class:`sim.partner.MujocoPartner`) holds the hands (or a table the hands hold), its
+    forces applied at every physics step; the controller then reads the wrist sensors, holds its hands in front
+    of the torso and, as a leader, makes them realise the plan's wrench reference (:mod:`wholebody.hands`). The
+    rows then have the wrist wrench at the CoM as ``wrench`` and ``hand_wrench``, the partner's force
+    (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
@@ -76,6 +85,7 @@ class MujocoPlant(Plant):
         "sensing_delay",
         "actuation_delay",
         "model_error",
+        "hands",
     )
 
     def __init__(self, run) -> None:
@@ -103,7 +113,33 @@ class MujocoPlant(Plant):
         self.com_height = run.wpg.model.com_height
         self.dt = run.rates.control_dt
         self.substeps = run.rates.physics_per_control
-        self.world = World(robot=run.robot.name, timestep=run.rates.physics_dt, schedule=run.scenario.wrenches)
+        spec = run.scenario.partner
+        table = None if spec is None else spec.table
+        self.world = World(
+            robot=run.robot.name,
+            timestep=run.rates.physics_dt,
+            schedule=run.scenario.wrenches,
+            extend=None if table is None else lambda s, d: add_table(s, d, table),
+        )
+        self.partner = None if spec is None else MujocoPartner(spec, self.world)
+        self.world.interaction = self.partner
+        self._table = None if table is None else self.world.body_id("table")
+        self._handles = (
+            None
+            if table is None
+            else (
+                np.array([self.world.site_id(f"table_{h}") for h in ("left_hand", "right_hand")]),
+                np.array([self.world.site_id(h) for h in ("left_hand", "right_hand")]),
+            )
+        )
+        hands = None
+        if spec is not None or run.scenario.formulation == "leader":
+            try:
+                hands = HandGains(**(options.get("hands") or {}))
+            except TypeError as exc:
+                raise SimError(f"plant option hands: {exc}") from None
+            except WholeBodyError as exc:
+                raise SimError(f"plant.hands: {exc}") from None
         for error in options.get("model_error") or []:
             error = dict(error)
             unknown = sorted(set(error) - {"body", "mass", "com"})
@@ -127,7 +163,8 @@ class MujocoPlant(Plant):
                 run.wpg.model.com_height,
                 controller_options,
                 ground_truth=truth,
-                read_hands=self.hand_events,
+                read_hands=self.hand_events or spec is not None,
+                hands=hands,
             )
         except WholeBodyError as exc:
             raise SimError(str(exc)) from None
@@ -163,6 +200,8 @@ class MujocoPlant(Plant):
             self._actuation.clear()
             self._actuation.extend(self.world.data.ctrl.copy() for _ in range(self._actuation_steps))
         self._cause = None
+        if self.partner is not None:
+            self.partner.start(self.world.data)
         feet = self.controller.start()
         m = self.measure(0.0)
         m.feet = feet
@@ -209,7 +248,15 @@ class MujocoPlant(Plant):
         site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
         estimate_zmp = controller.zmp_estimator.estimate
+        partner = self.partner
+        if partner is not None:
+            grips = np.zeros((n, 3))
+            hand_wrench, interaction = rows.hand_wrench, rows.interaction
+            hand_estimate = controller.hand_estimator.estimate
+        m = self.world.model
         for i, t_next in enumerate(rows.t.tolist()):
+            if partner is not None:
+                partner.update(t_next - self.dt, self.dt, m, d)
             q = control(i)
             ik_ms[i] = controller.ik_ms
             if self._actuation is not None:
@@ -228,6 +275,16 @@ class MujocoPlant(Plant):
             base_error[i] = qpos[0] - d.qpos[0], qpos[1] - d.qpos[1]
             if log_wrench:
                 wrench[i] = world.scheduled_wrench_at_com(t_next)
+            if partner is not None:
+                w = hand_estimate(truth, true_com)
+                hand_wrench[i, :3], hand_wrench[i, 3:] = w.force, w.torque
+                wrench[i] += hand_wrench[i]
+                interaction[i] = partner.force
+                grips[i, :2], grips[i, 2] = partner.grip, partner.offsets[:, 2].mean()
+                if self._table is not None:
+                    rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
+                    handles, hand_sites = self._handles
+                    rows.object_gap[i] = np.linalg.norm(site_xpos[handles] - site_xpos[hand_sites], axis=1).max()
             site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = true.left_contact, true.right_contact
@@ -249,6 +306,8 @@ class MujocoPlant(Plant):
             "body_translation": translation,
             "body_quaternion": body_quat[:, :, [1, 2, 3, 0]],  # MuJoCo's wxyz -> xyzw
         }
+        if partner is not None:
+            rows.extra["partner_grip"] = grips
         return rows
 
     def fall_cause(self) -> str | None:

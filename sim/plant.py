@@ -67,6 +67,12 @@ class Rows:
         com_reference: (n, 2) the leader's CoM reference [m] (eq. 26); NaN where no leader runs.
         wrench_reference: (n, 6) the plan's wrench reference [N, N m] (eq. 27-30), the wrench the hands must
             realise; NaN where the wrench is no QP variable. Both filled by the loop, NaN by default.
+        hand_wrench: (n, 6) the wrench at the CoM of the wrist F/T sensors' noise-free readings (quasi-static
+            transport, :class:`wholebody.estimation.HandWrenchEstimator`) [N, N m]; NaN without a partner.
+        interaction: (n, 3) the force the partner's grip applies (on the hands, or the table's far end) [N];
+            NaN without a partner.
+        object_tilt: (n,) the carried object's tilt from horizontal [deg]; NaN without one.
+        object_gap: (n,) the largest distance between a hand and the object's handle it holds [m]; NaN without one.
     """
 
     t: np.ndarray
@@ -85,13 +91,23 @@ class Rows:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     com_reference: np.ndarray | None = None
     wrench_reference: np.ndarray | None = None
+    hand_wrench: np.ndarray | None = None
+    interaction: np.ndarray | None = None
+    object_tilt: np.ndarray | None = None
+    object_gap: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.t)
-        if self.com_reference is None:
-            self.com_reference = np.full((n, 2), np.nan)
-        if self.wrench_reference is None:
-            self.wrench_reference = np.full((n, 6), np.nan)
+        for name, shape in (
+            ("com_reference", (n, 2)),
+            ("wrench_reference", (n, 6)),
+            ("hand_wrench", (n, 6)),
+            ("interaction", (n, 3)),
+            ("object_tilt", (n,)),
+            ("object_gap", (n,)),
+        ):
+            if getattr(self, name) is None:
+                setattr(self, name, np.full(shape, np.nan))
 
     def __len__(self) -> int:
         return len(self.t)

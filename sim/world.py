@@ -126,6 +126,12 @@ class World:
         schedule: External wrenches to apply; None = none.
         scene: Explicit scene path (overrides ``robot``).
         keyframe: Keyframe to start from.
+        extend: ``extend(spec, data)`` adds to the scene (``mujoco.MjSpec``) before it is compiled, ``data`` the
+            plain scene at ``keyframe`` (e.g. :func:`sim.partner.add_table`); None = the scene as it is.
+
+    Attributes:
+        interaction: an object whose ``apply(model, data)`` writes forces (``xfrc_applied``) at every physics
+            step (a partner, :class:`sim.partner.MujocoPartner`); None = none (the steps cost nothing more).
 
     Raises:
         SimError: unknown robot or keyframe, bad timestep, or a scene lacking the expected sites/sensors.
@@ -138,11 +144,20 @@ class World:
         schedule: WrenchSchedule | None = None,
         scene: str | Path | None = None,
         keyframe: str = "stand",
+        extend=None,
     ) -> None:
         if not (isinstance(timestep, (int, float)) and math.isfinite(timestep) and timestep > 0.0):
             raise SimError(f"timestep must be a finite number > 0 [s], got {timestep!r}")
         path = Path(scene) if scene is not None else scene_path(robot)
         self.model = mujoco.MjModel.from_xml_path(str(path))
+        if extend is not None:
+            plain = mujoco.MjData(self.model)
+            mujoco.mj_resetDataKeyframe(self.model, plain, mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe))
+            mujoco.mj_forward(self.model, plain)
+            spec = mujoco.MjSpec.from_file(str(path))
+            extend(spec, plain)
+            self.model = spec.compile()
+        self.interaction = None
         self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
         self._rk4 = int(self.model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4)
@@ -308,7 +323,8 @@ class World:
         total, ft, sensordata = self._ft_sum, self._ft_adr, d.sensordata
         total[:] = 0.0
         try:
-            if not self._targets and not self._rk4:
+            interaction = self.interaction
+            if not self._targets and not self._rk4 and interaction is None:
                 d.qfrc_applied[:] = 0.0
                 for _ in range(n):
                     mujoco.mj_step(m, d)
@@ -319,6 +335,8 @@ class World:
                     d.qfrc_applied[:] = 0.0
                     if self._targets:
                         self._apply_wrenches(m, d)
+                    if interaction is not None:
+                        interaction.apply(m, d)
                     mujoco.mj_step2(m, d)
                     total += sensordata[ft]
         finally:

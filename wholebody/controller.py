@@ -32,6 +32,7 @@ from wpg.plan import Plan
 
 from .errors import WholeBodyError
 from .estimation import ComEstimator, ComState, HandWrenchEstimator, ZmpEstimate, ZmpEstimator, make_base_estimator
+from .hands import HandAdmittance, HandGains
 from .ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
 from .model import RobotModel, fast_index
 from .stabilizer import ComZmpStabilizer, StabilizerGains
@@ -102,6 +103,9 @@ class WalkingController:
         options: the settings.
         ground_truth: the simulator's data, for ``options.estimator == "ground_truth"`` only (privileged).
         read_hands: estimate the wrist wrench at every :meth:`measure` (the scenario has hand interaction).
+        hands: the hand admittance's gains (:mod:`wholebody.hands`): the IK then holds the hands in front of the
+            torso, and they realise the plan's wrench reference when it has one; None: no hand task (the arms
+            follow the posture).
 
     Raises:
         WholeBodyError: an unknown estimator.
@@ -115,6 +119,7 @@ class WalkingController:
         options: ControllerOptions | None = None,
         ground_truth=None,
         read_hands: bool = False,
+        hands: HandGains | None = None,
     ) -> None:
         self.options = options = options or ControllerOptions()
         self.robot, self.dt, self.com_height, self.read_hands = robot, dt, com_height, read_hands
@@ -123,6 +128,13 @@ class WalkingController:
         self.com_estimator = ComEstimator(robot)
         self.zmp_estimator = ZmpEstimator(robot, min_normal_force=options.contact_force)
         self.hand_estimator = HandWrenchEstimator(robot)
+        self.hands: HandAdmittance | None = None
+        if hands is not None:  # nominal hand places: the stand pose's, relative to its CoM
+            d = robot.mj_data
+            sites = [robot.site_id(f"{side}_hand") for side in SIDES]
+            robot.update(robot.mj_model.key_qpos[robot.keyframe_id("stand")])
+            self.hands = HandAdmittance(d.site_xpos[sites] - d.subtree_com[1], hands)
+        self._hand_forces = np.zeros((2, 3))  # the environment's forces on the hands at the last sense() [N]
         if options.estimator == "ground_truth":
             self.base = make_base_estimator("ground_truth", sim_data=ground_truth)
         else:
@@ -202,6 +214,8 @@ class WalkingController:
     def start(self) -> dict[str, Footprint]:
         """Forget the last episode; the footprints (left, right) of the model's stand pose."""
         self._sag[:] = 0.0
+        if self.hands is not None:
+            self.hands.reset()
         self.ik.reset()
         self._plan = None
         self._swings.clear()
@@ -271,13 +285,16 @@ class WalkingController:
         soles, sole_yaws = self._sole_paths(plan, times)
         # the per-step scalars as Python floats (cheaper to compute with than numpy scalars)
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
-        self._period = (references, soles, sole_yaws.tolist())
+        wrenches = None
+        if self.hands is not None and plan.wrench_reference is not None:
+            wrenches = plan.sample_wrench(times)  # the wrench the hands realise (the leader's choice, eq. 27-30)
+        self._period = (references, soles, sole_yaws.tolist(), wrenches)
         return states, planned_zmps
 
     def step(self, i: int) -> np.ndarray:
         """Joint targets (nu,) [rad] of the period's control step i: stabiliser (on the CoM estimate of the last
         :meth:`sense`), IK, the static sag fed forward and the sag integral."""
-        references, soles, yaws = self._period
+        references, soles, yaws, wrenches = self._period
         x, vx, y, vy, zx, zy = references[i]
         target_com = self._target_com
         target_com[0], target_com[1] = x, y
@@ -291,6 +308,14 @@ class WalkingController:
             SoleTarget(soles[i, 1], right_yaw),
             torso_yaw=left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau),
         )
+        if self.hands is not None:
+            targets.left_hand, targets.right_hand = self.hands.step(
+                self.dt,
+                np.array([x, y, self.com_height]),
+                targets.torso_yaw,
+                self._hand_forces,
+                None if wrenches is None else wrenches[i],
+            )
         start = time.perf_counter()
         q = self.ik.step(targets, self.dt)
         self.ik_ms = (time.perf_counter() - start) * 1e3
@@ -311,6 +336,9 @@ class WalkingController:
         self._estimate(readings, now)
         est = self.zmp_estimator.estimate(self._vector)
         self._zmp_measured = est.zmp if est.valid else None
+        if self.hands is not None:
+            for j, sensor in enumerate(self.hand_estimator.sensors):
+                self._hand_forces[j] = sensor.environment_wrench(self._vector)[0]
         return est
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:

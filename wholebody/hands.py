@@ -1,0 +1,120 @@
+"""Hands that realise a wrench reference at the CoM: an admittance law per hand (the leader's, eq. 27-30).
+
+The leader's plan chooses the external wrench at the CoM it wants the partner to apply, ``[f^x, f^y, n^x, n^y]``
+(:attr:`wpg.plan.Plan.wrench_reference`); the hands are position controlled (the IK's hand tasks), so the force is
+controlled through their position: each hand's target is its nominal position (held in front of the torso, moving
+with the CoM reference and the heading) plus an offset that yields to the difference between the force the wrist
+sensor measures and the hand's share of the reference,
+
+    o' = (f_measured - f_reference) / b_h      (per axis, |o| <= offset_limit)
+
+(a hand pushed harder than wanted gives way; pushed less, it leans in). Without a reference (follower, standard,
+the partner leading) the offset decays to zero at ``1 / release_time`` and the hands hold their nominal place.
+
+Distribution of the CoM wrench over the two hands (the choice the paper leaves open), hands at ``c + (a, +-s, -h)``
+in the heading frame: each hand takes half the horizontal force, which alone gives the CoM torques
+``(h f^y, -h f^x)``; the rest of the torque comes from vertical forces, ``n^x`` as an opposite pair across the
+hand separation (``+-dn^x / (2 s)``: left up for a positive n^x) and ``n^y`` as a common vertical force at the
+hands' forward lever arm (``-dn^y / (2 a)`` on each: the partner feels it as a lift or a press). ``f^z`` and
+``n^z`` have no reference (the leader keeps the measured f^z). With the hands 0.09 m ahead of the CoM, n^y is
+costly in vertical force: 1 N m takes 5.5 N on each hand.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import WholeBodyError
+
+
+@dataclass(frozen=True)
+class HandGains:
+    """The admittance law's settings.
+
+    Attributes:
+        damping: b_h [N s/m] of the admittance: a 1 N force error moves the hand at 1 / b_h [m/s].
+        offset_limit: the largest offset from the nominal position, per axis [m].
+        release_time: time constant [s] with which the offset returns to zero when there is no reference.
+    """
+
+    damping: float = 60.0
+    offset_limit: float = 0.12
+    release_time: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("damping", "offset_limit", "release_time"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise WholeBodyError(f"hand gain {name} must be > 0, got {value!r}")
+
+
+def distribute(reference: np.ndarray, lever: np.ndarray, yaw: float) -> np.ndarray:
+    """Forces (2, 3) [N] on the (left, right) hands that realise the CoM wrench ``reference`` (6,)
+    ``[f, n]`` [N, N m] (its f^x, f^y, n^x, n^y; world frame), hands at ``c + R(yaw) (a, +-s, -h)``.
+
+    Args:
+        reference: the wrench the partner should apply at the CoM.
+        lever: (a, s, h) [m]: forward, half-separation and depth below the CoM of the hands (heading frame).
+        yaw: heading [rad].
+    """
+    a, s, h = lever
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    fx, fy, nx, ny = reference[0], reference[1], reference[3], reference[4]
+    # the torque left after the half forces' own moment, in the heading frame
+    dnx, dny = nx - h * fy, ny + h * fx
+    dnx, dny = cy * dnx + sy * dny, -sy * dnx + cy * dny
+    pair, common = dnx / (2.0 * s), -dny / (2.0 * a)
+    forces = np.empty((2, 3))
+    forces[:, 0], forces[:, 1] = 0.5 * fx, 0.5 * fy
+    forces[0, 2], forces[1, 2] = common + pair, common - pair
+    return forces
+
+
+class HandAdmittance:
+    """The two hands' targets, every control step.
+
+    Args:
+        offsets: (2, 3) nominal positions of the (left, right) hand sites relative to the CoM, heading frame [m].
+        gains: the admittance's settings.
+    """
+
+    def __init__(self, offsets: np.ndarray, gains: HandGains | None = None) -> None:
+        self.offsets = np.asarray(offsets, dtype=float)
+        self.gains = gains or HandGains()
+        left, right = self.offsets
+        self.lever = np.array([0.5 * (left[0] + right[0]), 0.5 * (left[1] - right[1]), -0.5 * (left[2] + right[2])])
+        if not (self.lever[0] > 0.0 and self.lever[1] > 0.0):
+            raise WholeBodyError(f"the hands must be ahead of the CoM and apart, got offsets {self.offsets.tolist()}")
+        self.offset = np.zeros((2, 3))  # the admittance's offsets [m], world frame
+        self.reference = np.zeros((2, 3))  # the last step's force references per hand [N]
+
+    def reset(self) -> None:
+        self.offset[:] = 0.0
+        self.reference[:] = 0.0
+
+    def step(
+        self, dt: float, com: np.ndarray, yaw: float, measured: np.ndarray, wrench: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) hand targets (3,) [m] for one control step of ``dt`` [s].
+
+        Args:
+            com: the CoM target (3,) [m] the hands move with.
+            yaw: heading [rad].
+            measured: (2, 3) forces the environment applies on the (left, right) hands [N] (wrist sensors).
+            wrench: the CoM wrench reference (6,) [N, N m], or None (hands held at their nominal place).
+        """
+        g = self.gains
+        if wrench is None:
+            self.reference[:] = 0.0
+            self.offset *= max(0.0, 1.0 - dt / g.release_time)
+        else:
+            self.reference[:] = distribute(wrench, self.lever, yaw)
+            self.offset += (dt / g.damping) * (measured - self.reference)
+            np.clip(self.offset, -g.offset_limit, g.offset_limit, out=self.offset)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        targets = com + self.offsets @ rotation.T + self.offset
+        return targets[0], targets[1]
