@@ -175,6 +175,8 @@ class PartnerSection:
     damping: float = 40.0  # [N s/m]
     path: PathSection = field(default_factory=PathSection)
     release: Optional[float] = None  # [N]: the partner lets go once its pull exceeds it; null = never  # noqa: UP045
+    lateral_stiffness: Optional[float] = None  # [N/m] along y; null = stiffness  # noqa: UP045
+    lateral_damping: Optional[float] = None  # [N s/m] along y; null = damping  # noqa: UP045
     admittance: AdmittanceSection = field(default_factory=AdmittanceSection)
     hands: list[str] = field(default_factory=lambda: list(HANDS))  # the hand sites the grip holds (MuJoCo)
     object: TableSection = field(default_factory=TableSection)
@@ -215,6 +217,7 @@ class ScenarioSection:
     switch: Optional[SwitchSection] = field(default_factory=SwitchSection)  # noqa: UP045
     weights: ScenarioWeightsSection = field(default_factory=ScenarioWeightsSection)
     partner: Optional[PartnerSection] = field(default_factory=PartnerSection)  # noqa: UP045
+    prediction: Optional[str] = None  # overrides wpg.prediction for this scenario; null = keep  # noqa: UP045
 
 
 @dataclass
@@ -431,6 +434,8 @@ def build_collaboration(sc: Any) -> dict[str, Any]:
             admittance_stiffness=float(p.admittance.stiffness),
             hands=tuple(str(h) for h in p.hands),
             table=table,
+            lateral_stiffness=None if p.lateral_stiffness is None else float(p.lateral_stiffness),
+            lateral_damping=None if p.lateral_damping is None else float(p.lateral_damping),
         )
     return {
         "impedance": impedance,
@@ -500,6 +505,9 @@ def build_run(cfg: DictConfig) -> RunConfig:
         raise SimError(f"unknown key '{extra[0]}'; valid keys in the config: {', '.join(schema_keys(''))}")
     _choice("plant", cfg.plant.get("name", None), PLANTS)
     _choice("viz mode", cfg.viz.mode, VIZ_MODES)
+    if cfg.scenario.prediction is not None:  # the scenario's own wrench prediction (e.g. partner)
+        _choice("scenario.prediction", cfg.scenario.prediction, PREDICTIONS)
+        cfg.wpg.prediction = cfg.scenario.prediction
     wpg = build_wpg_config(cfg.wpg, cfg.robot)
     rates = Rates(float(cfg.sim.physics_dt), float(cfg.sim.control_dt), wpg.period)
     scenario = build_scenario(cfg.scenario, wpg.model)

@@ -78,6 +78,10 @@ class SpringPartnerSpec:
         admittance_stiffness: k_a [N/m] >= 0 pulling a following partner back to its own path (0: none).
         hands: the robot's hand sites the grip holds (MuJoCo), a subset of HANDS.
         table: a carried table between the robot's hands and the grip, or None.
+        lateral_stiffness: k_p along y [N/m] (across the robot's initial heading), >= 0; None = ``stiffness``.
+        lateral_damping: b_p along y [N s/m], >= 0; None = ``damping``. A human holding the robot's hands yields
+            sideways: with the stiffness of the pull there, the robot's own gait sway (+-3 cm) alone makes a
+            +-6 N lateral force that a follower answers.
     """
 
     stiffness: float
@@ -89,10 +93,20 @@ class SpringPartnerSpec:
     admittance_stiffness: float = 0.0
     hands: tuple[str, ...] = HANDS
     table: TableSpec | None = None
+    lateral_stiffness: float | None = None
+    lateral_damping: float | None = None
 
     def __post_init__(self) -> None:
-        for name, unit in (("stiffness", "N/m"), ("damping", "N s/m"), ("admittance_stiffness", "N/m")):
+        for name, unit in (
+            ("stiffness", "N/m"),
+            ("damping", "N s/m"),
+            ("admittance_stiffness", "N/m"),
+            ("lateral_stiffness", "N/m"),
+            ("lateral_damping", "N s/m"),
+        ):
             value = getattr(self, name)
+            if value is None:
+                continue
             if not (math.isfinite(value) and value >= 0.0):
                 field = name.replace("admittance_", "admittance.")
                 raise SimError(f"scenario.partner.{field} must be >= 0 [{unit}], got {value!r}")
@@ -107,6 +121,13 @@ class SpringPartnerSpec:
             raise SimError("scenario.partner.table is held by both hands: scenario.partner.hands must be both")
         if self.release is not None and not (math.isfinite(self.release) and self.release > 0.0):
             raise SimError(f"scenario.partner.release must be > 0 [N] or null, got {self.release!r}")
+
+    @property
+    def gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k_p, b_p) per horizontal axis (x, y) [N/m], [N s/m]."""
+        ky = self.stiffness if self.lateral_stiffness is None else self.lateral_stiffness
+        by = self.damping if self.lateral_damping is None else self.lateral_damping
+        return np.array([self.stiffness, ky]), np.array([self.damping, by])
 
     def attach(self, com: np.ndarray) -> SpringPartner:
         """The partner of an episode whose CoM starts at ``com`` (2,) [m]."""
@@ -134,7 +155,8 @@ class SpringPartner:
         """Wrench (6,) ``[fx, fy, 0, 0, 0, 0]`` [N] at the CoM at time t [s] for the CoM state (2, 3)."""
         spec = self.spec
         grip = self.grip(t)
-        force = spec.stiffness * (grip[:, 0] - com_state[:, 0]) + spec.damping * (grip[:, 1] - com_state[:, 1])
+        k, b = spec.gains
+        force = k * (grip[:, 0] - com_state[:, 0]) + b * (grip[:, 1] - com_state[:, 1])
         if self.release_time is None and spec.release is not None and np.hypot(*force) > spec.release:
             self.release_time = t + RELEASE_DELAY
         if self.release_time is not None:
@@ -191,7 +213,8 @@ class MujocoPartner:
         names = ("table_far",) if spec.table is not None else spec.hands
         self.sites = [world.site_id(name) for name in names]
         self.bodies = [int(m.site_bodyid[s]) for s in self.sites]
-        self.share = 1.0 / len(self.sites)
+        share = 1.0 / len(self.sites)
+        self._gains = (share * spec.gains[0], share * spec.gains[1])  # per handle, x and y (z: x's)
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
         self._velocity = np.zeros(6)
         self.offsets = np.zeros((len(self.sites), 3))
@@ -237,7 +260,7 @@ class MujocoPartner:
         positions, velocities = self._handles(m, d)
         p = (positions - self.offsets)[:, :2].mean(axis=0)
         v = velocities[:, :2].mean(axis=0)
-        k, b = spec.stiffness, spec.damping
+        k, b = spec.gains
         own = self.path.sample(np.array([t]))[0][:, 0] if spec.admittance_stiffness > 0.0 else self.grip
         velocity = (-k * (self.grip - p) + b * v + spec.admittance_stiffness * (own - self.grip)) / (
             spec.admittance_damping + b
@@ -248,8 +271,7 @@ class MujocoPartner:
     def apply(self, m, d) -> None:
         """The spring-damper's forces at the handles, into their bodies' ``xfrc_applied`` rows (the torque moved
         from the handle to the body's CoM; a wrist F/T sensor sees ``xfrc_applied``, not ``qfrc_applied``)."""
-        spec = self.spec
-        k, b = self.share * spec.stiffness, self.share * spec.damping
+        k, b = self._gains
         positions, velocities = self._handles(m, d)
         total = self.force
         total[:] = 0.0
@@ -259,7 +281,7 @@ class MujocoPartner:
             target, p = self.offsets[j], positions[j]
             f = np.empty(3)
             f[:2] = k * (self.grip + target[:2] - p[:2]) + b * (self.grip_velocity - velocities[j, :2])
-            f[2] = k * (target[2] - p[2]) - b * velocities[j, 2] + self.support
+            f[2] = k[0] * (target[2] - p[2]) - b[0] * velocities[j, 2] + self.support
             xfrc[body, :3] += f
             xfrc[body, 3:] += np.cross(p - d.xipos[body], f)
             total += f

@@ -41,7 +41,7 @@ class HandGains:
     """
 
     damping: float = 60.0
-    offset_limit: float = 0.12
+    offset_limit: float = 0.05
     release_time: float = 0.5
 
     def __post_init__(self) -> None:
