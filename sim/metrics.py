@@ -239,6 +239,45 @@ def collaboration_metrics(rows: Rows, outcome: Outcome, scenario) -> dict:
     return out
 
 
+OBJECT_HOLD = 0.05  # a hand farther than this from its handle has let the object go [m]
+
+
+def interaction_metrics(rows: Rows) -> dict:
+    """The physical interaction fields of metrics.json (MuJoCo with a partner), None where they do not apply.
+
+    - ``wrench_tracking_rms``: {force [N], torque [N m]} over the rows with a wrench reference (the leader's):
+      RMS of |(f^x, f^y) measured - reference| and of |(n^x, n^y) measured - reference|, the measurement the wrist
+      sensors' noise-free readings transported to the CoM (``Rows.hand_wrench``).
+    - ``interaction_force_rms_n``, ``interaction_force_max_n``: RMS and largest |(f^x, f^y)| the wrists measure [N].
+    - ``object_tilt_max_deg``: the carried object's largest tilt from horizontal [deg].
+    - ``object_dropped``: a hand let go of its handle (it drifted > OBJECT_HOLD from it) at some row.
+    """
+    out: dict = {
+        "wrench_tracking_rms": None,
+        "interaction_force_rms_n": None,
+        "interaction_force_max_n": None,
+        "object_tilt_max_deg": None,
+        "object_dropped": None,
+    }
+    measured = np.isfinite(rows.hand_wrench[:, 0])
+    if measured.any():
+        force = np.linalg.norm(rows.hand_wrench[measured, :2], axis=1)
+        out["interaction_force_rms_n"] = float(np.sqrt(np.mean(force**2)))
+        out["interaction_force_max_n"] = float(force.max())
+    tracked = measured & np.isfinite(rows.wrench_reference[:, 0])
+    if tracked.any():
+        error = rows.hand_wrench[tracked] - rows.wrench_reference[tracked]
+        out["wrench_tracking_rms"] = {
+            "force": float(np.sqrt(np.mean(np.sum(error[:, :2] ** 2, axis=1)))),
+            "torque": float(np.sqrt(np.mean(np.sum(error[:, 3:5] ** 2, axis=1)))),
+        }
+    held = np.isfinite(rows.object_tilt)
+    if held.any():
+        out["object_tilt_max_deg"] = float(rows.object_tilt[held].max())
+        out["object_dropped"] = bool(rows.object_gap[held].max() > OBJECT_HOLD)
+    return out
+
+
 def write_metrics(path: Path, metrics: dict) -> None:
     """Write metrics.json (indented, stable key order)."""
     Path(path).write_text(json.dumps(metrics, indent=2) + "\n")
@@ -256,4 +295,8 @@ def run_metrics(run, episode, plant: str) -> dict:
         model=run.wpg.model,
         sole_half=np.array([feet.sole_half_length, feet.sole_half_width]),
     )
-    return {**metrics, **collaboration_metrics(episode.rows, episode.outcome, run.scenario)}
+    return {
+        **metrics,
+        **collaboration_metrics(episode.rows, episode.outcome, run.scenario),
+        **interaction_metrics(episode.rows),
+    }

@@ -306,6 +306,7 @@ def add_table(spec, data, table: TableSpec) -> None:
         table.mass / 12.0 * (table.length**2 + thickness**2),
         table.mass / 12.0 * (table.length**2 + table.width**2),
     ]
+    body.ipos = [0.0, 0.0, 0.0]
     body.explicitinertial = True
     body.add_geom(
         name="table_top",

@@ -6,18 +6,18 @@ controlled through their position: each hand's target is its nominal position (h
 with the CoM reference and the heading) plus an offset that yields to the difference between the force the wrist
 sensor measures and the hand's share of the reference,
 
-    o' = (f_measured - f_reference) / b_h      (per axis, |o| <= offset_limit)
+    o' = (f_measured - f_reference) / b_h      (per axis, |o| <= offset_limit; vertically see below)
 
 (a hand pushed harder than wanted gives way; pushed less, it leans in). Without a reference (follower, standard,
 the partner leading) the offset decays to zero at ``1 / release_time`` and the hands hold their nominal place.
 
 Distribution of the CoM wrench over the two hands (the choice the paper leaves open), hands at ``c + (a, +-s, -h)``
 in the heading frame: each hand takes half the horizontal force, which alone gives the CoM torques
-``(h f^y, -h f^x)``; the rest of the torque comes from vertical forces, ``n^x`` as an opposite pair across the
-hand separation (``+-dn^x / (2 s)``: left up for a positive n^x) and ``n^y`` as a common vertical force at the
-hands' forward lever arm (``-dn^y / (2 a)`` on each: the partner feels it as a lift or a press). ``f^z`` and
-``n^z`` have no reference (the leader keeps the measured f^z). With the hands 0.09 m ahead of the CoM, n^y is
-costly in vertical force: 1 N m takes 5.5 N on each hand.
+``(h f^y, -h f^x)``; the rest of n^x comes from an opposite pair of vertical forces across the hand separation
+(``+-dn^x / (2 s)``: left up for a positive n^x). Vertically only that difference between the hands is controlled:
+the common vertical force is the load's (a carried table's weight; the leader keeps the measured f^z), so the
+hands hold their common height, and n^y is realised only through ``-h f^x`` (a common vertical force at the
+hands' 0.09 m forward lever would realise it at 5.5 N per hand per N m, and change f^z). n^z has no reference.
 """
 
 from __future__ import annotations
@@ -53,23 +53,23 @@ class HandGains:
 
 def distribute(reference: np.ndarray, lever: np.ndarray, yaw: float) -> np.ndarray:
     """Forces (2, 3) [N] on the (left, right) hands that realise the CoM wrench ``reference`` (6,)
-    ``[f, n]`` [N, N m] (its f^x, f^y, n^x, n^y; world frame), hands at ``c + R(yaw) (a, +-s, -h)``.
+    ``[f, n]`` [N, N m] (its f^x, f^y, n^x; world frame), hands at ``c + R(yaw) (a, +-s, -h)``; vertically the
+    difference between the hands only (their common vertical force is zero here, see the module).
 
     Args:
         reference: the wrench the partner should apply at the CoM.
         lever: (a, s, h) [m]: forward, half-separation and depth below the CoM of the hands (heading frame).
         yaw: heading [rad].
     """
-    a, s, h = lever
+    _, s, h = lever
     cy, sy = math.cos(yaw), math.sin(yaw)
     fx, fy, nx, ny = reference[0], reference[1], reference[3], reference[4]
-    # the torque left after the half forces' own moment, in the heading frame
+    # the torque left after the half forces' own moment, about the heading frame's x axis
     dnx, dny = nx - h * fy, ny + h * fx
-    dnx, dny = cy * dnx + sy * dny, -sy * dnx + cy * dny
-    pair, common = dnx / (2.0 * s), -dny / (2.0 * a)
+    pair = (cy * dnx + sy * dny) / (2.0 * s)
     forces = np.empty((2, 3))
     forces[:, 0], forces[:, 1] = 0.5 * fx, 0.5 * fy
-    forces[0, 2], forces[1, 2] = common + pair, common - pair
+    forces[0, 2], forces[1, 2] = pair, -pair
     return forces
 
 
@@ -112,7 +112,9 @@ class HandAdmittance:
             self.offset *= max(0.0, 1.0 - dt / g.release_time)
         else:
             self.reference[:] = distribute(wrench, self.lever, yaw)
-            self.offset += (dt / g.damping) * (measured - self.reference)
+            error = measured - self.reference
+            error[:, 2] -= error[:, 2].mean()  # vertically, the difference between the hands only
+            self.offset += (dt / g.damping) * error
             np.clip(self.offset, -g.offset_limit, g.offset_limit, out=self.offset)
         cy, sy = math.cos(yaw), math.sin(yaw)
         rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
