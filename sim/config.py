@@ -218,6 +218,7 @@ class ScenarioSection:
     weights: ScenarioWeightsSection = field(default_factory=ScenarioWeightsSection)
     partner: Optional[PartnerSection] = field(default_factory=PartnerSection)  # noqa: UP045
     prediction: Optional[str] = None  # overrides wpg.prediction for this scenario; null = keep  # noqa: UP045
+    damping_command: Optional[float] = None  # b [N s/m]: walk at c'_ref = command + f / b (the baseline's follower)  # noqa: UP045,E501
 
 
 @dataclass
@@ -311,6 +312,8 @@ class Scenario:
         wrench_bounds: the leader's wrench as a QP variable within these bounds (eq. 27-30); None = eq. 26 alone.
         switch_force: follower -> leader above this horizontal force [N] (section VI); None = no switch.
         partner: the simulated partner, or None.
+        damping_command: b [N s/m] of the earlier work's follower (a damping controller giving the velocity
+            reference, c'_ref = f / b, added to ``command``, for the WPG blind to the wrench); None = off.
     """
 
     name: str
@@ -324,6 +327,7 @@ class Scenario:
     wrench_bounds: WrenchBounds | None = None
     switch_force: float | None = None
     partner: SpringPartnerSpec | None = None
+    damping_command: float | None = None
 
 
 @dataclass(frozen=True)
@@ -474,8 +478,12 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
         raise SimError(
             f"scenario.switch turns a follower into a leader: it needs formulation follower, got {sc.formulation!r}"
         )
+    damping_command = None if sc.damping_command is None else float(sc.damping_command)
+    if damping_command is not None and not (math.isfinite(damping_command) and damping_command > 0.0):
+        raise SimError(f"scenario.damping_command must be a damping > 0 [N s/m] or null, got {sc.damping_command!r}")
     return Scenario(
         name=str(sc.name),
+        damping_command=damping_command,
         duration=duration,
         formulation=sc.formulation,
         command=(velocity[0], velocity[1], velocity[2]),

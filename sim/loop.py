@@ -15,11 +15,15 @@ the measured horizontal force exceeds the threshold; that leader tracks the scen
 then, from the CoM then, with the default tracking gains. The rows get the leader's CoM reference and the plan's
 wrench reference (``Rows.com_reference`` / ``wrench_reference``).
 
+With ``scenario.damping_command`` = b (the baseline of earlier work), the velocity command of each tick is the
+scenario's plus the measured horizontal force over b (c'_ref = f / b), rotated into the heading frame.
+
 In every case the caller gets the rows and the outcome, and writes the outputs.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -116,6 +120,15 @@ class Loop:
         self.scenario = scenario
         self.recorder = recorder
 
+    def _command(self, wpg: WalkingPatternGenerator, wrench: np.ndarray) -> tuple[float, float, float]:
+        """The tick's velocity command: the scenario's, plus f / b in the heading frame with damping_command."""
+        command, b = self.scenario.command, self.scenario.damping_command
+        if b is None:
+            return command
+        c, s = math.cos(wpg.heading), math.sin(wpg.heading)
+        fx, fy = float(wrench[0]), float(wrench[1])
+        return (command[0] + (c * fx + s * fy) / b, command[1] + (-s * fx + c * fy) / b, command[2])
+
     def run(self) -> Episode:
         """Run until the scenario's duration, a fall, an exhausted plan or Ctrl-C."""
         outcome = Outcome()
@@ -142,7 +155,7 @@ class Loop:
                     outcome.switch_time = round(switch.time, 9)
                 start = time.perf_counter()
                 try:
-                    plan = wpg.tick(t, m.com_state, m.wrench, self.scenario.command)
+                    plan = wpg.tick(t, m.com_state, m.wrench, self._command(wpg, m.wrench))
                     outcome.wpg_tick_ms.append((time.perf_counter() - start) * 1e3)
                 except QpError:
                     outcome.qp_failures += 1
