@@ -54,13 +54,13 @@ class TableSpec:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.mass) and 0.0 < self.mass <= TABLE_MAX_MASS):
             raise SimError(
-                f"scenario.partner.table.mass = {self.mass!r} kg: the robot holds a table of at most "
+                f"scenario.partner.object.mass = {self.mass!r} kg: the robot holds a table of at most "
                 f"{TABLE_MAX_MASS:g} kg (and more than 0)"
             )
         for name in ("length", "width"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise SimError(f"scenario.partner.table.{name} must be > 0 [m], got {value!r}")
+                raise SimError(f"scenario.partner.object.{name} must be > 0 [m], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ class SpringPartnerSpec:
             if hand not in HANDS:
                 raise unknown_name("hand", hand, HANDS, plural="hands for scenario.partner.hands")
         if self.table is not None and len(self.hands) != 2:
-            raise SimError("scenario.partner.table is held by both hands: scenario.partner.hands must be both")
+            raise SimError("scenario.partner.object (a table) is held by both hands: scenario.partner.hands must be both")
         if self.release is not None and not (math.isfinite(self.release) and self.release > 0.0):
             raise SimError(f"scenario.partner.release must be > 0 [N] or null, got {self.release!r}")
 

@@ -41,6 +41,7 @@ POINTS = {  # entity: (radius [m], colour) of its point
     "sim/zmp_measured": (0.015, (40, 160, 60)),
     "wpg/zmp_planned": (0.015, (60, 90, 220)),
     "wpg/com_reference": (0.02, (150, 60, 200)),
+    "sim/partner/grip": (0.04, (200, 40, 160)),
 }
 
 SERIES = {  # plots/<name>: (Rows attribute, column, colour)
@@ -266,6 +267,7 @@ class Recorder:
                 columns=rr.Scalars.columns(scalars=getattr(rows, attr)[:, col]),
             )
         self._send_references(rows)
+        self._send_partner(rows)
         translation = rows.extra.get("body_translation")
         quaternion = rows.extra.get("body_quaternion")
         if translation is not None and self.bodies:
@@ -275,6 +277,19 @@ class Recorder:
                     indexes=index,
                     columns=rr.Transform3D.columns(translation=translation[:, b], quaternion=quaternion[:, b]),
                 )
+
+    def _send_partner(self, rows: Rows) -> None:
+        """The partner's grip (a point), the force it applies there (an arrow) and the wrists' horizontal force
+        (a series), when the rows have a partner (MuJoCo); a carried table is one of the bodies."""
+        grip = rows.extra.get("partner_grip")
+        if grip is None:
+            return
+        send, index = self.rec.send_columns, [rr.TimeColumn(TIME, duration=rows.t)]
+        send("sim/partner/grip", indexes=index, columns=rr.Points3D.columns(positions=grip))
+        columns = rr.Arrows3D.columns(vectors=rows.interaction * FORCE_SCALE, origins=grip)
+        send("sim/partner/force", indexes=index, columns=columns)
+        force = np.linalg.norm(rows.hand_wrench[:, :2], axis=1)
+        send("plots/interaction_force", indexes=index, columns=rr.Scalars.columns(scalars=force))
 
     def _send_references(self, rows: Rows) -> None:
         """The leader's CoM reference and the wrench reference, at the rows that have them (none for the standard

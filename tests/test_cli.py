@@ -34,8 +34,9 @@ CONTRACT = {  # metrics.json key: allowed types
     "gravity": float,
 }
 SCENARIOS = (
-    "fig1a, fig1a_baseline, fig1b, fig1b_baseline, fig2_follower, fig3_leader, fig3_leader_no_wrench, fig5_switch, "
-    "walk_backward, walk_forward, walk_lateral, walk_turn"
+    "carry_follow, carry_follow_baseline, carry_lead, carry_lead_baseline, fig1a, fig1a_baseline, fig1b, "
+    "fig1b_baseline, fig2_follower, fig2_follower_hands, fig3_leader, fig3_leader_hands, fig3_leader_no_wrench, "
+    "fig3_leader_no_wrench_hands, fig5_switch, fig5_switch_hands, walk_backward, walk_forward, walk_lateral, walk_turn"
 )
 
 
@@ -87,7 +88,7 @@ def test_walk_writes_recording_and_plots(walk_run):
             ["scenario.nosuch=1"],
             "unknown key 'scenario.nosuch'; valid keys in 'scenario': name, duration, "
             "formulation, command, wrenches, seed, description, impedance, trajectory, wrench_variable, switch, "
-            "weights, partner",
+            "weights, partner, prediction, damping_command",
         ),
         (["scenario.duration=-1"], "scenario.duration must be > 0 [s], got -1.0"),
         (["scenario.duration=abc"], "scenario.duration: Value 'abc' of type 'str' could not be converted to Float"),

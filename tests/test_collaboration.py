@@ -258,32 +258,18 @@ def test_switch_follows_the_force(fig5):
         ),
         (
             ["scenario=fig2_follower", "scenario.partner.kind=human"],
-            "unknown partner kind 'human'; valid partner kinds: spring",
+            "unknown partner kind 'human'; valid partner kinds: spring, follower",
         ),
         (
             ["scenario=fig5_switch", "scenario.partner.damping=-1"],
             "scenario.partner.damping must be >= 0 [N s/m], got -1.0",
         ),
         (
-            ["scenario=fig2_follower", "plant=mujoco", "scenario.partner.kind=null"],
-            "formulation 'follower' needs hands that feel the partner: it runs on plant=lipm for now "
-            "(valid here: baseline, standard)",
-        ),
-        (
-            ["scenario=fig3_leader", "plant=mujoco"],
-            "formulation 'leader' needs hands that realise a wrench: it runs on plant=lipm for now "
-            "(valid here: baseline, standard)",
-        ),
-        (
-            ["scenario=walk_forward", "plant=mujoco", "scenario.partner.kind=spring"],
-            "scenario.partner needs hands to hold: it runs on plant=lipm for now (valid here: partner null)",
-        ),
-        (
             ["scenario.weights.beta=1"],
             "unknown key 'scenario.weights.beta'; valid keys in 'scenario.weights': velocity, jerk, zmp, wrench, "
             "velocity_window",
         ),
-        (["wpg.prediction=partner"], "wpg.prediction 'partner' needs a scenario.partner (kinds: spring)"),
+        (["wpg.prediction=partner"], "wpg.prediction 'partner' needs a scenario.partner (kinds: spring, follower)"),
         (
             ["scenario=fig3_leader_no_wrench", "scenario.wrench_variable.force=5"],
             "an override reaches into a section the scenario sets to null (wrench_variable, switch, partner), which "

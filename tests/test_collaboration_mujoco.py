@@ -1,0 +1,190 @@
+"""Physical collaboration on MuJoCo (ISSUE 9): hands that realise a wrench reference, the partner holding the
+hands or a carried table, the Fig. 2 / 3 / 5 scenarios with hands, carrying a table, and the user's mistakes."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from test_cli import cowalk
+
+from sim.config import compose_run
+from sim.loop import Loop
+from sim.metrics import run_metrics
+from sim.partner import MujocoPartner, SpringPartnerSpec, TableSpec, add_table
+from sim.plant import make_plant
+from sim.world import World
+from wholebody.hands import HandAdmittance, HandGains, distribute
+from wholebody.model import RobotModel
+from wpg.trajectory import ComTrajectory
+
+from sim.assets import scene_path
+
+
+def episode(*overrides: str):
+    run = compose_run(["plant=mujoco", "viz=none", *overrides])
+    ep = Loop(make_plant(run), run.wpg, run.scenario).run()
+    return run, ep, run_metrics(run, ep, "mujoco")
+
+
+# --------------------------------------------------------------------------------------------------
+# The hands' law.
+@pytest.mark.parametrize("yaw", [0.0, 0.7])
+def test_distribution_realises_the_wrench_at_the_com(yaw):
+    lever = np.array([0.09, 0.23, 0.16])  # a, s, h [m]
+    reference = np.array([7.0, -12.0, 0.0, 9.0, -3.0, 0.0])
+    forces = distribute(reference, lever, yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    arms = np.array([[lever[0], lever[1], -lever[2]], [lever[0], -lever[1], -lever[2]]]) @ rotation.T
+    assert forces[:, :2].sum(axis=0) == pytest.approx(reference[:2], abs=1e-12)
+    assert forces[:, 2].sum() == pytest.approx(0.0, abs=1e-12)  # f^z is the load's
+    torque = np.cross(arms, forces).sum(axis=0)
+    assert torque[0] == pytest.approx(reference[3], abs=1e-12)  # n^x by the vertical pair
+    # n^y only through the horizontal force's depth below the CoM: -h f^x
+    assert torque[1] == pytest.approx(-lever[2] * reference[0], abs=1e-12)
+
+
+def test_admittance_yields_to_the_force_error_and_holds_without_a_reference():
+    offsets = np.array([[0.09, 0.23, -0.16], [0.09, -0.23, -0.16]])
+    hands = HandAdmittance(offsets, HandGains(damping=50.0, offset_limit=0.05, release_time=0.5))
+    com = np.array([0.3, 0.1, 0.72])
+    measured = np.array([[2.0, 0.0, -10.0], [2.0, 0.0, -14.0]])  # pushed forward by 4 N, a 24 N load
+    left, right = hands.step(0.005, com, 0.0, measured, np.zeros(6))
+    # 4 N more than the (zero) reference along x: each hand gives way at 2 N / 50 N s/m; vertically only the
+    # difference between the hands (-4 N across them) moves them, in opposite directions
+    assert left - (com + offsets[0]) == pytest.approx([0.005 * 2.0 / 50.0, 0.0, 0.005 * 2.0 / 50.0], abs=1e-15)
+    assert right - (com + offsets[1]) == pytest.approx([0.005 * 2.0 / 50.0, 0.0, -0.005 * 2.0 / 50.0], abs=1e-15)
+    for _ in range(2000):
+        hands.step(0.005, com, 0.0, measured, np.zeros(6))
+    assert np.abs(hands.offset).max() == pytest.approx(0.05)  # bounded
+    for _ in range(400):  # 2 s without a reference: back to the nominal place at 1 / release_time
+        hands.step(0.005, com, 0.0, measured, None)
+    assert np.abs(hands.offset).max() < 0.05 * math.exp(-3.9)
+
+
+# --------------------------------------------------------------------------------------------------
+# The table and the partner in MuJoCo, without the controller (the servos hold the stand pose).
+def test_table_loads_each_hand_with_a_quarter_of_its_weight():
+    table = TableSpec(mass=6.0, length=1.2, width=0.6)
+    world = World(extend=lambda spec, data: add_table(spec, data, table))
+    path = ComTrajectory(np.array([[0.0, 0.0], [0.0, 0.0]]), 1.0, start_time=100.0)  # a grip that holds still
+    partner = MujocoPartner(SpringPartnerSpec(1000.0, 100.0, path, table=table), world)
+    world.interaction = partner
+    partner.start(world.data)
+    m, d = world.model, world.data
+    for _ in range(300):  # 1.5 s
+        partner.update(d.time, 0.005, m, d)
+        world.step(5)
+    robot = RobotModel(scene_path("hrp4like"))
+    robot.update(d.qpos[: robot.mj_model.nq])
+    from wholebody.estimation import HandWrenchEstimator
+
+    wrench = HandWrenchEstimator(robot).estimate(world.sensor_readings)
+    weight = table.mass * 9.81
+    # the partner holds half the weight at the far end, the hands the other half (the hinge of two connects)
+    assert wrench.force[2] == pytest.approx(-weight / 2.0, rel=0.03)
+    assert partner.force[2] == pytest.approx(weight / 2.0, rel=0.03)
+    tilt = math.degrees(math.acos(d.xmat[world.body_id("table")][8]))
+    assert tilt < 1.0
+
+
+# --------------------------------------------------------------------------------------------------
+# Scenarios (headless episodes).
+@pytest.fixture(scope="module")
+def fig3_pair():
+    return episode("scenario=fig3_leader_hands"), episode("scenario=fig3_leader_no_wrench_hands")
+
+
+def test_fig2_follower_with_hands_follows_its_impedance():
+    run, ep, m = episode("scenario=fig2_follower_hands")
+    assert not m["fell"], m["fall_cause"]
+    assert m["impedance_rms_rel"] <= 0.15
+    # the equilibrium of the impedance and the partner's spring: 50 x = 200 (0.4 - x), x = 0.32 m
+    assert m["com_displacement_m"][0] == pytest.approx(0.32, abs=0.02)
+    assert m["interaction_force_rms_n"] > 10.0 and m["wrench_tracking_rms"] is None
+
+
+def test_fig3_leader_with_hands_realises_its_wrench(fig3_pair):
+    (_, ep, m), (_, _, without) = fig3_pair
+    assert not m["fell"] and not without["fell"]
+    assert m["trajectory_error_m"]["final"] <= 0.035
+    assert m["wrench_tracking_rms"]["force"] <= 3.0
+    assert m["com_lateral_sway_m"] <= 0.6 * without["com_lateral_sway_m"]
+    assert without["wrench_tracking_rms"] is None
+
+
+def test_fig5_switch_with_hands():
+    run, ep, m = episode("scenario=fig5_switch_hands")
+    assert not m["fell"], m["fall_cause"]
+    assert 1.5 <= m["switch_time_s"] <= 3.0
+    rows = ep.rows
+    leader = rows.t >= m["switch_time_s"]
+    assert np.abs(rows.wrench_reference[leader][:, :2]).max() <= 20.0 + 1e-6
+    assert np.abs(rows.wrench_reference[leader][:, 3:5]).max() <= 1e-9
+    # back 0.2 m from where it switched
+    start = rows.com[np.argmax(leader), 0]
+    assert rows.com[-1, 0] - start == pytest.approx(-0.2, abs=0.03)
+
+
+@pytest.mark.parametrize("name", ["carry_follow", "carry_lead"])
+def test_carrying_a_table(name):
+    run, ep, m = episode(f"scenario={name}")
+    assert not m["fell"], m["fall_cause"]
+    assert m["object_dropped"] is False
+    assert m["object_tilt_max_deg"] <= 10.0
+    assert m["com_displacement_m"][0] == pytest.approx(1.5, abs=0.1)
+
+
+# --------------------------------------------------------------------------------------------------
+# The user's mistakes: one line, exit 2.
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["scenario=carry_lead", "scenario.partner.kind=human"],
+            "unknown partner kind 'human'; valid partner kinds: spring, follower",
+        ),
+        (
+            ["scenario=carry_lead", "scenario.partner.stiffness=-5"],
+            "scenario.partner.stiffness must be >= 0 [N/m], got -5.0",
+        ),
+        (
+            ["scenario=carry_lead", "scenario.partner.admittance.damping=0"],
+            "scenario.partner.admittance.damping must be > 0 [N s/m], got 0.0",
+        ),
+        (
+            ["scenario=fig2_follower_hands", "scenario.partner.hands=[left_hand,left_foot]"],
+            "unknown hand 'left_foot'; valid hands for scenario.partner.hands: left_hand, right_hand",
+        ),
+        (
+            ["scenario=carry_lead", "scenario.partner.object.mass=25"],
+            "scenario.partner.object.mass = 25.0 kg: the robot holds a table of at most 10 kg (and more than 0)",
+        ),
+        (
+            ["scenario=carry_lead", "plant=lipm"],
+            "scenario.partner.object (a carried table) needs hands: plant=lipm has none "
+            "(valid there: partner.object.kind null; or plant=mujoco)",
+        ),
+        (
+            ["scenario=carry_lead", "scenario.partner.object.kind=sofa"],
+            "unknown carried object kind 'sofa'; valid carried object kinds: table",
+        ),
+    ],
+)
+def test_partner_mistake_is_one_line_exit_2(tmp_path, args, message):
+    proc = cowalk(*args, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr == f"cowalk: error: {message}\n"
+    assert "Traceback" not in proc.stdout + proc.stderr
+
+
+def test_connect_constraints_hold_the_table_at_the_hands():
+    table = TableSpec()
+    world = World(extend=lambda spec, data: add_table(spec, data, table))
+    m = world.model
+    assert m.neq == 2 and all(int(t) == int(mujoco.mjtEq.mjEQ_CONNECT) for t in m.eq_type)
+    for hand in ("left_hand", "right_hand"):
+        assert world.site_position(f"table_{hand}") == pytest.approx(world.site_position(hand), abs=1e-9)
