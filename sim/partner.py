@@ -118,7 +118,9 @@ class SpringPartnerSpec:
             if hand not in HANDS:
                 raise unknown_name("hand", hand, HANDS, plural="hands for scenario.partner.hands")
         if self.table is not None and len(self.hands) != 2:
-            raise SimError("scenario.partner.object (a table) is held by both hands: scenario.partner.hands must be both")
+            raise SimError(
+                "scenario.partner.object (a table) is held by both hands: scenario.partner.hands must be both"
+            )
         if self.release is not None and not (math.isfinite(self.release) and self.release > 0.0):
             raise SimError(f"scenario.partner.release must be > 0 [N] or null, got {self.release!r}")
 
@@ -319,6 +321,8 @@ def add_table(spec, data, table: TableSpec) -> None:
     for hand, position in zip(HANDS, hands, strict=True):
         handle = f"table_{hand}"
         body.add_site(name=handle, pos=(position - middle - [half, 0.0, 0.0]).tolist())
-        eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_CONNECT, name1=handle, name2=hand, objtype=mujoco.mjtObj.mjOBJ_SITE)
+        eq = spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_CONNECT, name1=handle, name2=hand, objtype=mujoco.mjtObj.mjOBJ_SITE
+        )
         eq.solref = [0.02, 1.0]
     body.add_site(name="table_far", pos=[half, 0.0, 0.0])

@@ -152,7 +152,8 @@ class World:
         self.model = mujoco.MjModel.from_xml_path(str(path))
         if extend is not None:
             plain = mujoco.MjData(self.model)
-            mujoco.mj_resetDataKeyframe(self.model, plain, mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe))
+            key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+            mujoco.mj_resetDataKeyframe(self.model, plain, key)
             mujoco.mj_forward(self.model, plain)
             spec = mujoco.MjSpec.from_file(str(path))
             extend(spec, plain)

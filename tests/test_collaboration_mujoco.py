@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from test_cli import cowalk
 
+from sim.assets import scene_path
 from sim.config import compose_run
 from sim.loop import Loop
 from sim.metrics import run_metrics
@@ -19,8 +20,6 @@ from sim.world import World
 from wholebody.hands import HandAdmittance, HandGains, distribute
 from wholebody.model import RobotModel
 from wpg.trajectory import ComTrajectory
-
-from sim.assets import scene_path
 
 
 def episode(*overrides: str):
@@ -42,9 +41,10 @@ def test_distribution_realises_the_wrench_at_the_com(yaw):
     assert forces[:, :2].sum(axis=0) == pytest.approx(reference[:2], abs=1e-12)
     assert forces[:, 2].sum() == pytest.approx(0.0, abs=1e-12)  # f^z is the load's
     torque = np.cross(arms, forces).sum(axis=0)
-    assert torque[0] == pytest.approx(reference[3], abs=1e-12)  # n^x by the vertical pair
-    # n^y only through the horizontal force's depth below the CoM: -h f^x
-    assert torque[1] == pytest.approx(-lever[2] * reference[0], abs=1e-12)
+    forward, left = rotation[:, 0], rotation[:, 1]  # the heading frame's x and y axes
+    assert torque @ forward == pytest.approx(reference[3:6] @ forward, abs=1e-12)  # by the vertical pair
+    # about the heading's y axis only through the horizontal force's depth below the CoM: -h f (heading x)
+    assert torque @ left == pytest.approx(-lever[2] * (reference[:3] @ forward), abs=1e-12)
 
 
 def test_admittance_yields_to_the_force_error_and_holds_without_a_reference():
@@ -121,7 +121,7 @@ def test_fig5_switch_with_hands():
     assert not m["fell"], m["fall_cause"]
     assert 1.5 <= m["switch_time_s"] <= 3.0
     rows = ep.rows
-    leader = rows.t >= m["switch_time_s"]
+    leader = rows.t > m["switch_time_s"] + 1e-9  # the rows the leader's plans played
     assert np.abs(rows.wrench_reference[leader][:, :2]).max() <= 20.0 + 1e-6
     assert np.abs(rows.wrench_reference[leader][:, 3:5]).max() <= 1e-9
     # back 0.2 m from where it switched

@@ -104,7 +104,7 @@ def test_walk_forward_without_privileged_data():
             "+plant.stabiliser=3",
             "unknown plant option 'stabiliser'; valid for plant mujoco: name, estimator, "
             "known_wrench, state_feedback, swing_height, contact_force, stabilizer, ik_weights, sag_gain, noise, "
-            "sensing_delay, actuation_delay, model_error",
+            "sensing_delay, actuation_delay, model_error, hands",
         ),
         ("plant.stabilizer.k_zmp=9", "stabilizer.k_com = 5 must exceed k_zmp = 9 (stability condition)"),
         ("plant.estimator=magic", "unknown base estimator 'magic'; valid: ground_truth, kinematic"),
