@@ -493,6 +493,18 @@ def build_scenario(sc: Any, model: LipmModel) -> Scenario:
     )
 
 
+def _refuse_on_mujoco(scenario: Scenario) -> None:
+    """A leader whose wrench is a QP variable (eq. 27-30) plans with a wrench its hands must get from someone: on
+    MuJoCo, without a partner, nobody applies it (the robot fell at 1.8 s in fig3_leader)."""
+    leads = scenario.formulation == "leader" or scenario.switch_force is not None
+    if leads and scenario.wrench_bounds is not None and scenario.partner is None:
+        raise SimError(
+            "a leader with scenario.wrench_variable needs a partner to apply its wrench on plant=mujoco "
+            f"(valid: scenario.partner.kind {' or '.join(PARTNER_KINDS)}, e.g. scenario=fig3_leader_hands; "
+            "or wrench_variable null)"
+        )
+
+
 def _refuse_on_lipm(scenario: Scenario) -> None:
     """The ideal plant is a point mass: it has no hands to carry an object with."""
     if scenario.partner is not None and scenario.partner.table is not None:
@@ -524,6 +536,8 @@ def build_run(cfg: DictConfig) -> RunConfig:
         raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")
     if cfg.plant.get("name") == "lipm":
         _refuse_on_lipm(scenario)
+    else:
+        _refuse_on_mujoco(scenario)
     robot = RobotSection(**OmegaConf.to_container(cfg.robot))
     if not robot.feet_width > 0.0:
         raise SimError(f"robot.feet_width must be > 0 [m], got {robot.feet_width}")

@@ -169,6 +169,11 @@ def test_carrying_a_table(name):
             "(valid there: partner.object.kind null; or plant=mujoco)",
         ),
         (
+            ["scenario=fig3_leader"],
+            "a leader with scenario.wrench_variable needs a partner to apply its wrench on plant=mujoco (valid: "
+            "scenario.partner.kind spring or follower, e.g. scenario=fig3_leader_hands; or wrench_variable null)",
+        ),
+        (
             ["scenario=carry_lead", "scenario.partner.object.kind=sofa"],
             "unknown carried object kind 'sofa'; valid carried object kinds: table",
         ),
