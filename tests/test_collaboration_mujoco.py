@@ -8,6 +8,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from rerun.chunk import RrdReader
 from test_cli import cowalk
 
 from sim.assets import scene_path
@@ -16,15 +17,16 @@ from sim.loop import Loop
 from sim.metrics import run_metrics
 from sim.partner import MujocoPartner, SpringPartnerSpec, TableSpec, add_table
 from sim.plant import make_plant
+from sim.recording import Recorder
 from sim.world import World
 from wholebody.hands import HandAdmittance, HandGains, distribute
 from wholebody.model import RobotModel
 from wpg.trajectory import ComTrajectory
 
 
-def episode(*overrides: str):
+def episode(*overrides: str, recorder=None):
     run = compose_run(["plant=mujoco", "viz=none", *overrides])
-    ep = Loop(make_plant(run), run.wpg, run.scenario).run()
+    ep = Loop(make_plant(run), run.wpg, run.scenario, recorder).run()
     return run, ep, run_metrics(run, ep, "mujoco")
 
 
@@ -136,6 +138,15 @@ def test_carrying_a_table(name):
     assert m["object_dropped"] is False
     assert m["object_tilt_max_deg"] <= 10.0
     assert m["com_displacement_m"][0] == pytest.approx(1.5, abs=0.1)
+
+
+def test_recording_draws_the_partner_its_grip_the_table_and_the_forces(tmp_path):
+    path = tmp_path / "recording.rrd"
+    recorder = Recorder(path, "file")
+    episode("scenario=carry_lead", "scenario.duration=1", recorder=recorder)
+    recorder.close()
+    paths = set(RrdReader(path).store().schema().entity_paths())
+    assert {"/sim/partner/grip", "/sim/partner/force", "/plots/interaction_force", "/sim/robot/table"} <= paths
 
 
 # --------------------------------------------------------------------------------------------------
