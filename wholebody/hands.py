@@ -89,11 +89,9 @@ class HandAdmittance:
         if not (self.lever[0] > 0.0 and self.lever[1] > 0.0):
             raise WholeBodyError(f"the hands must be ahead of the CoM and apart, got offsets {self.offsets.tolist()}")
         self.offset = np.zeros((2, 3))  # the admittance's offsets [m], world frame
-        self.reference = np.zeros((2, 3))  # the last step's force references per hand [N]
 
     def reset(self) -> None:
         self.offset[:] = 0.0
-        self.reference[:] = 0.0
 
     def step(
         self, dt: float, com: np.ndarray, yaw: float, measured: np.ndarray, wrench: np.ndarray | None
@@ -108,11 +106,9 @@ class HandAdmittance:
         """
         g = self.gains
         if wrench is None:
-            self.reference[:] = 0.0
             self.offset *= max(0.0, 1.0 - dt / g.release_time)
         else:
-            self.reference[:] = distribute(wrench, self.lever, yaw)
-            error = measured - self.reference
+            error = measured - distribute(wrench, self.lever, yaw)
             error[:, 2] -= error[:, 2].mean()  # vertically, the difference between the hands only
             self.offset += (dt / g.damping) * error
             np.clip(self.offset, -g.offset_limit, g.offset_limit, out=self.offset)
