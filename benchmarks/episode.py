@@ -1,6 +1,6 @@
 """Real-time factor of a whole closed-loop episode on MuJoCo, recording on.
 
-Usage: python benchmarks/episode.py --json [--scenario walk_forward fig3_leader] [--duration 20] [--repeats 3]
+Usage: python benchmarks/episode.py --json [--scenario walk_forward fig3_leader_hands] [--duration 20] [--repeats 3]
 
 Physics at 1 kHz, whole-body IK at 200 Hz, WPG at 10 Hz, rerun recording written to a temporary
 folder (the default ``viz=file``), and the same episode without recording. ``real_time_factor`` = simulated
@@ -13,7 +13,8 @@ over all the episodes; ``mj_step_us``, the median bare ``mj_step`` time measured
 fast the machine was meanwhile (~26 us on a quiet one here), and ``physics_share`` = real-time factor x bare
 ``mj_step`` time per simulated ms, the loop's speed relative to bare physics (less sensitive to the host's load).
 With several scenarios, each case's ``ratio_to_first`` compares its real-time factor with the first scenario's
-(the collaboration case ``fig3_leader`` against ``walk_forward``).
+(the collaboration case ``fig3_leader_hands``, the leader with its partner holding the hands, against
+``walk_forward``).
 """
 
 from __future__ import annotations
@@ -103,7 +104,7 @@ def summary(scenario: str, solver: str, record: bool, episodes: list[tuple], def
 
 def main() -> None:
     args_parser = parser(__doc__)
-    args_parser.add_argument("--scenario", nargs="+", default=["walk_forward", "fig3_leader"])
+    args_parser.add_argument("--scenario", nargs="+", default=["walk_forward", "fig3_leader_hands"])
     args_parser.add_argument("--duration", type=float, default=20.0)
     args_parser.add_argument("--repeats", type=int, default=3)
     args = args_parser.parse_args()

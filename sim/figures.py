@@ -2,7 +2,8 @@
 
 Runs Fig. 1a, 1b (the standard WPG under a 150 N pull and a -90 N m couple), Fig. 2 (the follower), Fig. 3 (the
 leader, with and without the wrench as a QP variable) and Fig. 5 (the follower-to-leader switch), each as a
-``cowalk`` episode in its own process (``--jobs`` at a time), and writes into one folder: each episode's run
+``cowalk`` episode in its own process (``--jobs`` at a time; on MuJoCo the collaboration figures' partner holds
+the robot's hands: the ``*_hands`` scenarios), and writes into one folder: each episode's run
 folder (metrics.json, plots/, recording.rrd), ``figures.md`` and ``figures.csv``: each figure's numbers next to
 what the paper or eq. (6) expects.
 
@@ -107,10 +108,18 @@ def checks(results: dict[str, dict]) -> list[Check]:
     return out
 
 
+def scenario_for(name: str, plant: str) -> str:
+    """The scenario of a figure on ``plant``: on MuJoCo the collaboration figures hold the partner by the hands
+    (``NAME_hands``), on the ideal plant the partner acts at the CoM."""
+    hands = f"{name}_hands"
+    return hands if plant != "lipm" and (Path(scenarios_dir()) / f"{hands}.yaml").exists() else name
+
+
 def run_figure(name: str, out: Path, plant: str, overrides: list[str]) -> dict:
     """One figure's episode through the ``cowalk`` CLI; its metrics, or {"error": the CLI's last line}."""
     folder = out / name
-    command = [sys.executable, "-m", "sim.app", f"scenario={name}", f"plant={plant}", f"hydra.run.dir={folder}"]
+    scenario = scenario_for(name, plant)
+    command = [sys.executable, "-m", "sim.app", f"scenario={scenario}", f"plant={plant}", f"hydra.run.dir={folder}"]
     done = subprocess.run(
         [*command, *overrides], capture_output=True, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"}
     )
