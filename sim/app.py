@@ -9,9 +9,14 @@ naming what is wrong and the valid choices, exit code 2. ``HYDRA_FULL_ERROR=1`` 
 
 from __future__ import annotations
 
+import importlib.metadata
+import math
 import os
 import re
+import shutil
+import signal
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -19,7 +24,8 @@ from pathlib import Path
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException, MissingConfigException
-from omegaconf import DictConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from wpg.errors import WpgError
@@ -27,6 +33,7 @@ from wpg.errors import WpgError
 from .assets import configs_dir
 from .config import RunConfig, build_run, register_configs, schema_keys
 from .errors import SimError
+from .metrics import write_metrics
 
 EXIT_USAGE = 2
 
@@ -36,16 +43,81 @@ class UserError(Exception):
 
 
 # --------------------------------------------------------------------------------------------------
-def run_episode(run: RunConfig, out: Path) -> dict:
-    """Run one validated configuration and write metrics.json, recording.rrd and plots/ into ``out``.
+EXIT_ERROR = 1  # something escaped the loop (its error is in metrics.json)
+EXIT_FELL = 3  # the robot fell (a single run; the jobs of a sweep do not exit)
+EXIT_SIGNAL = {"SIGINT": 130, "SIGTERM": 143}  # interrupted, everything written
+PLOT_ROWS = 20_000  # at most this many rows (one in k) go to the plots
+
+
+class Signals:
+    """SIGINT and SIGTERM (a scheduler, ``timeout``) during the episode interrupt it like Ctrl-C; while the outputs
+    are written afterwards they are only recorded, so metrics.json, the recording and the plots are complete.
+
+    Only the main thread can install handlers; elsewhere (a thread pool) this does nothing.
+    """
+
+    def __init__(self) -> None:
+        self.received: str | None = None
+        self._saved: dict = {}
+
+    def _install(self, raising: bool) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+
+        def handler(number, frame):
+            self.received = self.received or signal.Signals(number).name
+            if raising:
+                raise KeyboardInterrupt
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous = signal.signal(sig, handler)
+            self._saved.setdefault(sig, previous)
+
+    def interrupting(self) -> None:
+        """From now on a signal raises KeyboardInterrupt (the loop ends the episode)."""
+        self._install(raising=True)
+
+    def deferring(self) -> None:
+        """From now on a signal is only recorded."""
+        self._install(raising=False)
+
+    def restore(self) -> None:
+        """The handlers from before."""
+        for sig, previous in self._saved.items():
+            signal.signal(sig, previous)
+        self._saved = {}
+
+
+def exit_status(metrics: dict, received: str | None) -> int:
+    """The exit status of a single run: 130 / 143 interrupted by SIGINT / SIGTERM, 1 an error escaped the loop,
+    3 the robot fell, 0 otherwise."""
+    if received is not None or metrics.get("interrupted"):
+        return EXIT_SIGNAL.get(received or "SIGINT", EXIT_SIGNAL["SIGINT"])
+    if metrics.get("error"):
+        return EXIT_ERROR
+    return EXIT_FELL if metrics.get("fell") else 0
+
+
+def run_episode(run: RunConfig, out: Path, provenance: dict | None = None) -> tuple[dict, int]:
+    """Run one validated configuration and write metrics.json, rows.parquet, recording.rrd and plots/ into ``out``.
+
+    The rows stream to ``rows.parquet`` as the episode runs (memory stays flat); metrics and plots are computed
+    from that file afterwards. A signal or an error never loses them (:class:`Signals`).
+
+    Args:
+        run: the validated configuration.
+        out: the run folder.
+        provenance: fields added to metrics.json (version, solver, overrides, ...).
 
     Returns:
-        The metrics dictionary.
+        The metrics dictionary and the exit status of a single run (:func:`exit_status`).
     """
     from .loop import Loop
-    from .metrics import run_metrics, write_metrics
     from .plant import make_plant
+    from .progress import Progress, interactive
     from .recording import Recorder
+    from .rowsfile import RowsWriter
+    from .stats import file_metrics
 
     out.mkdir(parents=True, exist_ok=True)
     try:
@@ -62,46 +134,73 @@ def run_episode(run: RunConfig, out: Path) -> dict:
             port=run.viz.port,
             sole_half=sole_half,
             com_height=run.wpg.model.com_height,
+            rate=run.viz.rate,
         )
         if recorder.uri:
             print(f"cowalk: serving the recording on {recorder.uri}", flush=True)
-    episode = Loop(plant, run.wpg, run.scenario, recorder).run()
-    if recorder is not None:
-        recorder.close()
-    metrics = run_metrics(run, episode, plant.name)
-    write_metrics(out / "metrics.json", metrics)
-    if run.viz.plots and len(episode.rows):
-        from .plots import plot_episode
-
-        plot_episode(
-            episode.rows,
-            out / "plots",
-            f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})",
-            impedance=run.scenario.impedance if run.scenario.formulation == "follower" else None,
-            switch_time=episode.outcome.switch_time,
+    signals = Signals()
+    writer = RowsWriter(out / "rows.parquet")
+    progress = Progress(run.scenario.duration) if interactive() else None
+    signals.interrupting()
+    try:
+        episode = Loop(
+            plant, run.wpg, run.scenario, recorder, sink=writer.write, keep_rows=False, progress=progress
+        ).run()
+    finally:
+        signals.deferring()
+    try:
+        if progress is not None:
+            progress.close()
+        outcome = episode.outcome
+        outcome.signal = signals.received
+        if recorder is not None:
+            recorder.close()
+        writer.close()
+        metrics = {**file_metrics(run, out / "rows.parquet", outcome, plant.name), **(provenance or {})}
+        write_metrics(out / "metrics.json", metrics)
+        if run.viz.plots and writer.rows:
+            _plots(run, plant, out, writer.rows, outcome)
+        plant.close()
+        state = (
+            f"interrupted ({signals.received or 'SIGINT'})"
+            if outcome.interrupted
+            else f"error: {outcome.error}"
+            if outcome.error
+            else f"fell at {outcome.fall_time:.2f} s ({outcome.fall_cause})"
+            if outcome.fell
+            else "no fall"
         )
-        plant.snapshot(out / "plots" / "robot.png")
-    plant.close()
-    state = (
-        "interrupted"
-        if episode.outcome.interrupted
-        else f"fell at {episode.outcome.fall_time:.2f} s ({episode.outcome.fall_cause})"
-        if episode.outcome.fell
-        else "no fall"
-    )
-    print(
-        f"cowalk: {run.scenario.name} on {plant.name}: {episode.outcome.duration:.1f} s, {state}; outputs in {out}",
-        flush=True,
-    )
-    if recorder is not None and recorder.uri and run.viz.keep_serving and not episode.outcome.interrupted:
-        print("cowalk: still serving; Ctrl-C to stop", flush=True)
+        print(
+            f"cowalk: {run.scenario.name} on {plant.name}: {outcome.duration:.1f} s, {state}; outputs in {out}",
+            flush=True,
+        )
+    finally:
+        signals.restore()
+    if recorder is not None and recorder.uri and run.viz.keep_serving and not outcome.interrupted:
+        print("cowalk: still serving; Ctrl-C to stop (viz.keep_serving=false: exit after the episode)", flush=True)
         try:
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:
             pass
         recorder.disconnect()
-    return metrics
+    return metrics, exit_status(metrics, signals.received)
+
+
+def _plots(run: RunConfig, plant, out: Path, rows: int, outcome) -> None:
+    """plots/*.png from rows.parquet (one row in k, at most PLOT_ROWS), and the still of the robot."""
+    from .plots import plot_episode
+    from .rowsfile import read_rows
+
+    plot_episode(
+        read_rows(out / "rows.parquet", every=max(1, math.ceil(rows / PLOT_ROWS))),
+        out / "plots",
+        f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})",
+        impedance=run.scenario.impedance if run.scenario.formulation == "follower" else None,
+        switch_time=outcome.switch_time,
+        fall_time=outcome.fall_time,
+    )
+    plant.snapshot(out / "plots" / "robot.png")
 
 
 def _fail(message: str) -> None:
@@ -110,18 +209,53 @@ def _fail(message: str) -> None:
 
 
 @hydra.main(config_path=str(configs_dir()), config_name="cowalk", version_base="1.3")
-def _app(cfg: DictConfig) -> None:
-    # Inside the job, a user mistake exits here (SystemExit passes through hydra without its error log).
+def _app(cfg: DictConfig) -> dict:
+    """One job. A single run exits with :func:`exit_status` (2 for a user mistake, its folder removed); a job of
+    a sweep returns its metrics and never exits, a mistake or an error recorded in its metrics.json."""
+    hydra_cfg = HydraConfig.get()
+    out = Path(hydra_cfg.runtime.output_dir)
+    multirun = hydra_cfg.mode == RunMode.MULTIRUN
+    provenance = _provenance(list(hydra_cfg.overrides.task), cfg)
     try:
         run = build_run(cfg)
-    except (SimError, WpgError) as exc:
-        _fail(str(exc))
+        metrics, status = run_episode(run, out, provenance)
+    except (SimError, WpgError, UserError) as exc:
+        message = str(exc)
     except OmegaConfBaseException as exc:
-        _fail(_omegaconf_line(exc))
+        message = _omegaconf_line(exc)
+    else:
+        if status and not multirun:
+            sys.exit(status)
+        return metrics
+    if not multirun:
+        _remove_empty_run_folder(out)
+        _fail(message)
+    metrics = {"error": message, **provenance}
+    write_metrics(out / "metrics.json", metrics)
+    print(f"cowalk: error: {message}", file=sys.stderr, flush=True)
+    return metrics
+
+
+def _provenance(overrides: list[str], cfg: DictConfig) -> dict:
+    """What produced a metrics.json: the cowalk version, the solver, the seed and the command-line overrides."""
     try:
-        run_episode(run, Path(HydraConfig.get().runtime.output_dir))
-    except UserError as exc:
-        _fail(str(exc))
+        version = importlib.metadata.version("cowalk")
+    except importlib.metadata.PackageNotFoundError:
+        version = "unknown"
+    seed = OmegaConf.select(cfg, "scenario.seed")
+    return {
+        "cowalk_version": version,
+        "solver": OmegaConf.select(cfg, "wpg.solver"),
+        "seed": seed if isinstance(seed, int) else None,
+        "overrides": overrides,
+    }
+
+
+def _remove_empty_run_folder(out: Path) -> None:
+    """Remove a run folder that holds nothing but hydra's ``.hydra/`` and its log (a refused run leaves nothing)."""
+    if not out.is_dir() or any(p.name not in (".hydra", "app.log", "_app.log") for p in out.iterdir()):
+        return
+    shutil.rmtree(out, ignore_errors=True)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -100,6 +100,7 @@ class VizSection:
     host: str = "127.0.0.1"
     port: int = 9876
     keep_serving: bool = False
+    rate: float = 30.0  # rows per simulated second sent to the recording [Hz] (the rows file keeps every row)
 
 
 @dataclass
@@ -489,6 +490,8 @@ def build_run(cfg: DictConfig) -> RunConfig:
     if not robot.feet_width > 0.0:
         raise SimError(f"robot.feet_width must be > 0 [m], got {robot.feet_width}")
     viz = VizSection(**OmegaConf.to_container(cfg.viz))
+    if not (math.isfinite(viz.rate) and viz.rate > 0.0):
+        raise SimError(f"viz.rate must be > 0 [Hz] (rows per simulated second in the recording), got {viz.rate!r}")
     return RunConfig(
         scenario=scenario,
         wpg=wpg,

@@ -6,7 +6,10 @@ one period under the plan (at its own control / physics rates) and returns the r
 - QP failure (:class:`wpg.errors.QpError`): counted; the previous plan keeps playing (it covers N T ahead);
   when it runs out, or when the very first tick fails, the episode ends with ``fall_cause`` saying so.
 - Fall (``plant.fall_cause()`` not None after a period): the episode ends, fell = true, at that time.
-- Ctrl-C: the episode ends, interrupted = true.
+- Ctrl-C (or SIGTERM, which the CLI turns into a KeyboardInterrupt): the episode ends, interrupted = true.
+- A physics instability (a non-finite or teleported CoM: MuJoCo resets a state whose accelerations blew up, after
+  its "Nan, Inf or huge value in QACC" warning): the episode ends, fell = true, ``fall_cause`` says so.
+- Anything else that escapes (an error of the whole-body layer, ...): the episode ends, ``outcome.error`` names it.
 
 Collaboration (section IV-VI): a follower / leader is built from the scenario's impedance, trajectory and
 wrench bounds (:class:`Roles`); a leader's trajectory starts at t = 0 from the initial CoM. With
@@ -15,7 +18,8 @@ the measured horizontal force exceeds the threshold; that leader tracks the scen
 then, from the CoM then, with the default tracking gains. The rows get the leader's CoM reference and the plan's
 wrench reference (``Rows.com_reference`` / ``wrench_reference``).
 
-In every case the caller gets the rows and the outcome, and writes the outputs.
+In every case the caller gets the rows (with ``keep_rows``; each period's rows also go to ``sink`` as they come,
+e.g. :class:`sim.rowsfile.RowsWriter`, which keeps memory flat) and the outcome, and writes the outputs.
 """
 
 from __future__ import annotations
@@ -36,6 +40,8 @@ from wpg.trajectory import ComTrajectory
 from .config import COLLABORATION, Scenario
 from .metrics import Outcome
 from .plant import Plant, Rows
+
+MAX_COM_SPEED = 10.0  # [m/s]: a CoM faster than that between two rows is a physics instability, not a walk
 
 
 @dataclass
@@ -108,22 +114,39 @@ class Loop:
         wpg_config: the WPG configuration.
         scenario: the validated scenario (duration, formulation, command).
         recorder: a :class:`sim.recording.Recorder`, or None.
+        sink: called with each period's rows as they come (e.g. ``RowsWriter.write``), or None.
+        keep_rows: keep the rows in memory and return them in the Episode (False: ``Episode.rows`` is empty).
+        progress: called with (outcome, t) after each period (e.g. :class:`sim.progress.Progress`), or None.
     """
 
-    def __init__(self, plant: Plant, wpg_config: WpgConfig, scenario: Scenario, recorder=None) -> None:
+    def __init__(
+        self,
+        plant: Plant,
+        wpg_config: WpgConfig,
+        scenario: Scenario,
+        recorder=None,
+        *,
+        sink=None,
+        keep_rows: bool = True,
+        progress=None,
+    ) -> None:
         self.plant = plant
         self.config = wpg_config
         self.scenario = scenario
         self.recorder = recorder
+        self.sink = sink
+        self.keep_rows = keep_rows
+        self.progress = progress
 
     def run(self) -> Episode:
-        """Run until the scenario's duration, a fall, an exhausted plan or Ctrl-C."""
+        """Run until the scenario's duration, a fall, an exhausted plan, Ctrl-C or an error."""
         outcome = Outcome()
         parts: list[Rows] = []
         wpg: WalkingPatternGenerator | None = None
         period = self.config.period
         ticks = round(self.scenario.duration / period)
         wall = time.perf_counter()
+        last_com = None
         try:
             first = self.plant.start()
             if self.recorder is not None:
@@ -157,16 +180,25 @@ class Loop:
                     self.recorder.add_plan(t, plan)
                 rows = self.plant.run(plan, t, t + period)
                 roles.fill_references(rows, plan)
-                parts.append(rows)
+                if self.keep_rows:
+                    parts.append(rows)
+                outcome.ik_ms.append(np.asarray(rows.ik_ms, dtype=float))
+                if self.sink is not None:
+                    self.sink(rows)
                 if self.recorder is not None:
                     self.recorder.add_rows(rows)
                 outcome.duration = round(t + period, 9)
-                cause = self.plant.fall_cause()
+                cause = instability(rows, last_com) or self.plant.fall_cause()
+                last_com = rows.com[-1].copy() if len(rows) else last_com
+                if self.progress is not None:
+                    self.progress(outcome, outcome.duration)
                 if cause is not None:
-                    outcome.fell, outcome.fall_time, outcome.fall_cause = True, t + period, cause
+                    outcome.fell, outcome.fall_time, outcome.fall_cause = True, round(t + period, 9), cause
                     break
         except KeyboardInterrupt:
             outcome.interrupted = True
+        except Exception as exc:  # noqa: BLE001 - recorded in metrics.json; the CLI exits non-zero
+            outcome.error = f"{type(exc).__name__}: {exc}"
         finally:
             outcome.steps = wpg.steps_done if wpg is not None else 0
             outcome.qp_relaxed = wpg.relaxations if wpg is not None else 0
@@ -174,3 +206,21 @@ class Loop:
                 self.recorder.flush()
             outcome.wall_time = time.perf_counter() - wall
         return Episode(rows=Rows.concatenate(parts), outcome=outcome, wpg=wpg)
+
+
+def instability(rows: Rows, previous_com: np.ndarray | None) -> str | None:
+    """Why ``rows`` cannot come from a walking robot, or None: a CoM that is not finite, or that moves faster than
+    MAX_COM_SPEED between rows (``previous_com`` (3,) [m]: the last row before them, or None)."""
+    com = rows.com if previous_com is None else np.vstack([previous_com, rows.com])
+    if not (np.isfinite(com).all() and np.isfinite(rows.com_velocity).all()):
+        return "physics instability: the CoM is not finite"
+    if len(com) < 2 or len(rows) < 2:
+        return None
+    dt = float(rows.t[1] - rows.t[0])
+    speed = float(np.max(np.linalg.norm(np.diff(com, axis=0), axis=1))) / dt
+    if speed > MAX_COM_SPEED:
+        return (
+            f"physics instability: the CoM moved at {speed:.3g} m/s between two rows (> {MAX_COM_SPEED:g} m/s; "
+            "MuJoCo resets a state whose accelerations blow up)"
+        )
+    return None

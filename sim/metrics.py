@@ -98,6 +98,11 @@ def estimator_drift(rows: Rows) -> dict[str, float]:
     return {"final": float(error[-1]), "max": float(error.max())}
 
 
+def row_period(t: np.ndarray) -> float:
+    """The rows' spacing [s] (0 for fewer than two rows)."""
+    return float(t[1] - t[0]) if len(t) > 1 else 0.0
+
+
 def _stats(values_ms) -> dict[str, float] | None:
     v = np.asarray(values_ms, dtype=float)
     if v.size == 0:
@@ -119,13 +124,20 @@ class Outcome:
     qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
     wpg_tick_ms: list[float] = field(default_factory=list)
     wall_time: float = 0.0  # [s]
+    ik_ms: list[np.ndarray] = field(default_factory=list)  # per period, the IK steps' durations [ms]
+    error: str | None = None  # what escaped the loop ("ExceptionType: message"), None when nothing did
+    signal: str | None = None  # "SIGINT" / "SIGTERM" that interrupted the episode
     switch_time: float | None = None  # follower -> leader (section VI) [s]
 
 
 def episode_metrics(
     rows: Rows, outcome: Outcome, *, scenario: str, formulation: str, plant: str, model, sole_half: np.ndarray
 ) -> dict:
-    """The metrics.json dictionary (contract keys, plain JSON types)."""
+    """The metrics.json dictionary (contract keys, plain JSON types).
+
+    A row where no sole carries weight (a hop of a few ms at a bouncy touchdown, a fall) has no measured ZMP: it
+    adds nothing to ``max_zmp_violation_m`` and its row period to ``flight_time_s`` [s].
+    """
     t = rows.t
     n = len(t)
     end = float(t[-1]) if n else 0.0
@@ -135,9 +147,11 @@ def episode_metrics(
         velocity = rows.com_velocity[second_half].mean(axis=0).tolist()
         offset = (rows.com[last, :2].mean(axis=0) - np.nanmean(rows.zmp_measured[last], axis=0)).tolist()
         violations = zmp_violation(rows, sole_half)
-        violation = float(np.nanmax(violations)) if not np.isnan(violations).all() else float("inf")
+        flight = np.isnan(violations)
+        violation = 0.0 if flight.all() else float(np.nanmax(violations))
+        flight_time = float(flight.sum()) * row_period(t)
     else:
-        velocity, offset, violation = [0.0, 0.0], [0.0, 0.0], 0.0
+        velocity, offset, violation, flight_time = [0.0, 0.0], [0.0, 0.0], 0.0, 0.0
     ik = _stats(rows.ik_ms)
     return {
         "scenario": scenario,
@@ -148,10 +162,12 @@ def episode_metrics(
         "fall_time_s": None if outcome.fall_time is None else float(outcome.fall_time),
         "fall_cause": outcome.fall_cause,
         "interrupted": bool(outcome.interrupted),
+        "error": outcome.error,
         "steps": int(outcome.steps),
         "mean_com_velocity": [float(v) for v in velocity],
         "com_zmp_offset_m": [float(v) for v in offset],
-        "max_zmp_violation_m": violation if np.isfinite(violation) else None,
+        "max_zmp_violation_m": violation,
+        "flight_time_s": flight_time,
         "wpg_tick_ms": _stats(outcome.wpg_tick_ms) or {"median": 0.0, "p99": 0.0},
         "ik_tick_ms": ik,
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,

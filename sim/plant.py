@@ -110,6 +110,18 @@ class Rows:
                 columns[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
         return cls(**columns)
 
+    def take(self, index: np.ndarray) -> Rows:
+        """The rows at ``index`` (indices or a boolean mask), ``extra`` included; ``ik_ms`` (per control step,
+        not per row) kept whole."""
+        columns: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "extra":
+                columns["extra"] = {k: v[index] for k, v in value.items()}
+            else:
+                columns[f.name] = value if f.name == "ik_ms" else value[index]
+        return type(self)(**columns)
+
     @classmethod
     def zeros(cls, t: np.ndarray) -> Rows:
         """Rows at times ``t`` (n,) [s], every column zero, for a plant to fill in place."""

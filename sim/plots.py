@@ -31,10 +31,26 @@ def _feet(ax, rows: Rows, axis: int) -> None:
         del side
 
 
-def plot_episode(rows: Rows, folder: Path, title: str, impedance=None, switch_time: float | None = None) -> list[Path]:
+def _fall(axes, fall_time: float | None) -> None:
+    """A red vertical line at the fall [s], labelled."""
+    if fall_time is None:
+        return
+    for ax in axes:
+        ax.axvline(fall_time, color="tab:red", lw=1.5, ls="-", label=f"fall ({fall_time:.2f} s)")
+
+
+def plot_episode(
+    rows: Rows,
+    folder: Path,
+    title: str,
+    impedance=None,
+    switch_time: float | None = None,
+    fall_time: float | None = None,
+) -> list[Path]:
     """Write ``com_zmp.png`` (CoM, measured and planned ZMP, footsteps; x and y over time),
     ``wrench.png`` (applied force and torque) and, for a follower (``impedance`` given) or a leader,
-    ``collaboration.png`` (:func:`plot_collaboration`) into ``folder``; returns the paths."""
+    ``collaboration.png`` (:func:`plot_collaboration`) into ``folder``; returns the paths. A fall at
+    ``fall_time`` [s] is marked on every axis."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -47,6 +63,7 @@ def plot_episode(rows: Rows, folder: Path, title: str, impedance=None, switch_ti
         ax.plot(rows.t, rows.zmp_planned[:, axis], color="tab:blue", lw=1, ls="--", label="ZMP (planned)")
         ax.set_ylabel(f"{name} [m]")
         ax.grid(alpha=0.3)
+    _fall(axes, fall_time)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(title)
@@ -62,6 +79,7 @@ def plot_episode(rows: Rows, folder: Path, title: str, impedance=None, switch_ti
     ax_f.set_ylabel("force [N]")
     ax_n.set_ylabel("torque [N m]")
     ax_n.set_xlabel("time [s]")
+    _fall((ax_f, ax_n), fall_time)
     for ax in (ax_f, ax_n):
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)

@@ -141,6 +141,8 @@ class Recorder:
         port: its port.
         sole_half: (2,) sole half-size [m] (support polygon, footstep boxes).
         com_height: CoM height drawn for the planned CoM [m].
+        rate: rows per simulated second sent [Hz] (the first row of each 1 / rate interval); None: every row.
+            The recording grows by about 1.7 kB per row on MuJoCo (the body transforms).
     """
 
     def __init__(
@@ -152,8 +154,11 @@ class Recorder:
         port: int = 9876,
         sole_half=(0.112, 0.065),
         com_height: float = 0.72,
+        rate: float | None = None,
     ) -> None:
         self.mode = mode
+        self.rate = rate
+        self._last_slot = -1  # the 1 / rate interval of the last row sent
         self.sole_half = np.asarray(sole_half, dtype=float)
         self.com_height = float(com_height)
         self.uri: str | None = None
@@ -211,10 +216,20 @@ class Recorder:
         """Queue the rows of one period; sent when CHUNK_ROWS accumulate or at :meth:`flush`."""
         if not self.enabled:
             return
+        if self.rate is not None:
+            rows = self._decimated(rows)
         self._rows.append(rows)
         self._queued += len(rows)
         if self._queued >= CHUNK_ROWS:
             self.flush()
+
+    def _decimated(self, rows: Rows) -> Rows:
+        """The first row of each 1 / rate interval not sent yet."""
+        slots = np.floor(rows.t * self.rate + 1e-9).astype(np.int64)
+        keep = np.flatnonzero(slots > np.concatenate([[self._last_slot], slots[:-1]]))
+        if len(slots):
+            self._last_slot = max(self._last_slot, int(slots[-1]))
+        return rows.take(keep)
 
     def add_plan(self, t: float, plan) -> None:
         """Queue the planned footsteps of the tick at t [s]."""

@@ -110,7 +110,8 @@ def test_mujoco_cli_run_writes_the_robot_the_metrics_and_a_still(tmp_path):
     import sys
 
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "sim.app", "scenario=walk_forward", "scenario.duration=2", f"hydra.run.dir={out}"]
+    cmd = [sys.executable, "-m", "sim.app", "scenario=walk_forward", "scenario.duration=2", "viz.rate=200"]
+    cmd.append(f"hydra.run.dir={out}")
     subprocess.run(cmd, check=True, capture_output=True, timeout=300)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["plant"] == "mujoco" and not metrics["fell"] and metrics["duration_s"] == pytest.approx(2.0)

@@ -1,0 +1,139 @@
+"""An episode's rows streamed to ``rows.parquet`` as it runs, in row groups, so memory stays flat whatever the
+duration; read back in batches (metrics, plots) or whole into pandas (``pandas.read_parquet``).
+
+Columns (one per scalar, SI units): ``t`` [s]; ``com_x``, ``com_y``, ``com_z`` [m]; ``com_velocity_x``, ``_y``
+[m/s]; ``com_planned_x``, ``_y``, ``zmp_measured_x``, ``_y``, ``zmp_planned_x``, ``_y``, ``zmp_estimated_x``, ``_y``,
+``base_error_x``, ``_y`` [m]; ``wrench_fx`` ... ``wrench_nz`` [N, N m] (applied at the CoM); ``left_x``, ``left_y``
+[m], ``left_yaw`` [rad], ``left_z`` [m], ``left_contact`` (bool), the same for ``right``; ``com_reference_x``,
+``_y`` [m] and ``wrench_reference_fx`` ... ``_nz`` [N, N m] (NaN where they do not apply). The per-row body
+transforms of the recording (``Rows.extra``) and the IK step durations are not in the file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .plant import SIDES, Rows
+
+GROUP_ROWS = 20_000  # rows per row group (written when that many accumulate) and per batch read back
+WRENCH = ("fx", "fy", "fz", "nx", "ny", "nz")
+VECTORS = {  # Rows attribute: column suffixes
+    "com": ("x", "y", "z"),
+    "com_velocity": ("x", "y"),
+    "com_planned": ("x", "y"),
+    "zmp_measured": ("x", "y"),
+    "zmp_planned": ("x", "y"),
+    "zmp_estimated": ("x", "y"),
+    "base_error": ("x", "y"),
+    "wrench": WRENCH,
+    "com_reference": ("x", "y"),
+    "wrench_reference": WRENCH,
+}
+
+
+def columns(rows: Rows) -> dict[str, np.ndarray]:
+    """The file's columns of ``rows`` (name: (n,) array)."""
+    out = {"t": rows.t}
+    for attr, suffixes in VECTORS.items():
+        values = getattr(rows, attr)
+        out.update({f"{attr}_{s}": values[:, i] for i, s in enumerate(suffixes)})
+    for j, side in enumerate(SIDES):
+        out.update(
+            {f"{side}_x": rows.feet[:, j, 0], f"{side}_y": rows.feet[:, j, 1], f"{side}_yaw": rows.feet[:, j, 2]}
+        )
+        out.update({f"{side}_z": rows.feet_z[:, j], f"{side}_contact": rows.contact[:, j]})
+    return out
+
+
+def from_columns(table: dict[str, np.ndarray]) -> Rows:
+    """Rows from the file's columns (``extra`` and ``ik_ms`` empty)."""
+
+    def stack(names: list[str]) -> np.ndarray:
+        return np.stack([np.asarray(table[n], dtype=float) for n in names], axis=1)
+
+    values = {attr: stack([f"{attr}_{s}" for s in suffixes]) for attr, suffixes in VECTORS.items()}
+    feet = np.stack([stack([f"{side}_x", f"{side}_y", f"{side}_yaw"]) for side in SIDES], axis=1)
+    return Rows(
+        t=np.asarray(table["t"], dtype=float),
+        feet=feet,
+        feet_z=stack([f"{side}_z" for side in SIDES]),
+        contact=np.stack([np.asarray(table[f"{side}_contact"], dtype=bool) for side in SIDES], axis=1),
+        **values,
+    )
+
+
+class RowsWriter:
+    """Appends an episode's rows to a parquet file, one row group per GROUP_ROWS rows.
+
+    Args:
+        path: the file (``rows.parquet``), replaced if it exists.
+        group_rows: rows per row group.
+    """
+
+    def __init__(self, path: Path, group_rows: int = GROUP_ROWS) -> None:
+        self.path = Path(path)
+        self.group_rows = int(group_rows)
+        self.rows = 0  # written so far, queued included
+        self._queue: list[Rows] = []
+        self._queued = 0
+        self._writer: pq.ParquetWriter | None = None
+
+    def write(self, rows: Rows) -> None:
+        """Queue the rows of one period; a row group goes to the file when ``group_rows`` accumulate."""
+        self._queue.append(rows)
+        self._queued += len(rows)
+        self.rows += len(rows)
+        if self._queued >= self.group_rows:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write what is queued as a row group."""
+        if not self._queue:
+            return
+        table = pa.table(columns(Rows.concatenate([_without_extra(r) for r in self._queue])))
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, table.schema)
+        try:  # a KeyboardInterrupt (a signal) right after the write must not leave the rows queued to write again
+            self._writer.write_table(table)
+        finally:
+            self._queue, self._queued = [], 0
+
+    def close(self) -> None:
+        """Flush and close the file (a file with the schema and no rows when nothing was written)."""
+        self.flush()
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.path, pa.table(columns(Rows.empty())).schema)
+        self._writer.close()
+
+
+def _without_extra(rows: Rows) -> Rows:
+    rows.extra = {}
+    return rows
+
+
+def read_batches(path: Path, batch_rows: int = GROUP_ROWS) -> Iterator[Rows]:
+    """The file's rows in order, ``batch_rows`` at a time (memory: one batch)."""
+    with pq.ParquetFile(path) as f:
+        for batch in f.iter_batches(batch_size=batch_rows):
+            yield from_columns({name: batch.column(name).to_numpy(zero_copy_only=False) for name in batch.schema.names})
+
+
+def count_rows(path: Path) -> int:
+    """Rows in the file (from its metadata)."""
+    with pq.ParquetFile(path) as f:
+        return f.metadata.num_rows
+
+
+def read_rows(path: Path, every: int = 1) -> Rows:
+    """All the file's rows, or one in ``every`` (the first of each batch of ``every`` rows kept)."""
+    parts, offset = [], 0
+    for batch in read_batches(path):
+        keep = np.flatnonzero((np.arange(len(batch)) + offset) % every == 0)
+        offset += len(batch)
+        parts.append(batch.take(keep))
+    return Rows.concatenate(parts)

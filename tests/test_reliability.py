@@ -1,0 +1,230 @@
+"""Never lose a result: rows streamed to rows.parquet, metrics from running statistics equal to the in-memory ones,
+signals and errors that still write everything with the conventional exit status, physics instabilities named."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.app import EXIT_FELL, Signals, exit_status, run_episode
+from sim.config import compose_run
+from sim.loop import MAX_COM_SPEED, Loop, instability
+from sim.metrics import Outcome, run_metrics
+from sim.plant import Rows, make_plant
+from sim.recording import Recorder
+from sim.rowsfile import RowsWriter, columns, count_rows, read_rows
+from sim.stats import file_metrics
+
+COWALK = str(Path(sys.executable).with_name("cowalk"))
+
+
+def cowalk(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    return subprocess.run([COWALK, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def streamed_and_in_memory(tmp_path: Path, overrides: list[str]) -> tuple[dict, dict, Rows, Path]:
+    """The metrics of one episode from rows.parquet (read back in batches of 37 rows, so that every running
+    statistic is carried across batches) and from the rows kept in memory."""
+    run = compose_run(overrides)
+    path = tmp_path / "rows.parquet"
+    writer = RowsWriter(path, group_rows=101)
+    episode = Loop(make_plant(run), run.wpg, run.scenario, sink=writer.write).run()
+    writer.close()
+    name = run.plant["name"]
+    return (
+        file_metrics(run, path, episode.outcome, name, batch_rows=37),
+        run_metrics(run, episode, name),
+        episode.rows,
+        path,
+    )
+
+
+def assert_same_metrics(streamed: dict, in_memory: dict) -> None:
+    assert streamed.keys() == in_memory.keys()
+    for key, value in in_memory.items():
+        if key == "real_time_factor":
+            continue
+        got = streamed[key]
+        if isinstance(value, dict):
+            assert got.keys() == value.keys(), key
+            assert list(got.values()) == pytest.approx(list(value.values()), rel=1e-9, abs=1e-12), key
+        elif isinstance(value, list) or isinstance(value, float):
+            assert got == pytest.approx(value, rel=1e-9, abs=1e-12), key
+        else:
+            assert got == value, key
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["plant=lipm", "scenario=fig1a", "scenario.duration=8"],
+        ["plant=lipm", "scenario=fig2_follower", "scenario.duration=6"],
+        ["plant=lipm", "scenario=fig5_switch", "scenario.duration=8"],
+        ["plant=mujoco", "scenario=walk_turn", "scenario.duration=3"],
+    ],
+    ids=["fig1a", "follower", "switch", "mujoco"],
+)
+def test_metrics_from_the_rows_file_equal_the_in_memory_ones(tmp_path, overrides):
+    streamed, in_memory, _, _ = streamed_and_in_memory(tmp_path, overrides)
+    assert_same_metrics(streamed, in_memory)
+    assert streamed["max_zmp_violation_m"] is not None
+
+
+def test_the_rows_file_holds_every_row(tmp_path):
+    _, _, rows, path = streamed_and_in_memory(tmp_path, ["plant=lipm", "scenario=fig1a", "scenario.duration=3"])
+    assert count_rows(path) == len(rows) == 600
+    back = read_rows(path)
+    for name, column in columns(rows).items():
+        np.testing.assert_array_equal(columns(back)[name], column, err_msg=name)
+    every_third = read_rows(path, every=3)
+    np.testing.assert_array_equal(every_third.t, rows.t[::3])
+
+
+def test_the_loop_keeps_no_rows_when_asked():
+    run = compose_run(["plant=lipm", "scenario.duration=1"])
+    seen: list[int] = []
+    episode = Loop(make_plant(run), run.wpg, run.scenario, sink=lambda r: seen.append(len(r)), keep_rows=False).run()
+    assert len(episode.rows) == 0 and sum(seen) == 200
+
+
+def test_the_recording_keeps_one_row_per_interval_of_its_rate(tmp_path):
+    recorder = Recorder(tmp_path / "r.rrd", "file", rate=30.0)
+    sent = []
+    recorder._send_rows = lambda rows: sent.append(rows.t.copy())
+    for k in range(10):  # 10 periods of 0.1 s at 200 Hz
+        recorder.add_rows(Rows.zeros(k * 0.1 + 0.005 * np.arange(20)))
+    recorder.flush()
+    t = np.concatenate(sent)
+    assert len(t) == 30 and np.all(np.diff(np.floor(t * 30 + 1e-9)) == 1)
+
+
+# --- the exit status, signals and errors ---------------------------------------------------------------------
+def test_exit_status_names_how_the_run_ended():
+    assert exit_status({"fell": False, "error": None, "interrupted": False}, None) == 0
+    assert exit_status({"fell": True, "error": None, "interrupted": False}, None) == EXIT_FELL
+    assert exit_status({"fell": False, "error": "RuntimeError: x", "interrupted": False}, None) == 1
+    assert exit_status({"interrupted": True}, "SIGTERM") == 143
+    assert exit_status({"interrupted": True}, None) == 130
+
+
+def test_a_signal_while_the_outputs_are_written_is_only_recorded():
+    signals = Signals()
+    signals.deferring()
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # delivered by now; no KeyboardInterrupt
+        assert signals.received == "SIGINT"
+    finally:
+        signals.restore()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_during_the_episode_writes_everything_and_exits_128_plus_it(tmp_path, sig, status):
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [COWALK, "plant=lipm", "scenario.duration=600", f"hydra.run.dir={out}"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while not (out / "recording.rrd").exists() and time.monotonic() < deadline:  # the episode has begun
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["interrupted"] and 0.0 < metrics["duration_s"] < 600
+    assert {p.name for p in (out / "plots").glob("*.png")} == {"com_zmp.png", "wrench.png"}
+    assert count_rows(out / "rows.parquet") == round(metrics["duration_s"] / 0.005)
+
+
+class _BrokenPlant:
+    """A plant whose run raises after two periods (an error of the whole-body layer, say)."""
+
+    def __init__(self, plant, after: int = 2):
+        self.plant, self.after = plant, after
+        self.name = plant.name
+
+    def __getattr__(self, name):
+        return getattr(self.plant, name)
+
+    def run(self, plan, t0, t1):
+        if self.after == 0:
+            raise RuntimeError("the IK diverged")
+        self.after -= 1
+        return self.plant.run(plan, t0, t1)
+
+
+def test_an_error_that_escapes_the_loop_is_written_in_metrics_json(tmp_path, monkeypatch):
+    import sim.plant
+
+    real = sim.plant.make_plant
+    monkeypatch.setattr(sim.plant, "make_plant", lambda run: _BrokenPlant(real(run)))
+    run = compose_run(["plant=lipm", "viz=none"])
+    metrics, status = run_episode(run, tmp_path)
+    assert status == 1
+    written = json.loads((tmp_path / "metrics.json").read_text())
+    assert written["error"] == "RuntimeError: the IK diverged"
+    assert written["duration_s"] == pytest.approx(0.2) and not written["fell"]
+
+
+def test_a_teleported_or_non_finite_com_is_a_physics_instability():
+    rows = Rows.zeros(0.005 * np.arange(4))
+    assert instability(rows, None) is None
+    rows.com[2:, 0] = 0.2  # 0.2 m in 5 ms: 40 m/s
+    assert "physics instability" in instability(rows, None) and f"> {MAX_COM_SPEED:g} m/s" in instability(rows, None)
+    rows.com[:] = 0.0
+    assert "physics instability" in instability(rows, np.array([0.3, 0.0, 0.0]))
+    rows.com[1, 1] = np.nan
+    assert instability(rows, None) == "physics instability: the CoM is not finite"
+
+
+class _TeleportingPlant(_BrokenPlant):
+    def run(self, plan, t0, t1):
+        rows = self.plant.run(plan, t0, t1)
+        if t0 > 0.25:
+            rows.com[:, 2] = 0.1  # what MuJoCo's reset after a bad QACC looks like: the robot elsewhere
+        return rows
+
+
+def test_the_loop_ends_on_a_physics_instability_and_says_so():
+    run = compose_run(["plant=lipm"])
+    outcome = Loop(_TeleportingPlant(make_plant(run)), run.wpg, run.scenario).run().outcome
+    assert outcome.fell and outcome.fall_cause.startswith("physics instability")
+    assert outcome.fall_time == 0.4  # no float noise (0.30000000000000004 + 0.1)
+
+
+def test_a_fall_exits_3_and_is_marked(tmp_path):
+    out = tmp_path / "run"
+    proc = cowalk(
+        "plant=lipm",
+        "scenario=walk_forward",
+        "scenario.duration=6",
+        "wpg.feet.reach_x=0.05",
+        "scenario.wrenches=[{point:com,force:[300,0,0],torque:[0,0,0],start:0.5,ramp:0.1,end:null}]",
+        f"hydra.run.dir={out}",
+        cwd=tmp_path,
+    )
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["fell"], metrics
+    assert proc.returncode == EXIT_FELL, proc.stderr
+    assert repr(metrics["fall_time_s"]) == repr(round(metrics["fall_time_s"], 6))
+
+
+def test_outcome_defaults_record_no_error():
+    outcome = Outcome()
+    assert outcome.error is None and outcome.signal is None and outcome.ik_ms == []
