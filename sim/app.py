@@ -22,6 +22,7 @@ import traceback
 from pathlib import Path
 
 import hydra
+import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException, MissingConfigException
 from hydra.types import RunMode
@@ -31,7 +32,7 @@ from omegaconf.errors import OmegaConfBaseException
 from wpg.errors import WpgError
 
 from .assets import configs_dir
-from .config import RunConfig, build_run, register_configs, schema_keys
+from .config import RunConfig, build_run, command_warnings, register_configs, schema_keys
 from .errors import SimError
 from .metrics import write_metrics
 
@@ -218,6 +219,8 @@ def _app(cfg: DictConfig) -> dict:
     provenance = _provenance(list(hydra_cfg.overrides.task), cfg)
     try:
         run = build_run(cfg)
+        for line in command_warnings(run):
+            print(f"cowalk: warning: {line}; expect a fall", file=sys.stderr, flush=True)
         metrics, status = run_episode(run, out, provenance)
     except (SimError, WpgError, UserError) as exc:
         message = str(exc)
@@ -252,10 +255,15 @@ def _provenance(overrides: list[str], cfg: DictConfig) -> dict:
 
 
 def _remove_empty_run_folder(out: Path) -> None:
-    """Remove a run folder that holds nothing but hydra's ``.hydra/`` and its log (a refused run leaves nothing)."""
+    """Remove a run folder that holds nothing but hydra's ``.hydra/`` and its log, and its two parents if that
+    leaves them empty (a refused run leaves nothing)."""
     if not out.is_dir() or any(p.name not in (".hydra", "app.log", "_app.log") for p in out.iterdir()):
         return
     shutil.rmtree(out, ignore_errors=True)
+    for parent in list(out.parents)[:2]:  # outputs/DATE/, when the removed folder was their only content
+        if parent == Path.cwd() or not parent.is_dir() or any(parent.iterdir()):
+            break
+        parent.rmdir()
 
 
 # --------------------------------------------------------------------------------------------------
@@ -277,6 +285,31 @@ def _unknown_key_line(key: str) -> str:
     return f"unknown key '{key}'{tail}"
 
 
+def _scenario_names() -> list[str]:
+    from .assets import scenarios_dir
+
+    return sorted(p.stem for p in Path(scenarios_dir()).glob("*.yaml"))
+
+
+def _bare_word_line(word: str) -> str:
+    """A command-line word that is no override: suggest ``scenario=word`` when it names a scenario."""
+    names = _scenario_names()
+    if word in names:
+        return f"'{word}' is not an override (key=value); did you mean scenario={word}?"
+    return f"'{word}' is not an override (key=value), e.g. scenario=NAME; valid scenarios: {', '.join(names)}"
+
+
+def yaml_line(exc: yaml.YAMLError) -> str:
+    """One line for a YAML syntax error in a scenario file: file, line, column and what is wrong."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or _first_line(str(exc))
+    if mark is None:
+        return f"YAML syntax error: {problem}"
+    context = getattr(exc, "context", None)
+    where = f" ({context})" if context else ""
+    return f"{mark.name}:{mark.line + 1}:{mark.column + 1}: YAML syntax error: {problem}{where}"
+
+
 def user_message(exc: BaseException) -> str:
     """One line describing a hydra / omegaconf composition error."""
     text = str(exc)
@@ -289,6 +322,9 @@ def user_message(exc: BaseException) -> str:
                 options = re.findall(r"^\t(\S+)$", text, flags=re.M)
             return f"unknown {group} '{name}'; valid {group}s: {', '.join(options)}"
         return _first_line(text)
+    bare = re.search(r"Error parsing override '([^'=]+)'", text)
+    if bare:
+        return _bare_word_line(bare.group(1))
     cause = exc.__cause__
     override = re.search(r"Could not override '([^']+)'", text)
     if override:
@@ -314,6 +350,8 @@ def main() -> None:
         _app()
     except (HydraException, OmegaConfBaseException) as exc:
         _fail(user_message(exc))
+    except yaml.YAMLError as exc:
+        _fail(yaml_line(exc))
     except (AssertionError, AttributeError) as exc:
         if not _raised_by_omegaconf(exc):
             raise

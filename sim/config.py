@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, OmegaConf
 
 from wpg.errors import WpgError
 from wpg.formulations import FORMULATIONS, Impedance, Weights, WrenchBounds
@@ -28,7 +28,9 @@ from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
 from .partner import PARTNER_KINDS, SpringPartnerSpec, make_partner
-from .wrenches import WrenchSchedule
+from .wrenches import WrenchEvent, WrenchSchedule
+
+WRENCH_FIELDS = tuple(f.name for f in dataclasses.fields(WrenchEvent))
 
 SOLVERS = ("daqp", "proxsuite")
 PREDICTIONS = ("constant", "linear", "none", "partner")
@@ -182,8 +184,8 @@ class ScenarioSection:
     (eq. 30) by default.
     """
 
-    name: str = "unnamed"
-    duration: float = 20.0  # [s]
+    name: str = MISSING  # required (a scenario file must name itself)
+    duration: float = MISSING  # [s], required, a whole multiple of wpg.period
     formulation: str = "standard"
     command: CommandSection = field(default_factory=CommandSection)
     wrenches: list[Any] = field(default_factory=list)  # point/force/torque/start/ramp/end: sim.wrenches.WrenchEvent
@@ -418,17 +420,95 @@ def build_weights(base: Weights, overrides: Any) -> Weights:
     return _wpg_field("weights", lambda: dataclasses.replace(base, **values))
 
 
-def build_scenario(sc: Any, model: LipmModel) -> Scenario:
-    """Scenario from the ``scenario`` section; refuses f^z >= m g for any event."""
+REQUIRED = ("name", "duration")  # the scenario fields without a default
+FRICTION = 1.0  # the soles' friction coefficient (models/hrp4like): no stance holds a larger horizontal force / m g
+TORQUE_ARM = 1.0  # [m]: a torque beyond m g times this moves the ZMP of the wrench beyond any reach
+
+
+def _wrench_schedule(items: list) -> WrenchSchedule:
+    """The schedule of the scenario's ``wrenches``, an error naming the entry's key path
+    (``scenario.wrenches[0].force must be ...``)."""
+    events = []
+    for i, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise SimError(f"scenario.wrenches[{i}] must be a mapping of {', '.join(WRENCH_FIELDS)}, got {item!r}")
+        try:
+            events.append(WrenchEvent.from_dict(item))
+        except SimError as exc:
+            text = str(exc)
+            field_name = text.split(" ", 1)[0]
+            sep = "." if field_name in WRENCH_FIELDS else ": "
+            raise SimError(f"scenario.wrenches[{i}]{sep}{text}") from None
+    return WrenchSchedule(events)
+
+
+def check_wrench_limits(schedule: WrenchSchedule, model: LipmModel) -> None:
+    """Refuse wrenches beyond what the robot could ever bear: the horizontal forces of all the events together
+    above FRICTION m g, or their torques above m g TORQUE_ARM (f^z < m g is checked apart)."""
+    weight = model.weight
+    force = sum(float(np.linalg.norm(e.force[:2])) for e in schedule.events)
+    torque = sum(float(np.linalg.norm(e.torque)) for e in schedule.events)
+    if force > FRICTION * weight:
+        raise SimError(
+            f"scenario.wrenches: horizontal force {force:g} N exceeds what friction can bear, mu m g = "
+            f"{FRICTION * weight:.4g} N (mu {FRICTION:g}, mass {model.mass:g} kg)"
+        )
+    if torque > TORQUE_ARM * weight:
+        raise SimError(
+            f"scenario.wrenches: torque {torque:g} N m exceeds m g x {TORQUE_ARM:g} m = {TORQUE_ARM * weight:.4g} N m, "
+            "beyond what any step could balance"
+        )
+
+
+def command_limits(config: WpgConfig) -> tuple[float, float, float]:
+    """The largest |vx| [m/s], |vy| [m/s] and |yaw rate| [rad/s] the steps can realise: the step bounds (eq. 19)
+    over the step period (single + double support); vy over two steps (the feet alternate)."""
+    period = config.gait.single_support + config.gait.double_support
+    feet = config.feet
+    return feet.step_x_max / period, (feet.lateral_max - feet.lateral_min) / (2.0 * period), feet.step_yaw_max / period
+
+
+def command_warnings(run: RunConfig) -> list[str]:
+    """One line per component of the command beyond :func:`command_limits` (the robot will likely fall)."""
+    limits = command_limits(run.wpg)
+    names = (
+        ("vx", "m/s", "wpg.feet.step_x_max"),
+        ("vy", "m/s", "wpg.feet.lateral_max - lateral_min over 2"),
+        ("yaw rate", "rad/s", "wpg.feet.step_yaw_max"),
+    )
+    return [
+        f"scenario.command.velocity {name} = {value:g} {unit} is beyond what the steps reach, |{name}| <= "
+        f"{limit:.3g} {unit} ({source} per step of {run.wpg.gait.single_support + run.wpg.gait.double_support:g} s)"
+        for value, limit, (name, unit, source) in zip(run.scenario.command, limits, names, strict=True)
+        if abs(value) > limit + 1e-9
+    ]
+
+
+def build_scenario(sc: Any, model: LipmModel, period: float | None = None) -> Scenario:
+    """Scenario from the ``scenario`` section; refuses a missing required field, a duration that is not a whole
+    multiple of the WPG ``period`` [s] (when given), f^z >= m g and wrenches beyond :func:`check_wrench_limits`."""
+    missing = [k for k in REQUIRED if OmegaConf.is_missing(sc, k)]
+    if missing:
+        raise SimError(
+            f"scenario lacks {', '.join('scenario.' + k for k in missing)}: a scenario file needs at least "
+            f"{', '.join(REQUIRED)} (the other fields have defaults, sim/config.py ScenarioSection)"
+        )
     duration = float(sc.duration)
     if not (math.isfinite(duration) and duration > 0.0):
         raise SimError(f"scenario.duration must be > 0 [s], got {sc.duration!r}")
+    if period is not None and (duration < period - 1e-9 or not is_multiple(duration, period)):
+        below, above = math.floor(duration / period) * period, math.ceil(duration / period) * period
+        hint = f"e.g. {above:g}" if below < period - 1e-9 else f"e.g. {below:g} or {above:g}"
+        raise SimError(
+            f"scenario.duration = {duration:g} s must be a whole multiple of wpg.period = {period:g} s ({hint})"
+        )
     _choice("formulation", sc.formulation, sorted(FORMULATIONS))
     velocity = list(sc.command.velocity)
     if len(velocity) != 3 or not all(math.isfinite(v) for v in velocity):
         raise SimError(f"scenario.command.velocity must be 3 finite numbers [vx, vy, yaw_rate], got {velocity}")
     items = OmegaConf.to_container(sc.wrenches, resolve=True) if sc.wrenches is not None else []
-    schedule = WrenchSchedule(items)
+    schedule = _wrench_schedule(items)
+    check_wrench_limits(schedule, model)
     fz = sum(max(e.force[2], 0.0) for e in schedule.events)
     if fz >= model.weight:
         raise SimError(
@@ -480,7 +560,7 @@ def build_run(cfg: DictConfig) -> RunConfig:
     _choice("viz mode", cfg.viz.mode, VIZ_MODES)
     wpg = build_wpg_config(cfg.wpg, cfg.robot)
     rates = Rates(float(cfg.sim.physics_dt), float(cfg.sim.control_dt), wpg.period)
-    scenario = build_scenario(cfg.scenario, wpg.model)
+    scenario = build_scenario(cfg.scenario, wpg.model, wpg.period)
     wpg = dataclasses.replace(wpg, weights=build_weights(wpg.weights, cfg.scenario.weights))
     if wpg.prediction == "partner" and scenario.partner is None:
         raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")

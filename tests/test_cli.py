@@ -103,9 +103,36 @@ def test_walk_writes_recording_and_plots(walk_run):
         ),
         (
             ["scenario.wrenches=[{point:foot}]"],
-            "unknown wrench point 'foot'; valid wrench points: com, left_hand, right_hand",
+            "scenario.wrenches[0]: unknown wrench point 'foot'; valid wrench points: com, left_hand, right_hand",
         ),
-        (["scenario.wrenches=[{point:com,ramp:-1}]"], "ramp must be >= 0 [s], got -1.0"),
+        (["scenario.wrenches=[{point:com,ramp:-1}]"], "scenario.wrenches[0].ramp must be >= 0 [s], got -1.0"),
+        (
+            ["scenario.wrenches=[{point:com,force:[0,0]}]"],
+            "scenario.wrenches[0].force must be 3 finite numbers [N], got [0, 0]",
+        ),
+        (
+            ["scenario.wrenches=[{point:com,torque:[1e6,0,0]}]"],
+            "scenario.wrenches: torque 1e+06 N m exceeds m g x 1 m = 382.6 N m, beyond what any step could balance",
+        ),
+        (
+            ["scenario.wrenches=[{point:com,force:[300,300,0]}]"],
+            "scenario.wrenches: horizontal force 424.264 N exceeds what friction can bear, mu m g = 382.6 N "
+            "(mu 1, mass 39 kg)",
+        ),
+        (
+            ["scenario.duration=0.05"],
+            "scenario.duration = 0.05 s must be a whole multiple of wpg.period = 0.1 s (e.g. 0.1)",
+        ),
+        (
+            ["scenario.duration=1.25"],
+            "scenario.duration = 1.25 s must be a whole multiple of wpg.period = 0.1 s (e.g. 1.2 or 1.3)",
+        ),
+        (["walk_forward"], "'walk_forward' is not an override (key=value); did you mean scenario=walk_forward?"),
+        (
+            ["walkforward"],
+            f"'walkforward' is not an override (key=value), e.g. scenario=NAME; valid scenarios: {SCENARIOS}",
+        ),
+        (["viz.rate=0"], "viz.rate must be > 0 [Hz] (rows per simulated second in the recording), got 0.0"),
         (
             ["scenario.wrenches=[{point:com,force:[0,0,400]}]"],
             "scenario wrenches: upward force f^z = 400 N must stay below m g = 382.6 N (mass 39 kg): "
@@ -118,6 +145,38 @@ def test_user_mistake_is_one_line_exit_2(tmp_path, args, message):
     assert proc.returncode == 2
     assert proc.stderr == f"cowalk: error: {message}\n"
     assert "Traceback" not in proc.stdout + proc.stderr
+    assert not (tmp_path / "run").exists()  # a refused run leaves no folder
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (
+            "name: bad\nduration: [1, 2\nformulation: standard\n",
+            "bad.yaml:3:12: YAML syntax error: expected ',' or ']'",
+        ),
+        ("", "scenario lacks scenario.name, scenario.duration: a scenario file needs at least name, duration"),
+        ("name: short\n", "scenario lacks scenario.duration"),
+    ],
+    ids=["yaml", "empty", "no-duration"],
+)
+def test_a_broken_scenario_file_is_one_line_exit_2(tmp_path, text, message):
+    (tmp_path / "mine" / "scenario").mkdir(parents=True)
+    (tmp_path / "mine" / "scenario" / "bad.yaml").write_text(text)
+    proc = cowalk("--config-dir", str(tmp_path / "mine"), "plant=lipm", "scenario=bad", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("cowalk: error: ") and proc.stderr.count("\n") == 1, proc.stderr
+    assert message in proc.stderr
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_a_command_beyond_the_steps_is_warned_about(tmp_path):
+    proc = cowalk("plant=lipm", "scenario.duration=0.5", "scenario.command.velocity=[5,0,0]", "viz=none", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == (
+        "cowalk: warning: scenario.command.velocity vx = 5 m/s is beyond what the steps reach, |vx| <= 0.25 m/s "
+        "(wpg.feet.step_x_max per step of 0.8 s); expect a fall\n"
+    )
 
 
 def test_two_runs_started_together_get_their_own_folders(tmp_path):
