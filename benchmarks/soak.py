@@ -24,7 +24,7 @@ def soak(duration: float, plant: str) -> dict:
         out = Path(tmp) / "run"
         code = (
             "import resource, subprocess, sys; "
-            "p = subprocess.run(sys.argv[1:], capture_output=True); "
+            "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL); "
             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, p.returncode)"
         )
         cmd = [COWALK, f"plant={plant}", "scenario=walk_turn", f"scenario.duration={duration}", f"hydra.run.dir={out}"]
