@@ -203,7 +203,10 @@ class Loop:
             outcome.steps = wpg.steps_done if wpg is not None else 0
             outcome.qp_relaxed = wpg.relaxations if wpg is not None else 0
             if self.recorder is not None:
-                self.recorder.flush()
+                try:
+                    self.recorder.flush()
+                except Exception as exc:  # noqa: BLE001 - the metrics and the rows file must still be written
+                    outcome.error = outcome.error or f"recording: {type(exc).__name__}: {exc}"
             outcome.wall_time = time.perf_counter() - wall
         return Episode(rows=Rows.concatenate(parts), outcome=outcome, wpg=wpg)
 

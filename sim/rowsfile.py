@@ -95,7 +95,8 @@ class RowsWriter:
         """Write what is queued as a row group."""
         if not self._queue:
             return
-        table = pa.table(columns(Rows.concatenate([_without_extra(r) for r in self._queue])))
+        parts = [columns(r) for r in self._queue]
+        table = pa.table({name: np.concatenate([p[name] for p in parts]) for name in parts[0]})
         if self._writer is None:
             self._writer = pq.ParquetWriter(self.path, table.schema)
         try:  # a KeyboardInterrupt (a signal) right after the write must not leave the rows queued to write again
@@ -109,11 +110,6 @@ class RowsWriter:
         if self._writer is None:
             self._writer = pq.ParquetWriter(self.path, pa.table(columns(Rows.empty())).schema)
         self._writer.close()
-
-
-def _without_extra(rows: Rows) -> Rows:
-    rows.extra = {}
-    return rows
 
 
 def read_batches(path: Path, batch_rows: int = GROUP_ROWS) -> Iterator[Rows]:

@@ -228,3 +228,14 @@ def test_a_fall_exits_3_and_is_marked(tmp_path):
 def test_outcome_defaults_record_no_error():
     outcome = Outcome()
     assert outcome.error is None and outcome.signal is None and outcome.ik_ms == []
+
+
+def test_the_rows_file_and_the_recording_take_the_same_rows(tmp_path):
+    """The writer's row groups (here every 50 rows) leave the rows the recording gets intact."""
+    run = compose_run(["plant=lipm", "scenario.duration=1"])
+    writer = RowsWriter(tmp_path / "rows.parquet", group_rows=50)
+    recorder = Recorder(tmp_path / "r.rrd", "file", rate=200.0)
+    outcome = Loop(make_plant(run), run.wpg, run.scenario, recorder, sink=writer.write, keep_rows=False).run().outcome
+    recorder.close()
+    writer.close()
+    assert outcome.error is None and count_rows(tmp_path / "rows.parquet") == 200
