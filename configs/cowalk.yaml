@@ -19,3 +19,6 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
+  callbacks:
+    summary:   # summary.csv and a table after a multirun (sim/summary.py)
+      _target_: sim.summary.SummaryCallback

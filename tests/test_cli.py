@@ -224,3 +224,48 @@ def test_sweep(tmp_path):
     assert proc.returncode == 0, proc.stderr
     names = {json.loads((tmp_path / "sweep" / str(i) / "metrics.json").read_text())["scenario"] for i in (0, 1)}
     assert names == {"walk_forward", "walk_backward"}
+
+
+def sweep_rows(tmp_path: Path, *launcher: str) -> list[dict]:
+    import csv
+
+    proc = cowalk(
+        "-m",
+        "plant=lipm",
+        "scenario.duration=-1,0.3",
+        "wpg.solver=daqp,proxsuite",
+        "viz=none",
+        "viz.plots=false",
+        *launcher,
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "summary in" in proc.stdout and proc.stderr.count("done:") == 4
+    with open(tmp_path / "sweep" / "summary.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def check_sweep(rows: list[dict]) -> None:
+    """One bad point (duration -1) is recorded as an error; the good jobs finish with their metrics."""
+    assert [r["status"] for r in rows] == ["error", "error", "ok", "ok"]
+    assert rows[0]["error"] == "scenario.duration must be > 0 [s], got -1.0"
+    assert [r["solver"] for r in rows] == ["daqp", "proxsuite"] * 2
+    assert rows[2]["overrides"] == "plant=lipm scenario.duration=0.3 wpg.solver=daqp viz=none viz.plots=False"
+    assert float(rows[3]["duration_s"]) == pytest.approx(0.3)
+
+
+def test_a_bad_point_of_a_sweep_is_recorded_and_the_others_finish(tmp_path):
+    check_sweep(sweep_rows(tmp_path))
+
+
+def test_a_sweep_on_joblib(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    check_sweep(sweep_rows(tmp_path, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"))
+
+
+@pytest.mark.slow
+def test_a_sweep_on_a_local_ray(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    check_sweep(sweep_rows(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2"))
