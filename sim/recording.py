@@ -68,15 +68,27 @@ REFERENCE_SERIES = {  # plots/<name>: (Rows attribute, column, colour), sent at 
 }
 
 
+EYE_POSITION = (2.4, -2.4, 1.6)  # [m] the 3-D view's eye, from the robot's start: the whole robot, its footsteps
+EYE_TARGET = (0.0, 0.0, 0.5)  # [m] and the wrench arrows in view; the eye then follows the CoM
+
+
 def default_blueprint() -> rrb.Blueprint:
-    """3-D view on the left; x, y and wrench time series on the right."""
+    """3-D view on the left, framing the whole robot, its footsteps and the wrench arrows (EYE_POSITION, following
+    the CoM); x, y and wrench time series on the right."""
 
     def series(name: str, keys: list[str]) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(name=name, origin="/plots", contents=[f"/plots/{k}" for k in keys])
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="robot", origin="/", contents=["/sim/**", "/wpg/**"]),
+            rrb.Spatial3DView(
+                name="robot",
+                origin="/",
+                contents=["/sim/**", "/wpg/**"],
+                eye_controls=rrb.EyeControls3D(
+                    position=EYE_POSITION, look_target=EYE_TARGET, eye_up=(0.0, 0.0, 1.0), tracking_entity="/sim/com"
+                ),
+            ),
             rrb.Vertical(
                 series("x [m]", ["com_x", "zmp_measured_x", "zmp_planned_x", "com_reference_x"]),
                 series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y", "com_reference_y"]),

@@ -1,80 +1,374 @@
-"""Largest constant push that a formulation survives while walking: ``python -m sim.sweep``.
+"""Push studies spread over local cores (joblib) or Ray: ``python -m sim.sweep map`` and ``python -m sim.sweep fuzz``.
 
-For each direction (forward, backward, lateral) and formulation (standard, baseline), a bisection on the
-force magnitude at the CoM, ramped in over 2 s from t = 1 s, while walking at 0.1 m/s in the push's
-direction; an episode survives when the robot has not fallen after ``--duration`` seconds.
+``map``: the push-tolerance map. For every direction (``--directions``, 16 by default, 0 = +x, counter-clockwise),
+application point (``--points``: com, left_hand, right_hand; the ideal plant has only the CoM) and formulation
+(standard, baseline), a bisection on the magnitude of a sustained horizontal push, ramped in over 1 s from t = 1 s,
+standing (no command), for the largest one survived ``--duration`` seconds. One task per cell (its bisection is
+sequential); the cells spread over the launcher. Writes ``tolerance_map.csv`` and ``tolerance_map.png`` (polar) into
+``--out``.
 
-Usage: python -m sim.sweep [--json] [--duration 12] [--plant mujoco] [--tolerance 5]
+``fuzz``: N random-push episodes drawn from ``--seed``: point, direction, magnitude (0 - ``--max-force``), a step or a
+ramped push, held or released, a torque one time in three, a walking command. Reports crashes (an error escaped the
+loop), NaN (a row not finite), falls (and those below the map's tolerance, with ``--map``), falls after a tick that
+relaxed the leg-reach rows (``qp_relaxed``), the fall rate by push magnitude and the slowest episode. Writes
+``fuzz.csv``; the summary is one JSON object on stdout.
+
+Launchers: ``--launcher joblib`` (default; ``--jobs`` processes), ``ray`` (a local Ray, or ``--address`` of a cluster;
+``pip install 'cowalk[sweep]'``), ``serial``.
+
+Usage: python -m sim.sweep map [--plant mujoco] [--launcher joblib] [--jobs 2] [--out DIR]
+       python -m sim.sweep fuzz --episodes 200 [--plant mujoco] [--seed 0] [--map DIR/tolerance_map.csv]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
-from .config import compose_run
-from .loop import Loop
-from .plant import make_plant
+import numpy as np
 
-DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "lateral": (0.0, 1.0)}
+POINTS = ("com", "left_hand", "right_hand")
+FORMULATIONS = ("standard", "baseline")
+LAUNCHERS = ("joblib", "ray", "serial")
+MAGNITUDE_BINS = (0.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0)  # [N] edges of the fall-rate table
 
 
-def survives(formulation: str, direction: str, force: float, duration: float, plant: str) -> bool:
-    """True when the robot walks ``duration`` [s] at 0.1 m/s under ``force`` [N] without falling."""
-    ux, uy = DIRECTIONS[direction]
-    push = f"{{point:com,force:[{force * ux},{force * uy},0],torque:[0,0,0],start:1.0,ramp:2.0,end:null}}"
-    run = compose_run(
+# --- one episode -----------------------------------------------------------------------------------------------
+def episode(overrides: Sequence[str]) -> dict:
+    """One headless episode (no recording, no rows kept) composed from hydra ``overrides``: whether it fell, when
+    and why, whether any row was not finite, the ticks relaxed, the error that escaped the loop, the wall time [s]."""
+    from .config import compose_run
+    from .loop import Loop
+    from .plant import make_plant
+
+    finite = [True]
+
+    def check(rows) -> None:
+        columns = (rows.com, rows.com_velocity, rows.zmp_measured, rows.zmp_planned, rows.wrench, rows.feet)
+        finite[0] = finite[0] and all(np.isfinite(c).all() for c in columns)
+
+    start = time.perf_counter()
+    run = compose_run(["viz=none", *overrides])
+    plant = make_plant(run)
+    outcome = Loop(plant, run.wpg, run.scenario, sink=check, keep_rows=False).run().outcome
+    plant.close()
+    return {
+        "fell": outcome.fell,
+        "fall_time_s": outcome.fall_time,
+        "fall_cause": outcome.fall_cause,
+        "nan": not finite[0],
+        "error": outcome.error,
+        "qp_relaxed": outcome.qp_relaxed,
+        "qp_failures": outcome.qp_failures,
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def _wrench(point: str, force, torque, start: float, ramp: float, end: float | None) -> str:
+    f = ",".join(f"{v:.6g}" for v in force)
+    n = ",".join(f"{v:.6g}" for v in torque)
+    end_text = "null" if end is None else f"{end:.6g}"
+    return f"{{point:{point},force:[{f}],torque:[{n}],start:{start:.6g},ramp:{ramp:.6g},end:{end_text}}}"
+
+
+# --- launchers -------------------------------------------------------------------------------------------------
+def launch(function: Callable, tasks: Sequence, launcher: str, jobs: int, address: str | None = None) -> list:
+    """``[function(task) for task in tasks]``, spread over ``launcher``: joblib processes, Ray, or in this process.
+    Prints the number of tasks done on stderr as they end (joblib's and Ray's own progress)."""
+    if launcher == "serial":
+        out = []
+        for i, task in enumerate(tasks):
+            out.append(function(task))
+            print(f"\rcowalk: {i + 1} / {len(tasks)} done", end="", file=sys.stderr, flush=True)
+        print(file=sys.stderr)
+        return out
+    if launcher == "joblib":
+        from joblib import Parallel, delayed
+
+        return Parallel(n_jobs=jobs, verbose=5)(delayed(function)(task) for task in tasks)
+    if launcher == "ray":
+        try:
+            import ray
+        except ModuleNotFoundError:
+            sys.exit("cowalk: error: the Ray launcher needs ray: pip install 'cowalk[sweep]'")
+        ray.init(address=address, num_cpus=None if address else jobs, ignore_reinit_error=True, log_to_driver=False)
+        remote = ray.remote(function)
+        pending = {remote.remote(task): i for i, task in enumerate(tasks)}
+        out: list = [None] * len(tasks)
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            out[pending.pop(done[0])] = ray.get(done[0])
+            print(f"\rcowalk: {len(tasks) - len(pending)} / {len(tasks)} done", end="", file=sys.stderr, flush=True)
+        print(file=sys.stderr)
+        return out
+    raise SystemExit(f"cowalk: error: unknown launcher {launcher!r}; valid launchers: {', '.join(LAUNCHERS)}")
+
+
+# --- the push-tolerance map ------------------------------------------------------------------------------------
+def survives(plant: str, formulation: str, point: str, angle: float, force: float, duration: float) -> bool:
+    """True when the robot stands ``duration`` [s] under a sustained horizontal push of ``force`` [N] at ``point``
+    along ``angle`` [rad], ramped in over 1 s from t = 1 s."""
+    push = _wrench(point, (force * math.cos(angle), force * math.sin(angle), 0.0), (0, 0, 0), 1.0, 1.0, None)
+    result = episode(
         [
             f"plant={plant}",
-            "viz=none",
             "scenario=walk_forward",
-            f"scenario.name=sweep_{direction}",
+            f"scenario.name=map_{point}",
             f"scenario.formulation={formulation}",
-            f"scenario.duration={duration}",
-            f"scenario.command.velocity=[{0.1 * ux},{0.1 * uy},0.0]",
+            f"scenario.duration={duration:g}",
+            "scenario.command.velocity=[0.0,0.0,0.0]",
             f"scenario.wrenches=[{push}]",
         ]
     )
-    return not Loop(make_plant(run), run.wpg, run.scenario).run().outcome.fell
+    return not (result["fell"] or result["error"])
 
 
-def largest_force(
-    formulation: str, direction: str, duration: float, plant: str, tolerance: float, high: float = 200.0
-) -> float:
-    """Bisection for the largest surviving force [N] in [0, high], to ``tolerance`` [N]."""
-    lo, hi = 0.0, high
-    if survives(formulation, direction, hi, duration, plant):
-        return hi
-    while hi - lo > tolerance:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if survives(formulation, direction, mid, duration, plant) else (lo, mid)
-    return lo
+def tolerance(cell: tuple) -> dict:
+    """One cell of the map: (plant, formulation, point, angle [rad], duration [s], tolerance [N], high [N]) ->
+    the largest surviving force [N] by bisection in [0, high], and the episodes it took."""
+    plant, formulation, point, angle, duration, resolution, high = cell
+    lo, hi, episodes = 0.0, float(high), 1
+    if survives(plant, formulation, point, angle, hi, duration):
+        lo = hi
+    else:
+        while hi - lo > resolution:
+            mid = 0.5 * (lo + hi)
+            episodes += 1
+            lo, hi = (mid, hi) if survives(plant, formulation, point, angle, mid, duration) else (lo, mid)
+    return {
+        "plant": plant,
+        "formulation": formulation,
+        "point": point,
+        "direction_deg": round(math.degrees(angle), 6),
+        "largest_force_n": lo,
+        "episodes": episodes,
+    }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true")
-    parser.add_argument("--duration", type=float, default=12.0, help="episode length [s]")
-    parser.add_argument("--plant", default="mujoco", choices=["mujoco", "lipm"])
-    parser.add_argument("--tolerance", type=float, default=5.0, help="bisection tolerance [N]")
-    args = parser.parse_args()
-    results = [
-        {
-            "direction": d,
-            "formulation": f,
-            "largest_force_n": largest_force(f, d, args.duration, args.plant, args.tolerance),
-        }
-        for d in DIRECTIONS
-        for f in ("standard", "baseline")
+def tolerance_map(args) -> dict:
+    points = [p for p in args.points.split(",") if p]
+    if args.plant == "lipm" and points != ["com"]:
+        points = ["com"]  # the ideal plant has no hands
+    angles = [2.0 * math.pi * k / args.directions for k in range(args.directions)]
+    cells = [
+        (args.plant, f, p, a, args.duration, args.tolerance, args.high)
+        for f in FORMULATIONS
+        for p in points
+        for a in angles
     ]
-    if args.json:
-        print(json.dumps({"sweep": "largest_push", "plant": args.plant, "results": results}))
-        return
-    print(f"| direction | standard [N] | baseline [N] |  (walking at 0.1 m/s, {args.duration:g} s, {args.plant})")
-    print("|---|---|---|")
-    for d in DIRECTIONS:
-        row = {r["formulation"]: r["largest_force_n"] for r in results if r["direction"] == d}
-        print(f"| {d} | {row['standard']:.0f} | {row['baseline']:.0f} |")
+    start = time.perf_counter()
+    results = launch(tolerance, cells, args.launcher, args.jobs, args.address)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "tolerance_map.csv", results)
+    plot_map(results, out / "tolerance_map.png", f"push tolerance, {args.plant}, standing {args.duration:g} s")
+    summary = {
+        f"{f}/{p}": {
+            "min_n": min(r["largest_force_n"] for r in results if (r["formulation"], r["point"]) == (f, p)),
+            "max_n": max(r["largest_force_n"] for r in results if (r["formulation"], r["point"]) == (f, p)),
+        }
+        for f in FORMULATIONS
+        for p in points
+    }
+    return {
+        "sweep": "tolerance_map",
+        "plant": args.plant,
+        "launcher": args.launcher,
+        "cells": len(cells),
+        "episodes": sum(r["episodes"] for r in results),
+        "wall_s": time.perf_counter() - start,
+        "summary": summary,
+        "csv": str(out / "tolerance_map.csv"),
+    }
+
+
+def plot_map(results: list[dict], path: Path, title: str) -> None:
+    """A polar plot per application point: the largest force survived [N] against the push direction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    points = list(dict.fromkeys(r["point"] for r in results))
+    fig, axes = plt.subplots(1, len(points), subplot_kw={"projection": "polar"}, figsize=(4.5 * len(points), 4.6))
+    for ax, point in zip(np.atleast_1d(axes), points, strict=True):
+        for formulation, style in zip(FORMULATIONS, ("-o", "--s"), strict=True):
+            rs = sorted(
+                (r for r in results if (r["point"], r["formulation"]) == (point, formulation)),
+                key=lambda r: r["direction_deg"],
+            )
+            if not rs:
+                continue
+            theta = np.radians([r["direction_deg"] for r in rs] + [rs[0]["direction_deg"]])
+            force = [r["largest_force_n"] for r in rs] + [rs[0]["largest_force_n"]]
+            ax.plot(theta, force, style, ms=3, label=formulation)
+        ax.set_title(f"{point} [N]", fontsize=10)
+        ax.legend(loc="lower left", fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- the fuzz --------------------------------------------------------------------------------------------------
+def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float) -> dict:
+    """One random episode: push point, direction [rad], magnitude [N], step or ramped, held or released, a torque
+    [N m] one time in three, a walking command [m/s, m/s, rad/s] within what the steps reach."""
+    point = "com" if plant == "lipm" else POINTS[int(rng.integers(len(POINTS)))]
+    angle = float(rng.uniform(0.0, 2.0 * math.pi))
+    magnitude = float(rng.uniform(0.0, max_force))
+    step = bool(rng.random() < 0.5)
+    ramp = 0.0 if step else float(rng.uniform(0.2, 2.0))
+    start = float(rng.uniform(0.5, duration / 2.0))
+    end = None if rng.random() < 0.5 else start + ramp + float(rng.uniform(0.2, 2.0))
+    torque = np.zeros(3)
+    if rng.random() < 1.0 / 3.0:
+        torque = rng.normal(size=3)
+        torque *= float(rng.uniform(0.0, 15.0)) / np.linalg.norm(torque)
+    command = (float(rng.uniform(-0.1, 0.2)), float(rng.uniform(-0.08, 0.08)), float(rng.uniform(-0.3, 0.3)))
+    return {
+        "point": point,
+        "direction_deg": math.degrees(angle),
+        "force_n": magnitude,
+        "kind": "step" if step else "ramp",
+        "start_s": start,
+        "ramp_s": ramp,
+        "end_s": end,
+        "torque_nm": float(np.linalg.norm(torque)),
+        "torque": torque.tolist(),
+        "command": command,
+    }
+
+
+def fuzz_episode(task: tuple) -> dict:
+    """One fuzz episode: (index, plant, draw, duration [s], seed) -> the draw and the episode's result."""
+    index, plant, push, duration, seed = task
+    a = math.radians(push["direction_deg"])
+    force = (push["force_n"] * math.cos(a), push["force_n"] * math.sin(a), 0.0)
+    wrench = _wrench(push["point"], force, push["torque"], push["start_s"], push["ramp_s"], push["end_s"])
+    vx, vy, w = push["command"]
+    try:
+        result = episode(
+            [
+                f"plant={plant}",
+                "scenario=walk_forward",
+                f"scenario.name=fuzz_{index}",
+                f"scenario.duration={duration:g}",
+                f"scenario.seed={seed}",
+                f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
+                f"scenario.wrenches=[{wrench}]",
+            ]
+        )
+    except Exception as exc:  # noqa: BLE001 - a crash of the episode's set-up is what the fuzz reports
+        result = {"fell": False, "nan": False, "error": f"{type(exc).__name__}: {exc}", "qp_relaxed": 0, "wall_s": 0.0}
+    return {"episode": index, **{k: v for k, v in push.items() if k != "torque"}, **result}
+
+
+def map_tolerance(table: list[dict], point: str, direction_deg: float) -> float | None:
+    """The standard formulation's tolerance [N] at the map's direction nearest ``direction_deg`` for ``point``."""
+    rows = [r for r in table if r["formulation"] == "standard" and r["point"] == point]
+    if not rows:
+        return None
+
+    def gap(r: dict) -> float:
+        return abs(math.remainder(float(r["direction_deg"]) - direction_deg, 360.0))
+
+    return float(min(rows, key=gap)["largest_force_n"])
+
+
+def fuzz(args) -> dict:
+    rng = np.random.default_rng(args.seed)
+    draws = [draw(rng, args.plant, args.max_force, args.duration) for _ in range(args.episodes)]
+    tasks = [(i, args.plant, d, args.duration, args.seed * 100_003 + i) for i, d in enumerate(draws)]
+    start = time.perf_counter()
+    results = launch(fuzz_episode, tasks, args.launcher, args.jobs, args.address)
+    table = []
+    if args.map:
+        with open(args.map) as f:
+            table = list(csv.DictReader(f))
+    for r in results:
+        limit = map_tolerance(table, r["point"], r["direction_deg"]) if table else None
+        r["map_tolerance_n"] = limit
+        r["fell_below_map"] = bool(r["fell"] and limit is not None and r["force_n"] < limit)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "fuzz.csv", [{**r, "command": " ".join(f"{v:.3g}" for v in r["command"])} for r in results])
+    falls = [r for r in results if r["fell"]]
+    slowest = max(results, key=lambda r: r["wall_s"])
+    by_magnitude = []
+    for lo, hi in zip(MAGNITUDE_BINS[:-1], MAGNITUDE_BINS[1:], strict=True):
+        inside = [r for r in results if lo <= r["force_n"] < hi]
+        if inside:
+            fell = [r for r in inside if r["fell"]]
+            by_magnitude.append(
+                {
+                    "force_n": f"{lo:g}-{hi:g}",
+                    "episodes": len(inside),
+                    "falls": len(fell),
+                    "fall_rate": len(fell) / len(inside),
+                    "step_falls": sum(r["kind"] == "step" for r in fell),
+                }
+            )
+    return {
+        "sweep": "fuzz",
+        "plant": args.plant,
+        "launcher": args.launcher,
+        "seed": args.seed,
+        "episodes": len(results),
+        "crashes": sum(bool(r["error"]) for r in results),
+        "nan": sum(bool(r["nan"]) for r in results),
+        "falls": len(falls),
+        "falls_below_map": sum(r["fell_below_map"] for r in results) if table else None,
+        "falls_after_qp_relaxed": sum(r["qp_relaxed"] > 0 for r in falls),
+        "episodes_with_qp_relaxed": sum(r["qp_relaxed"] > 0 for r in results),
+        "fall_rate_by_force": by_magnitude,
+        "slowest": {"episode": slowest["episode"], "wall_s": slowest["wall_s"]},
+        "wall_s": time.perf_counter() - start,
+        "csv": str(out / "fuzz.csv"),
+    }
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    names: list[str] = []
+    for row in rows:
+        names += [k for k in row if k not in names]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=names)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m sim.sweep", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in ("map", "fuzz"):
+        p = sub.add_parser(name)
+        p.add_argument("--plant", default="mujoco", choices=["mujoco", "mujoco_realistic", "lipm"])
+        p.add_argument("--launcher", default="joblib", choices=LAUNCHERS)
+        p.add_argument("--jobs", type=int, default=2, help="processes (joblib) or CPUs of a local Ray")
+        p.add_argument("--address", default=None, help="a Ray cluster's address (ray launcher)")
+        p.add_argument("--out", default=f"{name}_out", help="folder of the CSV (and plot)")
+    m = sub.choices["map"]
+    m.add_argument("--directions", type=int, default=16)
+    m.add_argument("--points", default=",".join(POINTS))
+    m.add_argument("--duration", type=float, default=6.0, help="episode length [s]")
+    m.add_argument("--tolerance", type=float, default=10.0, help="bisection resolution [N]")
+    m.add_argument("--high", type=float, default=300.0, help="largest force tried [N]")
+    f = sub.choices["fuzz"]
+    f.add_argument("--episodes", type=int, default=200)
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--duration", type=float, default=6.0, help="episode length [s]")
+    f.add_argument("--max-force", type=float, default=150.0, help="[N]")
+    f.add_argument("--map", default=None, help="tolerance_map.csv to compare the falls against")
+    args = parser.parse_args(argv)
+    report = tolerance_map(args) if args.command == "map" else fuzz(args)
+    print(json.dumps(report))
 
 
 if __name__ == "__main__":

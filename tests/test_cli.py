@@ -269,3 +269,17 @@ def test_a_sweep_on_joblib(tmp_path):
 def test_a_sweep_on_a_local_ray(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_ray_launcher")
     check_sweep(sweep_rows(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2"))
+
+
+def test_help_is_cowalks_own(tmp_path):
+    proc = cowalk("--help", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert proc.stdout.startswith("cowalk: walking pattern generators") and "powered by Hydra" not in proc.stdout
+    for part in (
+        "scenario: fig1a, fig1a_baseline",
+        "metrics.json, rows.parquet",
+        "hydra/launcher=joblib|ray",
+        "python -m sim.sweep map | fuzz",
+        "Exit status",
+    ):
+        assert part in proc.stdout, part

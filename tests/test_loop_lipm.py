@@ -144,13 +144,10 @@ def test_lipm_refuses_hand_wrenches():
         make_plant(run)
 
 
-def test_mujoco_plant_is_reported_until_it_exists():
-    from sim.errors import SimError
-
-    run = compose_run(["plant=mujoco"])
-    try:
-        plant = make_plant(run)
-    except SimError as exc:
-        assert "valid plants now: lipm" in str(exc)
-    else:
-        assert plant.name == "mujoco"
+def test_make_plant_builds_the_named_plant():
+    for name in ("lipm", "mujoco"):
+        plant = make_plant(compose_run([f"plant={name}"]))
+        assert (
+            plant.name == name and type(plant).__name__ == {"lipm": "LipmPlantAdapter", "mujoco": "MujocoPlant"}[name]
+        )
+        plant.close()

@@ -239,3 +239,38 @@ def test_the_rows_file_and_the_recording_take_the_same_rows(tmp_path):
     recorder.close()
     writer.close()
     assert outcome.error is None and count_rows(tmp_path / "rows.parquet") == 200
+
+
+def test_progress_shows_on_a_terminal_only_outside_ci(monkeypatch):
+    import io
+
+    from sim import progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    monkeypatch.delenv("CI", raising=False)
+    assert progress.interactive(Terminal()) and not progress.interactive(io.StringIO())
+    monkeypatch.setenv("CI", "true")
+    assert not progress.interactive(Terminal())
+    monkeypatch.setattr(progress, "START_AFTER", 0.0)
+    stream = Terminal()
+    shown = progress.Progress(20.0, stream)
+    shown(Outcome(), 2.5)
+    shown.close()
+    assert stream.getvalue().startswith("\rcowalk: 2.5 / 20 s simulated, real time x") and stream.getvalue()[-1] == "\n"
+
+
+def test_the_plots_mark_a_fall(tmp_path, monkeypatch):
+    import matplotlib.axes
+
+    from sim.plots import plot_episode
+
+    marks = []
+    real = matplotlib.axes.Axes.axvline
+    monkeypatch.setattr(
+        matplotlib.axes.Axes, "axvline", lambda ax, x, **kw: marks.append((x, kw.get("label"))) or real(ax, x, **kw)
+    )
+    plot_episode(Rows.zeros(0.005 * np.arange(100)), tmp_path, "fall", fall_time=0.4)
+    assert marks == [(0.4, "fall (0.40 s)")] * 4  # x and y of com_zmp.png, force and torque of wrench.png

@@ -157,7 +157,12 @@ def test_plan_sampling_follows_eq8_and_eq6_at_any_time():
     plan = wpg.plan
     T = plan.period
     samples, zmps = plan.sample_many(plan.t0 + T * np.arange(len(plan.jerk) + 1))
-    np.testing.assert_allclose(samples, plan.sample_states, atol=1e-12)
+    A = np.array([[1.0, T, T**2 / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])  # eq. (8), rolled out here, independently
+    B = np.array([T**3 / 6, T**2 / 2, T])
+    rollout = [plan.sample_states[0]]
+    for u in plan.jerk:
+        rollout.append(rollout[-1] @ A.T + u[:, None] * B)
+    np.testing.assert_allclose(samples, np.array(rollout), atol=1e-9)
     np.testing.assert_allclose(zmps[1:], plan.zmp_samples, atol=1e-12)
     k, tau = 3, 0.4 * T  # inside interval k: x(tau) = x_k + tau x'_k + tau^2/2 x''_k + tau^3/6 u_k
     s, zmp = plan.sample(plan.t0 + k * T + tau)
