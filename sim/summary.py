@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
+from hydra.types import RunMode
 
 SUMMARY_METRICS = (
     "scenario",
@@ -114,6 +115,8 @@ class SummaryCallback(Callback):
     """Reports each job as it ends (stderr) and writes summary.csv after the multirun."""
 
     def on_job_end(self, config, job_return, **kwargs) -> None:
+        if config.hydra.mode != RunMode.MULTIRUN:
+            return
         metrics = job_return.return_value if job_return.status.name == "COMPLETED" else None
         name = "failed" if metrics is None else status(metrics)
         print(f"cowalk: job {config.hydra.job.num} done: {name}", file=sys.stderr, flush=True)

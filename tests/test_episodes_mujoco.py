@@ -29,6 +29,7 @@ def heading_frame_velocity(run, rows) -> np.ndarray:
     return np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], axis=1).mean(axis=0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["walk_forward", "walk_backward", "walk_lateral", "walk_turn"])
 def test_walks_track_the_command_without_falling(name):
     run, ep, m = episode(f"scenario={name}")
