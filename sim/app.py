@@ -153,7 +153,6 @@ def run_episode(run: RunConfig, out: Path, provenance: dict | None = None) -> tu
         if progress is not None:
             progress.close()
         outcome = episode.outcome
-        outcome.signal = signals.received
         if recorder is not None:
             recorder.close()
         writer.close()

@@ -126,7 +126,6 @@ class Outcome:
     wall_time: float = 0.0  # [s]
     ik_ms: list[np.ndarray] = field(default_factory=list)  # per period, the IK steps' durations [ms]
     error: str | None = None  # what escaped the loop ("ExceptionType: message"), None when nothing did
-    signal: str | None = None  # "SIGINT" / "SIGTERM" that interrupted the episode
     switch_time: float | None = None  # follower -> leader (section VI) [s]
 
 

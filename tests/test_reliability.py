@@ -227,7 +227,7 @@ def test_a_fall_exits_3_and_is_marked(tmp_path):
 
 def test_outcome_defaults_record_no_error():
     outcome = Outcome()
-    assert outcome.error is None and outcome.signal is None and outcome.ik_ms == []
+    assert outcome.error is None and outcome.ik_ms == []
 
 
 def test_the_rows_file_and_the_recording_take_the_same_rows(tmp_path):
