@@ -42,16 +42,18 @@ MAGNITUDE_BINS = (0.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0)  # [N] edges of th
 # --- one episode -----------------------------------------------------------------------------------------------
 def episode(overrides: Sequence[str]) -> dict:
     """One headless episode (no recording, no rows kept) composed from hydra ``overrides``: whether it fell, when
-    and why, whether any row was not finite, the ticks relaxed, the error that escaped the loop, the wall time [s]."""
+    and why, whether any row was not finite (``nan``; a measured ZMP only where a sole is on the ground), the ticks
+    relaxed, the error that escaped the loop, the wall time [s]."""
     from .config import compose_run
     from .loop import Loop
     from .plant import make_plant
 
     finite = [True]
 
-    def check(rows) -> None:
-        columns = (rows.com, rows.com_velocity, rows.zmp_measured, rows.zmp_planned, rows.wrench, rows.feet)
-        finite[0] = finite[0] and all(np.isfinite(c).all() for c in columns)
+    def check(rows) -> None:  # the measured ZMP is NaN by design where no sole carries weight (no ZMP)
+        columns = (rows.com, rows.com_velocity, rows.zmp_planned, rows.wrench, rows.feet, rows.feet_z)
+        zmp = rows.zmp_measured[rows.contact.any(axis=1)]
+        finite[0] = finite[0] and all(np.isfinite(c).all() for c in (*columns, zmp))
 
     start = time.perf_counter()
     run = compose_run(["viz=none", *overrides])
