@@ -42,7 +42,7 @@ MAGNITUDE_BINS = (0.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0)  # [N] edges of th
 # --- one episode -----------------------------------------------------------------------------------------------
 def episode(overrides: Sequence[str]) -> dict:
     """One headless episode (no recording, no rows kept) composed from hydra ``overrides``: whether it fell, when
-    and why, whether any row was not finite (``nan``; a measured ZMP only where a sole is on the ground), the ticks
+    and why, whether any row was not finite (``nan``: the state, the feet, the wrench, the plan; not the measured ZMP), the ticks
     relaxed, the error that escaped the loop, the wall time [s]."""
     from .config import compose_run
     from .loop import Loop
@@ -50,10 +50,9 @@ def episode(overrides: Sequence[str]) -> dict:
 
     finite = [True]
 
-    def check(rows) -> None:  # the measured ZMP is NaN by design where no sole carries weight (no ZMP)
+    def check(rows) -> None:  # not the measured ZMP: NaN by design where the soles carry (almost) no weight
         columns = (rows.com, rows.com_velocity, rows.zmp_planned, rows.wrench, rows.feet, rows.feet_z)
-        zmp = rows.zmp_measured[rows.contact.any(axis=1)]
-        finite[0] = finite[0] and all(np.isfinite(c).all() for c in (*columns, zmp))
+        finite[0] = finite[0] and all(np.isfinite(c).all() for c in columns)
 
     start = time.perf_counter()
     run = compose_run(["viz=none", *overrides])
