@@ -42,8 +42,8 @@ MAGNITUDE_BINS = (0.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0)  # [N] edges of th
 # --- one episode -----------------------------------------------------------------------------------------------
 def episode(overrides: Sequence[str]) -> dict:
     """One headless episode (no recording, no rows kept) composed from hydra ``overrides``: whether it fell, when
-    and why, whether any row was not finite (``nan``: the state, the feet, the wrench, the plan; not the measured ZMP), the ticks
-    relaxed, the error that escaped the loop, the wall time [s]."""
+    and why, whether any row was not finite (``nan``: the state, the feet, the wrench, the plan; not the measured
+    ZMP), the ticks relaxed, the error that escaped the loop, the wall time [s]."""
     from .config import compose_run
     from .loop import Loop
     from .plant import make_plant
