@@ -27,7 +27,7 @@ from wpg.prediction import make_predictor
 from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
-from .partner import PARTNER_KINDS, SpringPartnerSpec, make_partner
+from .partner import HANDS, PARTNER_KINDS, SpringPartnerSpec, TableSpec, make_partner
 from .wrenches import WrenchEvent, WrenchSchedule
 
 WRENCH_FIELDS = tuple(f.name for f in dataclasses.fields(WrenchEvent))
@@ -152,6 +152,24 @@ class PathSection:
 
 
 @dataclass
+class AdmittanceSection:
+    """A following partner's admittance (sim.partner.MujocoPartner): b_a g' = -f + k_a (path - g)."""
+
+    damping: float = 100.0  # b_a [N s/m], > 0
+    stiffness: float = 0.0  # k_a [N/m] back to its own path; 0 = none
+
+
+@dataclass
+class TableSection:
+    """A table carried by the robot's hands and the partner's grip (sim.partner.TableSpec); kind null = none."""
+
+    kind: Optional[str] = None  # table | null  # noqa: UP045
+    mass: float = 5.0  # [kg]
+    length: float = 1.2  # [m]
+    width: float = 0.6  # [m]
+
+
+@dataclass
 class PartnerSection:
     """The simulated partner (sim/partner.py)."""
 
@@ -160,6 +178,11 @@ class PartnerSection:
     damping: float = 40.0  # [N s/m]
     path: PathSection = field(default_factory=PathSection)
     release: Optional[float] = None  # [N]: the partner lets go once its pull exceeds it; null = never  # noqa: UP045
+    lateral_stiffness: Optional[float] = None  # [N/m] along y; null = stiffness  # noqa: UP045
+    lateral_damping: Optional[float] = None  # [N s/m] along y; null = damping  # noqa: UP045
+    admittance: AdmittanceSection = field(default_factory=AdmittanceSection)
+    hands: list[str] = field(default_factory=lambda: list(HANDS))  # the hand sites the grip holds (MuJoCo)
+    object: TableSection = field(default_factory=TableSection)
 
 
 @dataclass
@@ -197,6 +220,8 @@ class ScenarioSection:
     switch: Optional[SwitchSection] = field(default_factory=SwitchSection)  # noqa: UP045
     weights: ScenarioWeightsSection = field(default_factory=ScenarioWeightsSection)
     partner: Optional[PartnerSection] = field(default_factory=PartnerSection)  # noqa: UP045
+    prediction: Optional[str] = None  # overrides wpg.prediction for this scenario; null = keep  # noqa: UP045
+    damping_command: Optional[float] = None  # b [N s/m]: walk at c'_ref = command + f / b (the baseline's follower)  # noqa: UP045,E501
 
 
 @dataclass
@@ -290,6 +315,8 @@ class Scenario:
         wrench_bounds: the leader's wrench as a QP variable within these bounds (eq. 27-30); None = eq. 26 alone.
         switch_force: follower -> leader above this horizontal force [N] (section VI); None = no switch.
         partner: the simulated partner, or None.
+        damping_command: b [N s/m] of the earlier work's follower (a damping controller giving the velocity
+            reference, c'_ref = f / b, added to ``command``, for the WPG blind to the wrench); None = off.
     """
 
     name: str
@@ -303,6 +330,7 @@ class Scenario:
     wrench_bounds: WrenchBounds | None = None
     switch_force: float | None = None
     partner: SpringPartnerSpec | None = None
+    damping_command: float | None = None
 
 
 @dataclass(frozen=True)
@@ -398,12 +426,23 @@ def build_collaboration(sc: Any) -> dict[str, Any]:
         path = p.path
         if not (math.isfinite(float(path.start)) and float(path.start) >= 0.0):
             raise SimError(f"scenario.partner.path.start must be >= 0 [s], got {path.start!r}")
+        table = None
+        if p.object.kind is not None:
+            if p.object.kind != "table":
+                raise unknown_name("carried object kind", p.object.kind, ("table",))
+            table = TableSpec(float(p.object.mass), float(p.object.length), float(p.object.width))
         partner = make_partner(
             p.kind,
             float(p.stiffness),
             float(p.damping),
             _trajectory("partner.path", path, start_time=float(path.start)),
             None if p.release is None else float(p.release),
+            admittance_damping=float(p.admittance.damping),
+            admittance_stiffness=float(p.admittance.stiffness),
+            hands=tuple(str(h) for h in p.hands),
+            table=table,
+            lateral_stiffness=None if p.lateral_stiffness is None else float(p.lateral_stiffness),
+            lateral_damping=None if p.lateral_damping is None else float(p.lateral_damping),
         )
     return {
         "impedance": impedance,
@@ -520,8 +559,12 @@ def build_scenario(sc: Any, model: LipmModel, period: float | None = None) -> Sc
         raise SimError(
             f"scenario.switch turns a follower into a leader: it needs formulation follower, got {sc.formulation!r}"
         )
+    damping_command = None if sc.damping_command is None else float(sc.damping_command)
+    if damping_command is not None and not (math.isfinite(damping_command) and damping_command > 0.0):
+        raise SimError(f"scenario.damping_command must be a damping > 0 [N s/m] or null, got {sc.damping_command!r}")
     return Scenario(
         name=str(sc.name),
+        damping_command=damping_command,
         duration=duration,
         formulation=sc.formulation,
         command=(velocity[0], velocity[1], velocity[2]),
@@ -532,19 +575,24 @@ def build_scenario(sc: Any, model: LipmModel, period: float | None = None) -> Sc
 
 
 def _refuse_on_mujoco(scenario: Scenario) -> None:
-    """The MuJoCo plant has no hands that feel or realise a wrench yet: collaboration runs on plant=lipm."""
-    reasons = {
-        "follower": "formulation 'follower' needs hands that feel the partner",
-        "leader": "formulation 'leader' needs hands that realise a wrench",
-    }
-    if scenario.formulation in reasons:
-        reason = reasons[scenario.formulation]
-        valid = ", ".join(f for f in sorted(FORMULATIONS) if f not in COLLABORATION)
-    elif scenario.partner is not None:
-        reason, valid = "scenario.partner needs hands to hold", "partner null"
-    else:
-        return
-    raise SimError(f"{reason}: it runs on plant=lipm for now (valid here: {valid})")
+    """A leader whose wrench is a QP variable (eq. 27-30) plans with a wrench its hands must get from someone: on
+    MuJoCo, without a partner, nobody applies it (the robot fell at 1.8 s in fig3_leader)."""
+    leads = scenario.formulation == "leader" or scenario.switch_force is not None
+    if leads and scenario.wrench_bounds is not None and scenario.partner is None:
+        raise SimError(
+            "a leader with scenario.wrench_variable needs a partner to apply its wrench on plant=mujoco "
+            f"(valid: scenario.partner.kind {' or '.join(PARTNER_KINDS)}, e.g. scenario=fig3_leader_hands; "
+            "or wrench_variable null)"
+        )
+
+
+def _refuse_on_lipm(scenario: Scenario) -> None:
+    """The ideal plant is a point mass: it has no hands to carry an object with."""
+    if scenario.partner is not None and scenario.partner.table is not None:
+        raise SimError(
+            "scenario.partner.object (a carried table) needs hands: plant=lipm has none "
+            "(valid there: partner.object.kind null; or plant=mujoco)"
+        )
 
 
 def build_run(cfg: DictConfig) -> RunConfig:
@@ -558,13 +606,18 @@ def build_run(cfg: DictConfig) -> RunConfig:
         raise SimError(f"unknown key '{extra[0]}'; valid keys in the config: {', '.join(schema_keys(''))}")
     _choice("plant", cfg.plant.get("name", None), PLANTS)
     _choice("viz mode", cfg.viz.mode, VIZ_MODES)
+    if cfg.scenario.prediction is not None:  # the scenario's own wrench prediction (e.g. partner)
+        _choice("scenario.prediction", cfg.scenario.prediction, PREDICTIONS)
+        cfg.wpg.prediction = cfg.scenario.prediction
     wpg = build_wpg_config(cfg.wpg, cfg.robot)
     rates = Rates(float(cfg.sim.physics_dt), float(cfg.sim.control_dt), wpg.period)
     scenario = build_scenario(cfg.scenario, wpg.model, wpg.period)
     wpg = dataclasses.replace(wpg, weights=build_weights(wpg.weights, cfg.scenario.weights))
     if wpg.prediction == "partner" and scenario.partner is None:
         raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")
-    if cfg.plant.get("name") == "mujoco":
+    if cfg.plant.get("name") == "lipm":
+        _refuse_on_lipm(scenario)
+    else:
         _refuse_on_mujoco(scenario)
     robot = RobotSection(**OmegaConf.to_container(cfg.robot))
     if not robot.feet_width > 0.0:

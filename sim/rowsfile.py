@@ -5,7 +5,8 @@ Columns (one per scalar, SI units): ``t`` [s]; ``com_x``, ``com_y``, ``com_z`` [
 [m/s]; ``com_planned_x``, ``_y``, ``zmp_measured_x``, ``_y``, ``zmp_planned_x``, ``_y``, ``zmp_estimated_x``, ``_y``,
 ``base_error_x``, ``_y`` [m]; ``wrench_fx`` ... ``wrench_nz`` [N, N m] (applied at the CoM); ``left_x``, ``left_y``
 [m], ``left_yaw`` [rad], ``left_z`` [m], ``left_contact`` (bool), the same for ``right``; ``com_reference_x``,
-``_y`` [m] and ``wrench_reference_fx`` ... ``_nz`` [N, N m] (NaN where they do not apply). The per-row body
+``_y`` [m], ``wrench_reference_fx`` ... ``_nz`` and ``hand_wrench_fx`` ... ``_nz`` [N, N m], ``interaction_x``,
+``_y``, ``_z`` [N], ``object_tilt`` [deg] and ``object_gap`` [m] (NaN where they do not apply). The per-row body
 transforms of the recording (``Rows.extra``) and the IK step durations are not in the file.
 """
 
@@ -33,7 +34,10 @@ VECTORS = {  # Rows attribute: column suffixes
     "wrench": WRENCH,
     "com_reference": ("x", "y"),
     "wrench_reference": WRENCH,
+    "hand_wrench": WRENCH,
+    "interaction": ("x", "y", "z"),
 }
+SCALARS = ("object_tilt", "object_gap")  # Rows attributes of shape (n,)
 
 
 def columns(rows: Rows) -> dict[str, np.ndarray]:
@@ -42,6 +46,7 @@ def columns(rows: Rows) -> dict[str, np.ndarray]:
     for attr, suffixes in VECTORS.items():
         values = getattr(rows, attr)
         out.update({f"{attr}_{s}": values[:, i] for i, s in enumerate(suffixes)})
+    out.update({attr: getattr(rows, attr) for attr in SCALARS})
     for j, side in enumerate(SIDES):
         out.update(
             {f"{side}_x": rows.feet[:, j, 0], f"{side}_y": rows.feet[:, j, 1], f"{side}_yaw": rows.feet[:, j, 2]}
@@ -57,6 +62,7 @@ def from_columns(table: dict[str, np.ndarray]) -> Rows:
         return np.stack([np.asarray(table[n], dtype=float) for n in names], axis=1)
 
     values = {attr: stack([f"{attr}_{s}" for s in suffixes]) for attr, suffixes in VECTORS.items()}
+    values.update({attr: np.asarray(table[attr], dtype=float) for attr in SCALARS})
     feet = np.stack([stack([f"{side}_x", f"{side}_y", f"{side}_yaw"]) for side in SIDES], axis=1)
     return Rows(
         t=np.asarray(table["t"], dtype=float),

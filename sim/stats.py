@@ -1,6 +1,7 @@
 """metrics.json from running statistics over an episode's rows, batch by batch (memory: one batch), e.g. read
 back from ``rows.parquet``: the same figures as :func:`sim.metrics.episode_metrics` and
-:func:`sim.metrics.collaboration_metrics` on the whole rows (a test holds them equal)."""
+:func:`sim.metrics.collaboration_metrics` and :func:`sim.metrics.interaction_metrics` on the whole rows (a test holds
+them equal)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from .metrics import LAST_SECONDS, Outcome, _stats, estimator_drift, zmp_violation
+from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, _stats, estimator_drift, zmp_violation
 from .plant import Rows
 from .rowsfile import GROUP_ROWS, read_batches
 
@@ -53,6 +54,11 @@ class EpisodeStats:
         self.leader_rows, self.leader_distance2, self.leader_sway2 = 0, 0.0, 0.0
         self.leader_final: float | None = None
         self.reference_max: list[float] | None = None  # [force, torque]
+        # interaction (MuJoCo with a partner)
+        self.measured_rows, self.force2, self.force_max = 0, 0.0, 0.0
+        self.tracked_rows, self.track_force2, self.track_torque2 = 0, 0.0, 0.0
+        self.tilt_max: float | None = None
+        self.gap_max: float | None = None
 
     def update(self, rows: Rows) -> None:
         """Account for the next rows (in time order)."""
@@ -84,6 +90,26 @@ class EpisodeStats:
         if self.follower:
             self._follower(rows)
         self._leader(rows)
+        self._interaction(rows)
+
+    def _interaction(self, rows: Rows) -> None:
+        measured = np.isfinite(rows.hand_wrench[:, 0])
+        if measured.any():
+            force = np.linalg.norm(rows.hand_wrench[measured, :2], axis=1)
+            self.measured_rows += len(force)
+            self.force2 += float(np.sum(force**2))
+            self.force_max = max(self.force_max, float(force.max()))
+        tracked = measured & np.isfinite(rows.wrench_reference[:, 0])
+        if tracked.any():
+            error = rows.hand_wrench[tracked] - rows.wrench_reference[tracked]
+            self.tracked_rows += int(tracked.sum())
+            self.track_force2 += float(np.sum(error[:, :2] ** 2))
+            self.track_torque2 += float(np.sum(error[:, 3:5] ** 2))
+        held = np.isfinite(rows.object_tilt)
+        if held.any():
+            tilt, gap = float(rows.object_tilt[held].max()), float(rows.object_gap[held].max())
+            self.tilt_max = tilt if self.tilt_max is None else max(self.tilt_max, tilt)
+            self.gap_max = gap if self.gap_max is None else max(self.gap_max, gap)
 
     def _slip(self, rows: Rows) -> None:
         for j in range(2):
@@ -187,6 +213,26 @@ class EpisodeStats:
             out["com_lateral_sway_m"] = float(np.sqrt(self.leader_sway2 / self.leader_rows))
         if self.reference_max is not None:
             out["wrench_reference_max"] = {"force": self.reference_max[0], "torque": self.reference_max[1]}
+        out.update(
+            {
+                "wrench_tracking_rms": None,
+                "interaction_force_rms_n": None,
+                "interaction_force_max_n": None,
+                "object_tilt_max_deg": None,
+                "object_dropped": None,
+            }
+        )
+        if self.measured_rows:
+            out["interaction_force_rms_n"] = float(np.sqrt(self.force2 / self.measured_rows))
+            out["interaction_force_max_n"] = self.force_max
+        if self.tracked_rows:
+            out["wrench_tracking_rms"] = {
+                "force": float(np.sqrt(self.track_force2 / self.tracked_rows)),
+                "torque": float(np.sqrt(self.track_torque2 / self.tracked_rows)),
+            }
+        if self.tilt_max is not None:
+            out["object_tilt_max_deg"] = self.tilt_max
+            out["object_dropped"] = bool(self.gap_max > OBJECT_HOLD)
         return out
 
 

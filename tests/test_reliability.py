@@ -70,8 +70,10 @@ def assert_same_metrics(streamed: dict, in_memory: dict) -> None:
         ["plant=lipm", "scenario=fig2_follower", "scenario.duration=6"],
         ["plant=lipm", "scenario=fig5_switch", "scenario.duration=8"],
         ["plant=mujoco", "scenario=walk_turn", "scenario.duration=3"],
+        ["plant=mujoco", "scenario=fig3_leader_hands", "scenario.duration=2"],
+        ["plant=mujoco", "scenario=carry_follow", "scenario.duration=2"],
     ],
-    ids=["fig1a", "follower", "switch", "mujoco"],
+    ids=["fig1a", "follower", "switch", "mujoco", "mujoco-hands", "mujoco-carry"],
 )
 def test_metrics_from_the_rows_file_equal_the_in_memory_ones(tmp_path, overrides):
     streamed, in_memory, _, _ = streamed_and_in_memory(tmp_path, overrides)

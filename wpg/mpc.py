@@ -11,7 +11,14 @@ A tick has three parts, each its own method:
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
 the relaxable constraints (the leg's reach, an approximation; counted in ``relaxations``, the plan is
-marked ``relaxed``). If that fails too, :meth:`WalkingPatternGenerator.tick` raises
+marked ``relaxed``). With ``WpgConfig(viability=True)`` every plan must end capturable instead
+(:class:`wpg.terms.TerminalCapturePoint`), and no bound is ever dropped. With ``GaitTiming(adapt=True)``
+the next steps are first re-timed, re-ordered or crossed over (:meth:`WalkingPatternGenerator._candidates`)
+until a plan ends capturable. When none does, the tick says so (counted in ``nonviable``, the plan is
+marked ``viable = False``) and plays the least-bad plan, the one that keeps the ZMP support and the footstep
+box and violates the least (an exact penalty, :func:`wpg.solver.softened`) first the terminal condition
+alone (at the timing in force, then at each candidate timing), then it and the leg's reach.
+If that fails too, :meth:`WalkingPatternGenerator.tick` raises
 :class:`wpg.errors.QpError`; the WPG's own state stays consistent and the previous plan (``wpg.plan``)
 remains valid until its horizon ends (1.6 s by default). The loop keeps playing it, counts the failure
 and ticks again at the next period.
@@ -19,6 +26,8 @@ and ticks again at the next period.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -28,13 +37,27 @@ import numpy as np
 from .cache import BoundedCache
 from .errors import ConfigError, ModelError, QpError, require_finite, require_positive
 from .formulations import Formulation, Weights, make_formulation
-from .gait import FootGeometry, Footprint, GaitTiming, SupportPattern, SupportSchedule, double_support_box, rotation
+from .gait import (
+    FootGeometry,
+    Footprint,
+    GaitTiming,
+    SupportPattern,
+    SupportSchedule,
+    Timeline,
+    double_support_box,
+    rotation,
+    support_pattern,
+)
 from .model import LipmModel, check_state
 from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
-from .solver import QpProblem, QpSolver
-from .terms import FreeStep, Kinematics, Layout, ParamLayout, TickData
+from .solver import QpProblem, QpSolver, softened
+from .terms import FreeStep, Kinematics, Layout, LegReach, ParamLayout, TerminalCapturePoint, TickData
+
+# The least-bad plan's penalty on each violation [1/m, 1/m^2 in cost units]: above any multiplier of the
+# rows it softens in the walks measured (their largest is ~1e1), so a row that can hold does.
+SOFT_LINEAR, SOFT_QUADRATIC = 1e3, 1e3
 
 
 @dataclass(frozen=True)
@@ -52,6 +75,9 @@ class WpgConfig:
             the QP structure, ~40 us from scratch) or 'proxsuite' (~165 us warm-started, at the
             tolerance that makes its answers verify).
         prediction: wrench prediction ('constant', 'linear', 'none').
+        viability: every plan ends capturable (:class:`wpg.terms.TerminalCapturePoint`) and a tick with no
+            such plan plays the least-bad one instead of dropping bounds (see the module docstring); False
+            keeps the paper's QP and the relaxation of the leg's reach. ``gait.adapt`` sets it.
     """
 
     period: float = 0.1
@@ -62,12 +88,15 @@ class WpgConfig:
     weights: Weights = field(default_factory=Weights)
     solver: str = QpSolver.DEFAULT
     prediction: str = "constant"
+    viability: bool = False
 
     def __post_init__(self):
         require_positive("period", self.period)
         if int(self.horizon) != self.horizon or self.horizon < 2:
             raise ConfigError(f"horizon must be an integer >= 2, got {self.horizon!r}")
         self.gait.check_period(self.period)
+        if self.gait.adapt:  # re-timing is triggered by the terminal condition: it needs it
+            object.__setattr__(self, "viability", True)
 
 
 def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> dict[str, Footprint]:
@@ -127,6 +156,7 @@ class _Tick:
     region_yaw: np.ndarray
     contact_yaw: np.ndarray
     yaws: np.ndarray
+    timeline: GaitTiming | Timeline
 
     @property
     def structure(self) -> tuple:
@@ -177,19 +207,21 @@ class WalkingPatternGenerator:
         self.heading = float(heading)
         self.start_time = float(start_time)
         self.steps_done = 0  # steps that have landed
+        self.landed: list[PlannedStep] = []  # each step as planned when it landed, in order
         self.plan: Plan | None = None
         self.last_problem: QpProblem | None = None
         self.relaxations = 0  # ticks solved only without the relaxable constraints
+        self.nonviable = 0  # ticks with no plan that ends capturable (viability): the least-bad one played
         self._last_tick: float | None = None
         self._warm: tuple[np.ndarray, np.ndarray] | None = None
         self._history: np.ndarray | None = None  # (w, 2) CoM positions of the last w ticks, oldest first
         self.supports = SupportSchedule(cfg.gait, cfg.period, cfg.horizon, self.start_time)
         self._step_boxes = {side: cfg.feet.step_box(side) for side in ("left", "right")}
+        self._cross_boxes = {side: cfg.feet.cross_box(side) for side in ("left", "right")}
         self._sole_half = np.tile(cfg.feet.zmp_half_size, (cfg.horizon, 1))
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
-        steps = cfg.gait.steps  # a finite gait: the landing of its last step [s] (or its start); else None
-        last_landing = cfg.gait.landing_time(steps - 1) if steps else 0.0
-        self._stop_time = None if steps is None else self.start_time + last_landing
+        self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
+        self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
@@ -197,6 +229,7 @@ class WalkingPatternGenerator:
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
         self._wrench_terms: BoundedCache[tuple] = BoundedCache(min(cache_size, 4))
         self._layouts: BoundedCache[Layout] = BoundedCache(cache_size)
+        self._patterns: BoundedCache[SupportPattern] = BoundedCache(cache_size)  # of re-timed gaits
         self._param_layouts: BoundedCache[ParamLayout] = BoundedCache(cache_size)
         self._times = self.preview.times  # sample times after the tick [s]
         self.set_formulation(formulation)
@@ -208,6 +241,10 @@ class WalkingPatternGenerator:
         stay; so the next plan starts from the measured state and the planned CoM does not jump."""
         if isinstance(formulation, str):
             formulation = make_formulation(formulation, self.config.weights, self.config.feet)
+        if self.config.viability and not any(isinstance(c, TerminalCapturePoint) for c in formulation.constraints):
+            formulation = dataclasses.replace(
+                formulation, constraints=(*formulation.constraints, TerminalCapturePoint())
+            )
         self.formulation = formulation
         self.predictor = self._configured_predictor if formulation.sees_wrench else NoWrench()
         self.window = formulation.window
@@ -225,7 +262,7 @@ class WalkingPatternGenerator:
 
     def _commit_landings(self, t: float) -> None:
         """Steps whose landing time has passed become known footprints (from the last plan)."""
-        timing = self.config.gait
+        timing = self.timeline
         while timing.steps is None or self.steps_done < timing.steps:
             landing = self.start_time + timing.landing_time(self.steps_done)
             if landing > t + 1e-9:
@@ -234,6 +271,7 @@ class WalkingPatternGenerator:
             if step is None:
                 raise ModelError(f"step {self.steps_done} landed at {landing:.3f} s but no plan holds it")
             self.feet[step.side] = step.target
+            self.landed.append(step)
             self.steps_done += 1
 
     def _shifted_history(self, state: np.ndarray) -> np.ndarray:
@@ -278,43 +316,143 @@ class WalkingPatternGenerator:
             self._history[:-1] = self._history[1:]
             self._history[-1] = state[:, 0]
 
-        tick = self._numbers(t, state, wrench, command, self._history)
+        tick = self._numbers(t, state, wrench, command, self._history, self.timeline)
         problem = self._problem(tick)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (tick.layout.size,) else None
+        viable = True
         try:
             solution = self.solver.solve(problem, warm)
             relaxed = False
         except QpError:
-            if not self.formulation.relaxable:
+            relaxed = False
+            if self.config.viability:
+                self.last_problem = problem
+                retimed, tried = self._retimed(t, state, wrench, command) if self.config.gait.adapt else (None, [])
+                if retimed is not None:
+                    tick, problem, solution = retimed
+                    self.retimings += 1
+                else:
+                    tick, solution, problem = self._least_bad([(tick, problem), *tried])
+                    viable = False
+                    self.nonviable += 1
+                self.timeline = tick.timeline
+            elif not self.formulation.relaxable:
                 raise
-            # Second chance without the approximate constraints (the leg's reach): a plan that may ask
-            # the whole-body controller for a long step beats none.
-            self.last_problem = problem
-            problem = self._problem(tick, relax=True)
-            solution = self.solver.solve(problem, None)
-            relaxed = True
-            self.relaxations += 1
-        self._warm = (solution.x, solution.y) if not relaxed else None
+            else:
+                # Second chance without the approximate constraints (the leg's reach): a plan that may ask
+                # the whole-body controller for a long step beats none.
+                self.last_problem = problem
+                problem = self._problem(tick, relax=True)
+                solution = self.solver.solve(problem, None)
+                relaxed = True
+                self.relaxations += 1
+        self._warm = (solution.x, solution.y) if not relaxed and viable else None
         plan = self._plan(tick, state, solution)
-        plan.relaxed = relaxed
+        plan.relaxed, plan.viable = relaxed, viable
         plan.build_us, plan.solve_us = build_us, solution.solve_time_us
         self.plan = plan
         self.last_problem = problem
         return plan
+
+    def _retimed(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray):
+        """The first candidate timing (:meth:`_candidates`, nearest the timing in force first) whose QP, the
+        terminal capture point included, has a verified answer: (its tick, QP, solution), or None; and the
+        (tick, QP) of the candidates that failed."""
+        tried = []
+        for timeline in self._candidates(t0):
+            tick = self._numbers(t0, state, wrench, command, self._history, timeline)
+            problem = self._problem(tick)
+            try:
+                return (tick, problem, self.solver.solve(problem, None)), tried
+            except QpError:
+                tried.append((tick, problem))
+        return None, tried
+
+    def _candidates(self, t0: float) -> list[Timeline]:
+        """Re-timings of the next step to land (a) and of the one after it (``GaitTiming.adapt``), nearest the
+        timing in force first (landing of a, then single support of a + 1, then lift-off of a).
+
+        Step a lifts off when the timing in force says or, still on the ground, now; its single support is a
+        whole number of periods in ``[min_single_support, max_single_support]`` [s] and it lands one period
+        from now at the earliest (the swing foot is re-timed, not teleported); step a + 1 swings for the base's
+        single support or the shortest one. The double supports stay the base's. With both feet on the ground,
+        the step order may swap too: the foot that landed last steps again (after the timing changes of the
+        same landing time). Last come the same candidates with step a a cross-over step
+        (:meth:`wpg.gait.FootGeometry.cross_box`), when ``feet.cross_y > 0``.
+        """
+        gait, T, timing = self.config.gait, self.config.period, self.timeline
+        a = self.steps_done
+        if gait.steps is not None and a >= gait.steps:
+            return []
+        now = t0 - self.start_time
+        lift, land = timing.liftoff_time(a), timing.landing_time(a)
+        following = (
+            (timing.landing_time(a + 1) - timing.liftoff_time(a + 1))
+            if gait.steps is None or a + 1 < gait.steps
+            else 0.0
+        )
+        singles = T * np.arange(round(gait.min_single_support / T), round(gait.max_single_support / T) + 1)
+        swapped = getattr(timing, "swapped", False)
+        crosses = (False, True) if self.config.feet.cross_y > 0.0 else (False,)
+        grounded = lift > now + 1e-9
+        ranked = []
+        for start in (lift, now) if grounded else (lift,):
+            for single in singles:
+                if start + single < now + T - 1e-9:
+                    continue
+                for after in dict.fromkeys((gait.single_support, gait.min_single_support)):
+                    for swap, cross in itertools.product((False, True) if grounded else (False,), crosses):
+                        deviation = (abs(start + single - land), abs(after - following), abs(start - lift))
+                        if swap or cross or max(deviation) > 1e-9:
+                            change = (cross, deviation[0], swap, *deviation[1:], single)
+                            timeline = Timeline(gait, a, start, (float(single), after), swapped != swap, cross)
+                            ranked.append((change, timeline))
+        return [timeline for _, timeline in sorted(ranked, key=lambda r: r[0])]
+
+    def _least_bad(self, options: list[tuple[_Tick, QpProblem]]):
+        """The plan when none ends capturable: a tick's QP with the terminal condition soft, at the timing in
+        force (``options[0]``) and then at each candidate timing; else with the leg's reach soft too, at the
+        timing in force (:func:`wpg.solver.softened`). The ZMP support and the footstep box stay hard.
+
+        Returns:
+            The tick, the verified solution (x, then the slacks) and the softened problem.
+
+        Raises:
+            QpError: no level could be solved.
+        """
+        error = None
+        for soft, choices in (((TerminalCapturePoint,), options), ((TerminalCapturePoint, LegReach), options[:1])):
+            for tick, problem in choices:
+                relaxed = softened(problem, self._rows(tick, soft), SOFT_LINEAR, SOFT_QUADRATIC)
+                try:
+                    return tick, self.solver.solve(relaxed, None), relaxed
+                except QpError as exc:
+                    error = exc
+        raise error
+
+    def _rows(self, tick: _Tick, kinds: tuple[type, ...]) -> np.ndarray:
+        """Rows of the tick's QP that belong to constraints of the types ``kinds``, in the QP's order."""
+        data, column, rows, start = self._data(tick), tick.p[:, None], [], 0
+        for c in self.formulation.constraints:
+            count = c.bounds(data, column)[0].shape[0]
+            if isinstance(c, kinds):
+                rows.append(np.arange(start, start + count))
+            start += count
+        return np.concatenate(rows)
 
     def build(self, t: float, com_state, wrench=None, command=(0.0, 0.0, 0.0)) -> tuple[QpProblem, TickData]:
         """The QP that a tick at t [s] would solve now, and its :class:`TickData`, without changing the WPG
         (inspection and tests; :meth:`tick` also advances the heading, landings and CoM history first)."""
         state = check_state(com_state)
         wrench = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
-        tick = self._numbers(t, state, wrench, np.asarray(command, dtype=float), self._shifted_history(state))
+        command = np.asarray(command, dtype=float)
+        tick = self._numbers(t, state, wrench, command, self._shifted_history(state), self.timeline)
         return self._problem(tick), self._data(tick)
 
     # ----------------------------------------------------------------------------------------------
-    def _free_steps(self, t0: float) -> dict[int, int]:
+    def _free_steps(self, t0: float, timing: GaitTiming | Timeline) -> dict[int, int]:
         """Steps not landed yet that land strictly inside the horizon: {step index: free variable index}."""
-        timing = self.config.gait
         end = t0 + float(self._times[-1]) - 1e-9
         free: dict[int, int] = {}
         j = self.steps_done
@@ -323,28 +461,36 @@ class WalkingPatternGenerator:
             j += 1
         return free
 
-    def _known(self, j: int) -> Footprint:
-        """The footprint on the ground of the foot that moves in step j (for j < steps_done + 2)."""
-        return self.feet[self.config.gait.swing_side(j)]
+    def _known(self, j: int, timing: GaitTiming | Timeline) -> Footprint:
+        """The footprint on the ground of the foot that moves in step j (for j < steps_done + 2) in ``timing``
+        (a step order swapped at step a: the foot that moved in step a - 1 moves again)."""
+        return self.feet[timing.swing_side(j)]
 
-    def _foot_yaws(self, t0: float, free: dict[int, int], yaw_rate: float) -> dict[int, float]:
+    def _foot_yaws(
+        self, t0: float, free: dict[int, int], yaw_rate: float, timing: GaitTiming | Timeline
+    ) -> dict[int, float]:
         """Yaw [rad] of the known feet and of each free step, fixed before the QP from the yaw-rate command
         (keeps the problem linear, eq. 10), each within ``step_yaw_max`` of the previous foot."""
-        timing, limit = self.config.gait, self.config.feet.step_yaw_max
-        yaw_of = {j: self._known(j).yaw for j in range(self.steps_done - 2, self.steps_done)}
+        limit = self.config.feet.step_yaw_max
+        yaw_of = {j: self._known(j, timing).yaw for j in range(self.steps_done - 2, self.steps_done)}
         for j in free:
             desired = self.heading + yaw_rate * (self.start_time + timing.landing_time(j) - t0)
             delta = math.remainder(desired - yaw_of[j - 1], math.tau)
             yaw_of[j] = yaw_of[j - 1] + min(max(delta, -limit), limit)
         return yaw_of
 
-    def _velocity_reference(self, t0: float, command: np.ndarray) -> np.ndarray:
+    def _velocity_reference(self, t0: float, command: np.ndarray, timing: GaitTiming | Timeline) -> np.ndarray:
         """The velocity reference block of P (2N): per sample, or its mean over the objective's window,
         in the world frame; zero after the last step of a finite gait has landed (with no step left, the
         CoM must come to rest over the feet)."""
         N, T, w = self.config.horizon, self.config.period, self.window
         k = np.arange(2 - w, N + 1)  # samples 2 - w .. N: the past ones for windowed tracking
-        walking = len(k) if self._stop_time is None else int(np.count_nonzero(t0 + T * k <= self._stop_time + 1e-9))
+        steps = timing.steps  # a finite gait stops at the landing of its last step (or at its start)
+        if steps is None:
+            walking = len(k)
+        else:
+            stop = self.start_time + (timing.landing_time(steps - 1) if steps else 0.0)
+            walking = int(np.count_nonzero(t0 + T * k <= stop + 1e-9))
 
         def build():
             heading = self.heading + command[2] * T * k
@@ -359,30 +505,38 @@ class WalkingPatternGenerator:
         return self._references.get((self.heading, *command.tolist(), walking, w), build)
 
     def _numbers(
-        self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, history: np.ndarray
+        self,
+        t0: float,
+        state: np.ndarray,
+        wrench: np.ndarray,
+        command: np.ndarray,
+        history: np.ndarray,
+        timing: GaitTiming | Timeline,
     ) -> _Tick:
-        """The tick's parameter vector P and the pieces of its QP's structure."""
-        cfg, timing = self.config, self.config.gait
+        """The tick's parameter vector P and the pieces of its QP's structure, with the step timing ``timing``."""
+        cfg = self.config
         N = cfg.horizon
-        free = self._free_steps(t0)
+        free = self._free_steps(t0, timing)
         form = self.formulation
         bounds = form.wrench_bounds
         layout_key = (len(free), bounds is not None, bounds is not None and bounds.torque > 0.0)
         layout = self._layouts.get(layout_key, lambda: Layout(N, *layout_key))
-        yaw_of = self._foot_yaws(t0, free, float(command[2]))
+        yaw_of = self._foot_yaws(t0, free, float(command[2]), timing)
 
         steps, step_params = [], []  # the free steps, and their (previous position, lower, upper)
         for j in free:
             side = timing.swing_side(j)
             previous_free = free.get(j - 1, -1)
             steps.append(FreeStep(j, side, yaw_of[j], previous_free, yaw_of[j - 1]))
-            step_params += (self._known(j - 1).position if previous_free < 0 else np.zeros(2), *self._step_boxes[side])
+            previous = self._known(j - 1, timing).position if previous_free < 0 else np.zeros(2)
+            crossing = getattr(timing, "crossing", False) and j == timing.anchor
+            step_params += (previous, *(self._cross_boxes if crossing else self._step_boxes)[side])
 
         # Support region of each sample: centre, yaw, half-size; then every contact's position and yaw.
-        pattern = self.supports.pattern(t0, self.steps_done, len(free))
+        pattern = self._pattern(t0, timing, len(free))
         feet = np.zeros((2 + len(free), 2))  # the feet on the ground, then free steps (0: variables)
-        feet[0] = self._known(self.steps_done - 2).position
-        feet[1] = self._known(self.steps_done - 1).position
+        feet[0] = self._known(self.steps_done - 2, timing).position
+        feet[1] = self._known(self.steps_done - 1, timing).position
         yaws = np.array([yaw_of[j] for j in range(self.steps_done - 2, self.steps_done + len(free))])
         positions, yaws_at = feet[pattern.rows], yaws[pattern.rows]  # of the samples, then the contacts
         centre, contact_position = positions[:N], positions[N:]
@@ -391,7 +545,9 @@ class WalkingPatternGenerator:
         if pattern.double:
             half = half.copy()
             for k, a, b in pattern.double:
-                box = double_support_box(self._known(self.steps_done + a), self._known(self.steps_done + b), cfg.feet)
+                box = double_support_box(
+                    self._known(self.steps_done + a, timing), self._known(self.steps_done + b, timing), cfg.feet
+                )
                 centre[k], region_yaw[k], half[k] = box
 
         # The wrench over the horizon and its part of eq. (8): ZMP heights and offsets.
@@ -405,7 +561,7 @@ class WalkingPatternGenerator:
         sizes = (N, self.window, len(free), len(pattern.contact_sample), form.trajectory is not None, impedance)
         params = self._param_layouts.get(sizes, lambda: ParamLayout(*sizes))
         p = np.empty(params.size)
-        p[params.velocity_ref] = self._velocity_reference(t0, command)
+        p[params.velocity_ref] = self._velocity_reference(t0, command, timing)
         p[params.past_positions] = history.reshape(-1)
         p[params.state] = state.reshape(-1)
         np.subtract(offset.T, centre.T, out=p[params.zmp_shift].reshape(2, N))
@@ -434,7 +590,18 @@ class WalkingPatternGenerator:
             region_yaw,
             contact_yaw,
             yaws,
+            timing,
         )
+
+    def _pattern(self, t0: float, timing: GaitTiming | Timeline, free: int) -> SupportPattern:
+        """The support pattern of the tick at t0 [s] with ``free`` free steps: the schedule's for the base gait,
+        else from the re-timed phases of the samples (cached by what it depends on)."""
+        if timing is self.config.gait:
+            return self.supports.pattern(t0, self.steps_done, free)
+        times = t0 - self.start_time + self._times
+        kinds, js = timing.sample_phases(times, self.config.period)
+        rel = js - self.steps_done
+        return self._patterns.get((kinds.tobytes(), rel.tobytes(), free), lambda: support_pattern(kinds, rel, free))
 
     def _kinematics_of(self, tick: _Tick) -> Kinematics:
         """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure (cached)."""
@@ -517,6 +684,7 @@ class WalkingPatternGenerator:
             contact_free=tick.pattern.contact_free,
             contact_yaw=tick.contact_yaw,
             p=tick.p,
+            zmp_height=tick.zmp_height,
         )
 
     def _problem(self, tick: _Tick, relax: bool = False) -> QpProblem:
@@ -572,8 +740,8 @@ class WalkingPatternGenerator:
         return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0])
 
     def _plan(self, tick: _Tick, state: np.ndarray, solution) -> Plan:
-        x = solution.x
-        layout, timing = tick.layout, self.config.gait
+        layout, timing = tick.layout, tick.timeline
+        x = solution.x[: layout.size]  # (a least-bad plan's slacks follow)
         N, M = layout.horizon, layout.free_steps
         jerk = x[: 2 * N].reshape(2, N).T
         positions = x[2 * N : 2 * (N + M)].reshape(2, M).T.copy()  # (M, 2) landing positions

@@ -1,0 +1,202 @@
+"""Push recovery on the ideal plant: the largest step push held at the CoM that the walk survives, per direction.
+
+Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
+
+Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
+applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
+tick on: onsets are whole ticks, 2.0 s + k 1.6 s / onsets, k = 0 .. onsets - 1, one gait cycle). The episode
+runs 4 s past the onset on :class:`wpg.lipm_plant.LipmPlant`, each tick playing the plan's first jerk; a failed
+tick plays the previous plan.
+
+Survives: over every sub-step (10 a tick) (1) a plan covers the time (no QP failure exhausts it), (2) the CoM's
+ground projection stays within 1 m of a sole on the ground, and (3) the plant's true ZMP (eq. 6, the applied
+wrench) lies within 1 cm of the support polygon, the convex hull of the full soles on the ground
+(``sole_half_length`` x ``sole_half_width``, no margins), but in the first period after the onset: the plant's
+CoM acceleration is continuous (jerk input, eq. 8), so its ZMP jumps by ``c^z F / (m g)`` when the push arrives
+(eq. 6) and the plan can only bring it back into the support by the next sample. With ``--reach``, also (4)
+at every tick, every sole on the ground over the period that ends there within the leg's reach of the CoM plus
+1 cm (``|R^T (p - c)| <= (reach_x, reach_y)``: the sampled rows of ``LegReach``, which the default WPG drops
+and a least-bad plan may violate). The threshold is found by
+bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
+
+Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
+reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
+dropped bounds); ``adaptive`` adds ``GaitTiming(adapt=True)`` (the next steps re-timed when no plan of the
+timing in force ends capturable). Per case and direction: worst / median / best threshold over the onsets [N], and the
+thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for comparison.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from report import emit, parser
+
+from wpg.errors import QpError, WpgError
+from wpg.gait import GaitTiming, rotation
+from wpg.lipm_plant import LipmPlant
+from wpg.mpc import WalkingPatternGenerator, WpgConfig
+
+CASES = {"fixed": {}, "viable": {"viability": True}, "adaptive": {"viability": True, "gait": GaitTiming(adapt=True)}}
+DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
+SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
+
+
+def _turn(o, a, b) -> float:
+    """z of (a - o) x (b - o): > 0 for a left turn."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of points (n, 2)."""
+    pts = sorted(map(tuple, points))
+    lower: list = []
+    upper: list = []
+    for chain, seq in ((lower, pts), (upper, pts[::-1])):
+        for p in seq:
+            while len(chain) >= 2 and _turn(chain[-2], chain[-1], p) <= 0.0:
+                chain.pop()
+            chain.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def outside(point: np.ndarray, hull: np.ndarray) -> float:
+    """Distance [m] from ``point`` to the convex polygon ``hull`` (counter-clockwise), 0 inside."""
+    edges = np.roll(hull, -1, axis=0) - hull
+    rel = point - hull
+    if np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= 0.0):
+        return 0.0
+    s = np.clip(np.einsum("ij,ij->i", rel, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(rel - s[:, None] * edges, axis=1)))
+
+
+def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
+    """The soles on the ground at t [s] (footprints) and their hull (full soles)."""
+    corners, feet = [], []
+    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
+    for side in ("left", "right"):
+        kind, foot = plan.foot(side, t)
+        if kind == "stance":
+            feet.append(foot)
+            corners.append(foot.position + (signs * half) @ rotation(foot.yaw).T)
+    return feet, _hull(np.vstack(corners))
+
+
+def reachable(plan, t: float, com: np.ndarray, limit: np.ndarray) -> bool:
+    """Every sole on the ground over the period that ends at t [s] (by the plan that covered it) within ``limit``
+    (x, y) [m] of the CoM, in the sole's frame (the sampled rows of :class:`wpg.terms.LegReach`)."""
+    for side in ("left", "right"):
+        kind, foot = plan.foot(side, t - 1e-6)
+        if kind == "stance" and np.any(np.abs(rotation(foot.yaw).T @ (foot.position - com)) > limit):
+            return False
+    return True
+
+
+def survives(case: str, force: float, direction: str, onset: float, reach: bool = False) -> bool:
+    """One episode (see the module docstring); True when it survives ((4) too with ``reach``)."""
+    config = WpgConfig(**CASES[case])
+    wpg = WalkingPatternGenerator(config)
+    half = np.array([config.feet.sole_half_length, config.feet.sole_half_width])
+    limit = np.array([config.feet.reach_x, config.feet.reach_y]) + 0.01
+    push = np.zeros(6)
+    push[:2] = force * np.array(DIRECTIONS[direction])
+    plant = LipmPlant(config.model, np.zeros((2, 3)))
+    T, substeps = config.period, 10
+    for i in range(round((onset + AFTER) / T)):
+        t = i * T
+        wrench = push if t >= onset - 1e-9 else np.zeros(6)
+        if reach and wpg.plan is not None and not reachable(wpg.plan, t, plant.state[:, 0], limit):
+            return False
+        try:
+            wpg.tick(t, plant.state, wrench, (SPEED, 0.0, 0.0))
+        except QpError:
+            pass
+        plan = wpg.plan
+        for s in range(substeps):
+            tau = t + s * T / substeps
+            try:
+                jerk = plan.jerk[min(int((tau - plan.t0) / T + 1e-9), len(plan.jerk) - 1)]
+                feet, hull = support(plan, tau, half)
+                plan.sample(tau)  # raises once the plan no longer covers tau
+            except WpgError:
+                return False
+            com = plant.state[:, 0]
+            if min(np.linalg.norm(foot.position - com) for foot in feet) > 1.0:
+                return False
+            if not onset <= tau < onset + T and outside(plant.zmp(wrench), hull) > 0.01:
+                return False
+            plant.advance(jerk, T / substeps)
+    return True
+
+
+def threshold(case: str, direction: str, onset: float, tolerance: float, reach: bool) -> float:
+    """Largest surviving F [N] by bisection in [0, CEILING]."""
+    if survives(case, CEILING, direction, onset, reach):
+        return CEILING
+    lo, hi = 0.0, CEILING
+    while hi - lo > tolerance:
+        mid = (lo + hi) / 2.0
+        lo, hi = (mid, hi) if survives(case, mid, direction, onset, reach) else (lo, mid)
+    return lo
+
+
+def limits(config: WpgConfig, direction: str) -> dict[str, float]:
+    """Capture-point bounds [N] on a push held along ``direction``, from eq. (6) with f^z = 0: the push shifts
+    the pendulum's pivot by ``c^z F / (m g)``.
+
+    - ``stance_only``: no step at all: the ZMP held on the edge of the sole's ZMP box (half-size b after the
+      margins), the CoM at rest leans by at most b: ``F = m g b / c^z`` (the phase where no step can help in time);
+    - ``reach``: stepping freely, the CoM leans ``c^z F / (m g)`` from the ZMP in steady state, the ZMP at most b
+      from the sole's centre and the CoM at most the leg's reach from it: ``F = m g (reach + b) / c^z``.
+    """
+    m, g, cz = config.model.mass, config.model.gravity, config.model.com_height
+    axis = 0 if direction.endswith("x") else 1
+    reach, b = (config.feet.reach_x, config.feet.reach_y)[axis], float(config.feet.zmp_half_size[axis])
+    return {"stance_only": round(m * g * b / cz, 1), "reach": round(m * g * (reach + b) / cz, 1)}
+
+
+def main() -> None:
+    args_parser = parser(__doc__)
+    args_parser.add_argument("--onsets", type=int, default=8)
+    args_parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    args_parser.add_argument("--tolerance", type=float, default=2.5)
+    args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too")
+    args = args_parser.parse_args()
+    cycle = 2 * WpgConfig().gait.step_period
+    onsets = [round(FIRST_ONSET + k * cycle / args.onsets, 6) for k in range(args.onsets)]
+    jobs = [(c, d, o) for c in args.cases for d in DIRECTIONS for o in onsets]
+    with ProcessPoolExecutor() as pool:
+        settings = ([args.tolerance] * len(jobs), [args.reach] * len(jobs))
+        found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
+    results = []
+    for case in args.cases:
+        for direction in DIRECTIONS:
+            values = [f for (c, d, _), f in zip(jobs, found, strict=True) if c == case and d == direction]
+            results.append(
+                {
+                    "case": case,
+                    "direction": direction,
+                    "default": case == "fixed",
+                    "worst_n": min(values),
+                    "median_n": float(np.median(values)),
+                    "best_n": max(values),
+                    "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
+                    "limits_n": limits(WpgConfig(), direction),
+                    "tolerance_n": args.tolerance,
+                    "reach_criterion": args.reach,
+                }
+            )
+    emit(
+        "push_recovery",
+        results,
+        args.json,
+        lambda r: (
+            f"{r['case']:>7} {r['direction']}: worst {r['worst_n']:.1f} N, median {r['median_n']:.1f} N, "
+            f"best {r['best_n']:.1f} N"
+        ),
+    )
+
+
+if __name__ == "__main__":
+    main()
