@@ -83,7 +83,7 @@ def checks(results: dict[str, dict]) -> list[Check]:
     """Each figure's numbers against the paper, eq. (6) or the targets of the collaboration scenarios."""
     out = []
     for name, m in results.items():
-        if "error" in m:
+        if m.get("error"):  # metrics.json has "error": null when nothing escaped the loop
             out.append(Check(name, "episode", None, "runs", False))
             continue
         if name in ("fig1a", "fig1b"):
@@ -144,7 +144,7 @@ def write_table(out: Path, results: dict[str, dict], rows: list[Check]) -> str:
         )
         lines.append(f"| {c.figure} | {c.quantity} | {value} | {c.expected} | {mark[c.ok]} |")
     for name, m in results.items():
-        if "error" in m:
+        if m.get("error"):  # metrics.json has "error": null when nothing escaped the loop
             lines.append(f"| {name} | error | - | {m['error']} | NO |")
     table = "\n".join(lines) + "\n"
     (out / "figures.md").write_text("# The paper's figures, reproduced\n\n" + table)

@@ -69,15 +69,27 @@ REFERENCE_SERIES = {  # plots/<name>: (Rows attribute, column, colour), sent at 
 }
 
 
+EYE_POSITION = (2.4, -2.4, 1.6)  # [m] the 3-D view's eye, from the robot's start: the whole robot, its footsteps
+EYE_TARGET = (0.0, 0.0, 0.5)  # [m] and the wrench arrows in view; the eye then follows the CoM
+
+
 def default_blueprint() -> rrb.Blueprint:
-    """3-D view on the left; x, y and wrench time series on the right."""
+    """3-D view on the left, framing the whole robot, its footsteps and the wrench arrows (EYE_POSITION, following
+    the CoM); x, y and wrench time series on the right."""
 
     def series(name: str, keys: list[str]) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(name=name, origin="/plots", contents=[f"/plots/{k}" for k in keys])
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="robot", origin="/", contents=["/sim/**", "/wpg/**"]),
+            rrb.Spatial3DView(
+                name="robot",
+                origin="/",
+                contents=["/sim/**", "/wpg/**"],
+                eye_controls=rrb.EyeControls3D(
+                    position=EYE_POSITION, look_target=EYE_TARGET, eye_up=(0.0, 0.0, 1.0), tracking_entity="/sim/com"
+                ),
+            ),
             rrb.Vertical(
                 series("x [m]", ["com_x", "zmp_measured_x", "zmp_planned_x", "com_reference_x"]),
                 series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y", "com_reference_y"]),
@@ -142,6 +154,8 @@ class Recorder:
         port: its port.
         sole_half: (2,) sole half-size [m] (support polygon, footstep boxes).
         com_height: CoM height drawn for the planned CoM [m].
+        rate: rows per simulated second sent [Hz] (the first row of each 1 / rate interval); None: every row.
+            The recording grows by about 1.7 kB per row on MuJoCo (the body transforms).
     """
 
     def __init__(
@@ -153,8 +167,11 @@ class Recorder:
         port: int = 9876,
         sole_half=(0.112, 0.065),
         com_height: float = 0.72,
+        rate: float | None = None,
     ) -> None:
         self.mode = mode
+        self.rate = rate
+        self._last_slot = -1  # the 1 / rate interval of the last row sent
         self.sole_half = np.asarray(sole_half, dtype=float)
         self.com_height = float(com_height)
         self.uri: str | None = None
@@ -212,10 +229,20 @@ class Recorder:
         """Queue the rows of one period; sent when CHUNK_ROWS accumulate or at :meth:`flush`."""
         if not self.enabled:
             return
+        if self.rate is not None:
+            rows = self._decimated(rows)
         self._rows.append(rows)
         self._queued += len(rows)
         if self._queued >= CHUNK_ROWS:
             self.flush()
+
+    def _decimated(self, rows: Rows) -> Rows:
+        """The first row of each 1 / rate interval not sent yet."""
+        slots = np.floor(rows.t * self.rate + 1e-9).astype(np.int64)
+        keep = np.flatnonzero(slots > np.concatenate([[self._last_slot], slots[:-1]]))
+        if len(slots):
+            self._last_slot = max(self._last_slot, int(slots[-1]))
+        return rows.take(keep)
 
     def add_plan(self, t: float, plan) -> None:
         """Queue the planned footsteps of the tick at t [s]."""
