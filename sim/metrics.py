@@ -129,6 +129,23 @@ class Outcome:
     switch_time: float | None = None  # follower -> leader (section VI) [s]
 
 
+def outcome_metrics(outcome: Outcome, *, scenario: str, formulation: str, plant: str) -> dict:
+    """The first keys of metrics.json: what ran and how the episode ended (shared by the in-memory and the
+    streamed metrics)."""
+    return {
+        "scenario": scenario,
+        "formulation": formulation,
+        "plant": plant,
+        "duration_s": float(outcome.duration),
+        "fell": bool(outcome.fell),
+        "fall_time_s": None if outcome.fall_time is None else float(outcome.fall_time),
+        "fall_cause": outcome.fall_cause,
+        "interrupted": bool(outcome.interrupted),
+        "error": outcome.error,
+        "steps": int(outcome.steps),
+    }
+
+
 def episode_metrics(
     rows: Rows, outcome: Outcome, *, scenario: str, formulation: str, plant: str, model, sole_half: np.ndarray
 ) -> dict:
@@ -153,16 +170,7 @@ def episode_metrics(
         velocity, offset, violation, flight_time = [0.0, 0.0], [0.0, 0.0], 0.0, 0.0
     ik = _stats(rows.ik_ms)
     return {
-        "scenario": scenario,
-        "formulation": formulation,
-        "plant": plant,
-        "duration_s": float(outcome.duration),
-        "fell": bool(outcome.fell),
-        "fall_time_s": None if outcome.fall_time is None else float(outcome.fall_time),
-        "fall_cause": outcome.fall_cause,
-        "interrupted": bool(outcome.interrupted),
-        "error": outcome.error,
-        "steps": int(outcome.steps),
+        **outcome_metrics(outcome, scenario=scenario, formulation=formulation, plant=plant),
         "mean_com_velocity": [float(v) for v in velocity],
         "com_zmp_offset_m": [float(v) for v in offset],
         "max_zmp_violation_m": violation,

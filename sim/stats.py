@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, _stats, estimator_drift, zmp_violation
+from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, _stats, estimator_drift, outcome_metrics, zmp_violation
 from .plant import Rows
 from .rowsfile import GROUP_ROWS, read_batches
 
@@ -172,16 +172,7 @@ class EpisodeStats:
         n = self.rows
         ik = np.concatenate(outcome.ik_ms) if outcome.ik_ms else np.zeros(0)
         out = {
-            "scenario": scenario,
-            "formulation": formulation,
-            "plant": plant,
-            "duration_s": float(outcome.duration),
-            "fell": bool(outcome.fell),
-            "fall_time_s": None if outcome.fall_time is None else float(outcome.fall_time),
-            "fall_cause": outcome.fall_cause,
-            "interrupted": bool(outcome.interrupted),
-            "error": outcome.error,
-            "steps": int(outcome.steps),
+            **outcome_metrics(outcome, scenario=scenario, formulation=formulation, plant=plant),
             "mean_com_velocity": self.velocity.value() if n else [0.0, 0.0],
             "com_zmp_offset_m": (np.array(self.com_last.value()) - self.zmp_last.value()).tolist() if n else [0.0, 0.0],
             "max_zmp_violation_m": float(self.violation),
