@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wholebody.estimation import cross
 from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
@@ -275,18 +276,15 @@ class MujocoPartner:
         from the handle to the body's CoM; a wrist F/T sensor sees ``xfrc_applied``, not ``qfrc_applied``)."""
         k, b = self._gains
         positions, velocities = self._handles(m, d)
-        total = self.force
-        total[:] = 0.0
+        offsets, bodies = self.offsets, self.bodies
+        f = np.empty((len(bodies), 3))
+        f[:, :2] = k * (self.grip + offsets[:, :2] - positions[:, :2]) + b * (self.grip_velocity - velocities[:, :2])
+        f[:, 2] = k[0] * (offsets[:, 2] - positions[:, 2]) - b[0] * velocities[:, 2] + self.support
         xfrc = d.xfrc_applied
-        xfrc[self.bodies] = 0.0
-        for j, body in enumerate(self.bodies):
-            target, p = self.offsets[j], positions[j]
-            f = np.empty(3)
-            f[:2] = k * (self.grip + target[:2] - p[:2]) + b * (self.grip_velocity - velocities[j, :2])
-            f[2] = k[0] * (target[2] - p[2]) - b[0] * velocities[j, 2] + self.support
-            xfrc[body, :3] += f
-            xfrc[body, 3:] += np.cross(p - d.xipos[body], f)
-            total += f
+        xfrc[bodies] = 0.0
+        np.add.at(xfrc, (bodies, slice(0, 3)), f)
+        np.add.at(xfrc, (bodies, slice(3, 6)), cross(positions - d.xipos[bodies], f))
+        self.force[:] = f.sum(axis=0)
 
 
 def add_table(spec, data, table: TableSpec) -> None:
