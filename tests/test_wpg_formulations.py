@@ -77,7 +77,7 @@ def test_the_qp_gradient_is_that_of_eq_20_on_a_rollout():
         )
 
     x = np.random.default_rng(0).normal(size=problem.size[0])
-    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-7)
     # and the Hessian: the cost is quadratic, so its second differences are exact
     e0, e1 = np.eye(len(x))[0], np.eye(len(x))[N + 3]
     second = (cost(x + e0 + e1) - cost(x + e0) - cost(x + e1) + cost(x)) / 1.0
@@ -125,7 +125,7 @@ def test_the_follower_qp_is_eq_24_on_a_rollout(partner):
         )
 
     x = np.random.default_rng(1).normal(size=problem.size[0])
-    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-7)
     e0, e1 = np.eye(len(x))[2], np.eye(len(x))[N + 5]
     np.testing.assert_allclose(
         problem.H[2, N + 5], cost(x + e0 + e1) - cost(x + e0) - cost(x + e1) + cost(x), atol=1e-7
@@ -157,7 +157,7 @@ def test_the_leader_qp_with_the_wrench_as_variable_is_eq_30_on_a_rollout():
         )
 
     x = np.random.default_rng(2).normal(size=problem.size[0])
-    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-7)
     # eq. (28): each wrench variable has its two-sided bound, torques at 15 N m
     rows = np.flatnonzero(np.abs(problem.C[:, 2 * N :]).sum(axis=1) > 0)
     wrench_rows = [r for r in rows if np.count_nonzero(problem.C[r]) == 1]
