@@ -198,9 +198,11 @@ class Loop:
                 outcome.ik_ms.append(np.asarray(rows.ik_ms, dtype=float))
                 if self.sink is not None:
                     self.sink(rows)
+                # right after the rows file has the period's rows: an interrupt landing in between, with the
+                # recording's work still to come, left the file one period ahead of duration_s
+                outcome.duration = round(t + period, 9)
                 if self.recorder is not None:
                     self.recorder.add_rows(rows)
-                outcome.duration = round(t + period, 9)
                 cause = instability(rows, last_com) or self.plant.fall_cause()
                 last_com = rows.com[-1].copy() if len(rows) else last_com
                 if self.progress is not None:
