@@ -16,6 +16,6 @@ weights:
   wrench: 1.0
 partner:
   kind: follower
-  stiffness: 1000.0
+  stiffness: 3000.0
   damping: 100.0
   admittance: {damping: 10.0, stiffness: 0.0}

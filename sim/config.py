@@ -75,6 +75,7 @@ class WeightsSection:
     beta: float = _WEIGHTS.jerk  # CoM jerk
     gamma: float = _WEIGHTS.zmp  # ZMP centring
     delta: float = _WEIGHTS.wrench  # wrench (leader)
+    wrench_rate: float = _WEIGHTS.wrench_rate  # the wrench's change from sample to sample (leader)
     velocity_window: int = _WEIGHTS.velocity_window
 
 
@@ -193,6 +194,7 @@ class ScenarioWeightsSection:
     jerk: Optional[float] = None  # beta  # noqa: UP045
     zmp: Optional[float] = None  # gamma  # noqa: UP045
     wrench: Optional[float] = None  # delta  # noqa: UP045
+    wrench_rate: Optional[float] = None  # noqa: UP045
     velocity_window: Optional[int] = None  # noqa: UP045
 
 
@@ -365,7 +367,12 @@ def build_wpg_config(wpg: Any, robot: Any) -> WpgConfig:
         gait=GaitTiming(**OmegaConf.to_container(wpg.gait)),
         feet=FootGeometry(**OmegaConf.to_container(wpg.feet)),
         weights=Weights(
-            velocity=w.alpha, jerk=w.beta, zmp=w.gamma, wrench=w.delta, velocity_window=int(w.velocity_window)
+            velocity=w.alpha,
+            jerk=w.beta,
+            zmp=w.gamma,
+            wrench=w.delta,
+            velocity_window=int(w.velocity_window),
+            wrench_rate=w.wrench_rate,
         ),
         solver=wpg.solver,
         prediction=wpg.prediction,

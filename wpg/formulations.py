@@ -6,7 +6,8 @@
   being an unknown disturbance; the reference for comparisons.
 - ``follower`` (eq. 24): the impedance objective (eq. 23) replaces velocity tracking.
 - ``leader`` (eq. 26, 30): CoM trajectory tracking; with ``wrench_bounds`` the wrench over the horizon is a
-  variable of the QP (eq. 27), bounded (eq. 28) and weighed (eq. 29): the reference the hands must realise.
+  variable of the QP (eq. 27), bounded (eq. 28) and weighed (eq. 29), and its change weighed
+  (``Weights.wrench_rate``, :class:`wpg.terms.WrenchRate`, an addition): the reference the hands must realise.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from .terms import (
     Term,
     TrajectoryTracking,
     WrenchBox,
+    WrenchRate,
     WrenchRegularisation,
     ZmpCentring,
     ZmpSupport,
@@ -48,6 +50,8 @@ class Weights:
         jerk: beta, CoM jerk.
         zmp: gamma, ZMP centring.
         wrench: delta, wrench magnitude (leader).
+        wrench_rate: the wrench's change from sample to sample (leader, :class:`wpg.terms.WrenchRate`, an
+            addition to the paper); 0 = the paper's eq. (30).
         velocity_window: samples over which the tracked CoM velocity is averaged (1 = eq. 16 as
             written; the default, two steps, averages out the lateral sway).
     """
@@ -57,6 +61,7 @@ class Weights:
     zmp: float = 1.0
     wrench: float = 0.01
     velocity_window: int = 16
+    wrench_rate: float = 0.0
 
     def __post_init__(self):
         require_nonnegative_fields("weights", self)
@@ -108,6 +113,11 @@ class Formulation:
         """The objectives of non-zero weight (a zero weight is the term removed)."""
         return tuple(t for t in self.objectives if t.weight != 0.0)
 
+    @cached_property
+    def weighs_wrench_rate(self) -> bool:
+        """True when an active objective reads the previous wrench (:class:`wpg.terms.WrenchRate`)."""
+        return any(isinstance(t, WrenchRate) for t in self.active_objectives)
+
     @property
     def window(self) -> int:
         """Past CoM positions the objectives read [ticks]."""
@@ -155,7 +165,8 @@ def leader(
     impedance: Impedance | None = None,
     wrench_bounds: WrenchBox | None = None,
 ) -> Formulation:
-    """Eq. (26) under the standard constraints; with ``wrench_bounds``, eq. (30): the wrench a QP variable."""
+    """Eq. (26) under the standard constraints; with ``wrench_bounds``, eq. (30): the wrench a QP variable, plus
+    the weighed change of that wrench (:class:`wpg.terms.WrenchRate`, ``weights.wrench_rate``; 0 = eq. 30)."""
     if not isinstance(trajectory, ComTrajectory):
         raise ConfigError("formulation 'leader' needs a trajectory (waypoints and duration) for its CoM reference")
     objectives = (
@@ -165,7 +176,7 @@ def leader(
     )
     constraints = _constraints(feet)
     if wrench_bounds is not None:
-        objectives += (WrenchRegularisation(weights.wrench),)
+        objectives += (WrenchRegularisation(weights.wrench), WrenchRate(weights.wrench_rate))
         constraints += (wrench_bounds,)
     return Formulation("leader", objectives, constraints, wrench_bounds=wrench_bounds, trajectory=trajectory)
 

@@ -121,6 +121,9 @@ class _Maps:
     rows: int
 
 
+_WRENCH_CHANNELS = np.array([0, 1, 3, 4])  # f^x, f^y, n^x, n^y of a wrench [f, n]: the leader's variables
+
+
 def _vertical(wrench: np.ndarray) -> np.ndarray:
     """The wrench (N, 6) with only its f^z kept."""
     out = np.zeros_like(wrench)
@@ -558,7 +561,10 @@ class WalkingPatternGenerator:
         kinematics_key = (layout, h.tobytes(), pattern.centre_var.tobytes(), self._force_model())
 
         impedance = form.impedance is not None
+        # wrench variables per sample, when the wrench's change is weighed (eq. 29's rate term)
+        channels = (layout.wrench_slice.stop - layout.wrench_slice.start) // N if form.weighs_wrench_rate else 0
         sizes = (N, self.window, len(free), len(pattern.contact_sample), form.trajectory is not None, impedance)
+        sizes += (channels,)
         params = self._param_layouts.get(sizes, lambda: ParamLayout(*sizes))
         p = np.empty(params.size)
         p[params.velocity_ref] = self._velocity_reference(t0, command, timing)
@@ -573,6 +579,8 @@ class WalkingPatternGenerator:
         if impedance:
             p[params.force] = predicted[:, :2].T.reshape(-1)
             p[params.anchor] = state[:, 0] if self._anchor is None else self._anchor
+        if channels:
+            p[params.previous_wrench] = self._previous_wrench(wrench)[_WRENCH_CHANNELS[:channels]]
         if form.trajectory is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
             p[params.com_reference] = form.trajectory.sample(t0 + self._times).transpose(2, 1, 0).reshape(-1)
         return _Tick(
@@ -592,6 +600,14 @@ class WalkingPatternGenerator:
             yaws,
             timing,
         )
+
+    def _previous_wrench(self, measured: np.ndarray) -> np.ndarray:
+        """The wrench (6,) the leader asked over the period just played (the last plan's first sample), for
+        :class:`wpg.terms.WrenchRate`; the ``measured`` one when the last plan chose none (the first tick, or
+        the first after a switch to the leader)."""
+        if self.plan is None or self.plan.wrench_reference is None:
+            return measured
+        return self.plan.wrench_reference[0]
 
     def _pattern(self, t0: float, timing: GaitTiming | Timeline, free: int) -> SupportPattern:
         """The support pattern of the tick at t0 [s] with ``free`` free steps: the schedule's for the base gait,

@@ -82,6 +82,8 @@ class ParamLayout:
     - ``com_reference`` (6N): the leader's CoM reference (eq. 26): positions, velocities, accelerations;
     - ``force`` (2N): the predicted horizontal force ``f^x, f^y`` over the horizon [N] (eq. 23);
     - ``anchor`` (2): where the follower's spring holds the CoM (eq. 22) [m];
+    - ``previous_wrench`` (2 or 4): the leader's wrench variables' values over the period just played,
+      ``f^x, f^y`` [N] (then ``n^x, n^y`` [N m]), for :class:`WrenchRate`;
     - ``state`` (6): CoM state ``[x, x', x'', y, y', y'']`` at the tick;
     - ``zmp_shift`` (2N): the ZMP offset of the predicted wrench ``G_k f_k`` (eq. 8) minus the support
       region's centre;
@@ -101,6 +103,7 @@ class ParamLayout:
         "com_reference",
         "force",
         "anchor",
+        "previous_wrench",
         "state",
         "zmp_shift",
         "half_size",
@@ -109,10 +112,20 @@ class ParamLayout:
         "one",
     )
 
-    def __init__(self, horizon: int, window: int, free_steps: int, contacts: int, reference: bool, force: bool):
+    def __init__(
+        self,
+        horizon: int,
+        window: int,
+        free_steps: int,
+        contacts: int,
+        reference: bool,
+        force: bool,
+        wrench_channels: int = 0,
+    ):
         N = horizon
-        self.key = (horizon, window, free_steps, contacts, reference, force)
-        sizes = (2 * N, 2 * window, 6 * N if reference else 0, 2 * N if force else 0, 2 if force else 0, 6)
+        self.key = (horizon, window, free_steps, contacts, reference, force, wrench_channels)
+        sizes = (2 * N, 2 * window, 6 * N if reference else 0, 2 * N if force else 0, 2 if force else 0)
+        sizes += (wrench_channels, 6)
         sizes += (2 * N, 2 * N, 6 * free_steps, 2 * contacts, 1)
         start = 0
         for name, n in zip(self.BLOCKS, sizes, strict=True):
@@ -387,6 +400,31 @@ class WrenchRegularisation(Term):
     def residual(self, data, p):
         S = _selection(data.layout)
         return S, np.zeros((len(S), p.shape[1]))
+
+
+@dataclass(frozen=True)
+class WrenchRate(Term):
+    """``||f_0 - f_prev||^2 + sum_k ||f_{k+1} - f_k||^2`` over each wrench variable (f^x, f^y [N], and n^x, n^y
+    [N m] when they are variables): the change of the leader's wrench from one sample to the next, the first
+    sample's from what the previous plan asked over the period just played (``P.previous_wrench``).
+
+    An addition to the paper (not in eq. 29-30): with eq. (29) alone and the paper's delta = 0.01 the wrench of
+    a closed loop on MuJoCo jumps between its bounds (eq. 28) from one tick to the next, faster than the hands'
+    force control (:mod:`wholebody.hands`) can follow on a position-controlled robot; the robot then falls.
+    Weighing the change instead of (only) the magnitude keeps the wrench the QP plans one the hands can realise.
+    The differences are per sample (per period T), not divided by T.
+    """
+
+    equation = "29 (rate; an addition to the paper)"
+
+    def residual(self, data, p):
+        S = _selection(data.layout)
+        N = data.layout.horizon
+        channels = len(S) // N
+        D = np.kron(np.eye(channels), np.eye(N) - np.eye(N, k=-1))  # f_k - f_{k-1}, f_{-1} the previous one
+        r = np.zeros((len(S), p.shape[1]))
+        r[::N] = p[data.params.previous_wrench]
+        return D @ S, r
 
 
 # --------------------------------------------------------------------------------------------------
