@@ -112,9 +112,11 @@ def test_fig2_follower_with_hands_follows_its_impedance():
 def test_fig3_leader_with_hands_realises_its_wrench(fig3_pair):
     (_, ep, m), (_, _, without) = fig3_pair
     assert not m["fell"] and not without["fell"]
-    assert m["trajectory_error_m"]["final"] <= 0.035
+    # the bounds (measured: 2.20 cm, 2.91 N, 37.3 % of the no-wrench run's 3.37 cm)
+    assert m["trajectory_error_m"]["final"] <= 0.03
     assert m["wrench_tracking_rms"]["force"] <= 3.0
-    assert m["com_lateral_sway_m"] <= 0.6 * without["com_lateral_sway_m"]
+    assert m["com_lateral_sway_m"] <= 0.40 * without["com_lateral_sway_m"]
+    assert m["wrench_reference_max"]["torque"] > 5.0  # the sway is taken by the wrench: it is used
     assert without["wrench_tracking_rms"] is None
 
 

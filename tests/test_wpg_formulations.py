@@ -3,6 +3,8 @@ VI): follower, leader, wrench as a variable, partner-aware prediction and the fo
 Gradients against the paper's objectives written from a rollout of the model (not from the terms), identities
 (zero weight == term off, unit weight -> J^T J), closed-loop numbers against analytic results."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -15,7 +17,7 @@ from wpg.model import LipmModel, triple_integrator
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 from wpg.prediction import SpringPartnerPrediction
 from wpg.switch import ForceSwitch
-from wpg.terms import Impedance, WrenchBox, ZmpCentring
+from wpg.terms import Impedance, WrenchBox, WrenchRate, ZmpCentring
 from wpg.trajectory import ComTrajectory
 
 STATE = np.array([[0.01, 0.05, 0.1], [-0.02, 0.1, -0.3]])
@@ -179,6 +181,91 @@ def test_zero_weight_is_the_wrench_term_off_and_the_critically_damped_shorthand_
     explicit = standing(make_formulation("follower", impedance=Impedance(50.0, 2 * np.sqrt(50.0), 1.0)), Weights())[1]
     np.testing.assert_array_equal(short.H, explicit.H)
     np.testing.assert_array_equal(short.g, explicit.g)
+
+
+def rate_leader(weights, torque=15.0):
+    trajectory = ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 4.0, start_time=0.2, origin=(0.01, -0.02))
+    return make_formulation("leader", weights, trajectory=trajectory, wrench_bounds=WrenchBox(20.0, torque))
+
+
+@pytest.mark.parametrize("torque", [15.0, 0.0])
+def test_the_wrench_rate_residual_is_the_change_from_the_previous_wrench_sample_to_sample(torque):
+    weights = Weights(wrench=0.01, wrench_rate=0.3)
+    _, problem, data, _ = standing(rate_leader(weights, torque), weights)
+    channels = 4 if torque else 2
+    assert data.params.previous_wrench.stop - data.params.previous_wrench.start == channels
+    # a fresh WPG has no plan: the previous wrench is the measured one (PUSH: f^x 12, f^y -5, no torque)
+    previous = np.array([12.0, -5.0, 0.0, 0.0])[:channels]
+    np.testing.assert_array_equal(data.p[data.params.previous_wrench], previous)
+    J, r = WrenchRate(0.3).evaluate(data, data.p)
+    x = np.random.default_rng(3).normal(size=problem.size[0])
+    wrench = x[2 * N :].reshape(channels, N)
+    by_hand = np.diff(np.hstack([previous[:, None], wrench]), axis=1)  # f_0 - f_prev, f_1 - f_0, ...
+    np.testing.assert_allclose(J @ x - r, by_hand.reshape(-1), atol=1e-12)
+
+
+def test_the_leader_qp_with_the_wrench_rate_is_eq_30_plus_the_rate_on_a_rollout():
+    weights = Weights(velocity=1.5, jerk=1e-2, zmp=0.7, wrench=0.01, wrench_rate=0.4)
+    form = rate_leader(weights)
+    _, problem, _, centre = standing(form, weights)
+    _, without, _, _ = standing(rate_leader(dataclasses.replace(weights, wrench_rate=0.0)), weights)
+    reference = form.trajectory.sample(0.5 + T * np.arange(1, N + 1))
+    imp = Impedance()
+
+    def cost(x):
+        s = rollout(x)
+        f = x[2 * N :].reshape(4, N)
+        wrench = np.stack([f[0], f[1], np.zeros(N), f[2], f[3], np.zeros(N)], axis=1)
+        e = reference - s
+        rows = (imp.mass * e[:, :, 2] + imp.b * e[:, :, 1] + imp.stiffness * e[:, :, 0]) / imp.b
+        change = np.diff(np.hstack([np.array([[12.0], [-5.0], [0.0], [0.0]]), f]), axis=1)
+        return (
+            0.5 * weights.velocity * np.sum(rows**2)
+            + 0.5 * weights.jerk * np.sum(x[: 2 * N] ** 2)
+            + zmp_cost(s, wrench, centre, weights)
+            + 0.5 * weights.wrench * np.sum(f**2)
+            + 0.5 * weights.wrench_rate * np.sum(change**2)
+        )
+
+    x = np.random.default_rng(4).normal(size=problem.size[0])
+    np.testing.assert_allclose(problem.H @ x + problem.g, numeric_gradient(cost, x), rtol=1e-6, atol=1e-7)
+    # the rate's Hessian block: 0.4 D^T D per channel (D: first differences), nothing outside the wrench
+    D = np.eye(N) - np.eye(N, k=-1)
+    extra = problem.H - without.H
+    np.testing.assert_allclose(extra[2 * N :, 2 * N :], 0.4 * np.kron(np.eye(4), D.T @ D), atol=1e-12)
+    np.testing.assert_allclose(extra[: 2 * N], 0.0, atol=1e-12)
+
+
+def largest_wrench_jump(weights, check=False):
+    """The largest change [N, N m] of the applied wrench reference from one tick to the next over 4 s of walking
+    (ideal plant: the plan's state and wrench realised exactly)."""
+    wpg = WalkingPatternGenerator(WpgConfig(weights=weights), rate_leader(weights))
+    state, jumps = np.zeros((2, 3)), [0.0]
+    for i in range(40):
+        previous = wpg.plan
+        plan = wpg.tick(i * T, state, None if previous is None else previous.sample_wrench(i * T)[0])
+        assert plan.solution.primal_residual <= 1e-6 and plan.solution.dual_residual <= 1e-6  # verified
+        if check:  # the next tick's P holds what this plan asks over the period it plays
+            _, data = wpg.build((i + 1) * T, plan.com_state((i + 1) * T), plan.wrench[0])
+            np.testing.assert_array_equal(data.p[data.params.previous_wrench], plan.wrench_reference[0, [0, 1, 3, 4]])
+        if previous is not None:
+            jumps.append(np.abs(plan.wrench_reference[0] - previous.wrench_reference[0]).max())
+        state = plan.com_state((i + 1) * T)
+    assert wpg.relaxations == 0
+    return max(jumps)
+
+
+def test_with_the_wrench_rate_the_leader_is_solved_verified_and_its_wrench_changes_less():
+    weights = Weights(jerk=10.0, wrench=0.01)
+    free = largest_wrench_jump(weights)
+    rated = largest_wrench_jump(dataclasses.replace(weights, wrench_rate=3.0), check=True)
+    assert free > 1.0 and rated < 0.5 * free
+    # off (weight 0) the term is gone: no previous-wrench block in P
+    off = dataclasses.replace(weights, wrench_rate=0.0)
+    on = dataclasses.replace(weights, wrench_rate=1.0)
+    assert not rate_leader(off).weighs_wrench_rate and rate_leader(on).weighs_wrench_rate
+    _, _, data, _ = standing(rate_leader(off), off)
+    assert data.params.previous_wrench.stop == data.params.previous_wrench.start
 
 
 def mass_spring_damper(times, force, imp):
