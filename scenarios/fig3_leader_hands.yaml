@@ -1,7 +1,7 @@
 # Fig. 3 with hands (plant=mujoco): the leader of fig3_leader (1 m in 10 s, wrench bounds +-20 N, +-20 N m,
 # beta = 3) with a following partner holding both hands (it yields at 1 m/s per 10 N, its grip 3000 N/m,
 # 100 N s/m stiff); the hands realise the wrench reference (wholebody/hands.py).
-# delta (the wrench weight) is 0.13 and the wrench's change is weighed (weights.wrench_rate, wpg.terms.WrenchRate,
+# delta (the wrench weight) is 0.15 and the wrench's change is weighed (weights.wrench_rate, wpg.terms.WrenchRate,
 # an addition to the paper). Measured (fig3-quality branch): with the paper's delta = 0.01 the reference jumps
 # toward its bounds and the robot falls, with or without the rate term (rate 0.1-1: no fall but 61-133 % of the
 # no-wrench sway); a lateral force is hardly realised against a partner that yields (the hands' admittance
@@ -24,7 +24,7 @@ wrench_variable:
   torque: 20.0
 weights:
   jerk: 3.0
-  wrench: 0.13
+  wrench: 0.15
   wrench_rate: 0.05
 partner:
   kind: follower

@@ -112,7 +112,7 @@ def test_fig2_follower_with_hands_follows_its_impedance():
 def test_fig3_leader_with_hands_realises_its_wrench(fig3_pair):
     (_, ep, m), (_, _, without) = fig3_pair
     assert not m["fell"] and not without["fell"]
-    # the bounds (measured: 2.20 cm, 2.91 N, 37.3 % of the no-wrench run's 3.37 cm)
+    # the bounds (measured: 2.28 cm, 2.78 N, 38.8 % of the no-wrench run's 3.37 cm)
     assert m["trajectory_error_m"]["final"] <= 0.03
     assert m["wrench_tracking_rms"]["force"] <= 3.0
     assert m["com_lateral_sway_m"] <= 0.40 * without["com_lateral_sway_m"]
