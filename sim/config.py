@@ -75,8 +75,8 @@ class WeightsSection:
     beta: float = _WEIGHTS.jerk  # CoM jerk
     gamma: float = _WEIGHTS.zmp  # ZMP centring
     delta: float = _WEIGHTS.wrench  # wrench (leader)
-    wrench_rate: float = _WEIGHTS.wrench_rate  # the wrench's change from sample to sample (leader)
     velocity_window: int = _WEIGHTS.velocity_window
+    wrench_rate: float = _WEIGHTS.wrench_rate  # the wrench's change from sample to sample (leader)
 
 
 @dataclass
@@ -194,8 +194,8 @@ class ScenarioWeightsSection:
     jerk: Optional[float] = None  # beta  # noqa: UP045
     zmp: Optional[float] = None  # gamma  # noqa: UP045
     wrench: Optional[float] = None  # delta  # noqa: UP045
-    wrench_rate: Optional[float] = None  # noqa: UP045
     velocity_window: Optional[int] = None  # noqa: UP045
+    wrench_rate: Optional[float] = None  # noqa: UP045
 
 
 @dataclass

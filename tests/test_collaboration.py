@@ -267,7 +267,7 @@ def test_switch_follows_the_force(fig5):
         (
             ["scenario.weights.beta=1"],
             "unknown key 'scenario.weights.beta'; valid keys in 'scenario.weights': velocity, jerk, zmp, wrench, "
-            "velocity_window",
+            "velocity_window, wrench_rate",
         ),
         (["wpg.prediction=partner"], "wpg.prediction 'partner' needs a scenario.partner (kinds: spring, follower)"),
         (
