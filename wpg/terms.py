@@ -408,11 +408,13 @@ class WrenchRate(Term):
     [N m] when they are variables): the change of the leader's wrench from one sample to the next, the first
     sample's from what the previous plan asked over the period just played (``P.previous_wrench``).
 
-    An addition to the paper (not in eq. 29-30): with eq. (29) alone and the paper's delta = 0.01 the wrench of
-    a closed loop on MuJoCo jumps between its bounds (eq. 28) from one tick to the next, faster than the hands'
-    force control (:mod:`wholebody.hands`) can follow on a position-controlled robot; the robot then falls.
-    Weighing the change instead of (only) the magnitude keeps the wrench the QP plans one the hands can realise.
-    The differences are per sample (per period T), not divided by T.
+    An addition to the paper (not in eq. 29-30), because with eq. (29) alone and the paper's delta = 0.01 the
+    leader's wrench jumps from tick to tick (toward its bounds, eq. 28, in a closed loop on MuJoCo), faster than
+    hands force-controlled through a position-controlled arm (:mod:`wholebody.hands`) follow. Weighing the
+    change keeps the reference one they can track: on the ideal plant (1 m in 4 s, beta 10, delta 0.01) the largest
+    change between ticks drops from 19.6 to 6.0 N at weight 3. It does not make delta = 0.01 work on MuJoCo's
+    Fig. 3 (there the sway then grows; see scenarios/fig3_leader_hands.yaml). The differences are per sample
+    (per period T), not divided by T; weight 0 (the default) is the paper's WPG, its parameters not even in P.
     """
 
     equation = "29 (rate; an addition to the paper)"
