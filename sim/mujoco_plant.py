@@ -33,7 +33,7 @@ from wpg.plan import Plan
 
 from .assets import scene_path
 from .errors import SimError
-from .partner import MujocoPartner, add_table
+from .partner import MujocoPartner, add_partner
 from .plant import SIDES, Measurement, Plant, Rows
 from .sensing import SensorChannel, SensorNoise
 from .world import World
@@ -61,7 +61,7 @@ class MujocoPlant(Plant):
             (:class:`wholebody.hands.HandGains` fields: the hand admittance, used with a partner or a leader).
 
     A scenario's partner (:class:`sim.partner.MujocoPartner`) holds the hands (or a table the hands hold), its
-    forces applied at every physics step; the controller then reads the wrist sensors, holds its hands in front
+    spring-damper part of the MuJoCo scene, its grip moved at the control rate; the controller then reads the wrist sensors, holds its hands in front
     of the torso and, as a leader, makes them realise the plan's wrench reference (:mod:`wholebody.hands`). The
     rows then have the wrist wrench at the CoM as ``wrench`` and ``hand_wrench``, the partner's force
     (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
@@ -119,10 +119,9 @@ class MujocoPlant(Plant):
             robot=run.robot.name,
             timestep=run.rates.physics_dt,
             schedule=run.scenario.wrenches,
-            extend=None if table is None else lambda s, d: add_table(s, d, table),
+            extend=None if spec is None else lambda s, d: add_partner(s, d, spec),
         )
         self.partner = None if spec is None else MujocoPartner(spec, self.world)
-        self.world.interaction = self.partner
         self._table = None if table is None else self.world.body_id("table")
         self._handles = (
             None

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wholebody.estimation import cross
 from wpg.trajectory import ComTrajectory
 
 from .errors import SimError, unknown_name
@@ -35,6 +34,9 @@ HANDS = ("left_hand", "right_hand")  # the robot's hand sites a partner may hold
 TABLE_MAX_MASS = 10.0  # [kg]: the robot carries half of it, ~49 N on its hands at most (see TableSpec)
 RELEASE_DELAY = 0.2  # reaction time of a released partner [s]
 RELEASE_RAMP = 0.3  # time its pull takes to fade out [s]
+GRIP_MASS = 0.01  # [kg] of each MuJoCo grip body: its inertia is what the hand feels beyond the spring-damper
+GRIP_SOLREF = (0.002, 1.0)  # the grip's tie to its site: time constant [s] (MuJoCo keeps it >= 2 steps), damping ratio
+GRIP_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)  # impedance 0.99 at any violation: a stiff tie
 
 
 @dataclass(frozen=True)
@@ -188,9 +190,9 @@ def make_partner(
 
 
 class MujocoPartner:
-    """The partner in MuJoCo: a grip whose spring-damper acts on handles (the robot's hand sites, or a carried
-    table's far end) at every physics step (:meth:`apply`, the :class:`sim.world.World`'s interaction; the
-    partner owns those bodies' ``xfrc_applied`` rows).
+    """The partner in MuJoCo: a grip whose spring-damper holds handles (the robot's hand sites, or a carried table's
+    far end), integrated by MuJoCo inside ``mj_step`` (:func:`add_partner` builds it; nothing runs in Python between
+    the physics steps).
 
     The grip g (horizontal, at the handles' initial height) moves once per control step (:meth:`update`):
     along the path while it leads; as an admittance while it follows (``kind: follower``, or a ``spring`` partner
@@ -202,28 +204,45 @@ class MujocoPartner:
     own path. Each of the n handles gets 1/n of k_p and b_p, horizontally toward ``g + offset`` and vertically
     toward its initial height; a table's far end is also held up by half the table's weight.
 
+    In MuJoCo each handle is a light grip body on three slide joints (x, y, z, world axes) tied to its site by a
+    stiff ``connect`` equality constraint (the wrist F/T sensors see constraint forces, as they see contacts):
+    the joints' stiffness and damping are the handle's share of k_p and b_p, their spring rest position is
+    ``g + offset``, and a constant force on the grip body adds b_p g' (and the table's support), so that the force
+    on each site is ``k (g + offset - p) + b (g' - p')`` as above (minus the grip body's own inertia, GRIP_MASS x
+    its acceleration). :meth:`update` writes the rest positions and that force once per control step.
+
     Args:
         spec: the validated partner.
-        world: the world (its model has the table when ``spec.table`` is set, see :func:`add_table`).
+        world: the world, its scene extended by :func:`add_partner` with this ``spec``.
+
+    Raises:
+        SimError: the world's scene lacks the partner's grip bodies.
     """
 
     def __init__(self, spec: SpringPartnerSpec, world) -> None:
-        import mujoco
-
         self.spec = spec
-        self._mujoco = mujoco
         m = world.model
-        names = ("table_far",) if spec.table is not None else spec.hands
+        names = gripped_sites(spec)
         self.sites = [world.site_id(name) for name in names]
-        self.bodies = [int(m.site_bodyid[s]) for s in self.sites]
-        share = 1.0 / len(self.sites)
-        self._gains = (share * spec.gains[0], share * spec.gains[1])  # per handle, x and y (z: x's)
+        grips = [world.body_id(_grip_name(name)) for name in names]
+        first, n = grips[0], len(grips)
+        if grips != list(range(first, first + n)):
+            raise SimError(f"the partner's grip bodies must follow each other in the scene, got ids {grips}")
+        self.bodies = slice(first, first + n)  # the grip bodies (their xfrc_applied rows are the partner's)
+        q0, v0 = int(m.jnt_qposadr[m.body_jntadr[first]]), int(m.jnt_dofadr[m.body_jntadr[first]])
+        self._q, self._v = slice(q0, q0 + 3 * n), slice(v0, v0 + 3 * n)  # x, y, z slide joints per grip, in order
+        self._base = m.body_pos[self.bodies].copy()  # the handles' positions at zero joint displacement [m]
+        self._stiffness = m.jnt_stiffness[m.body_jntadr[first] + np.arange(3 * n)].reshape(n, 3).copy()  # [N/m]
+        self._damping = m.dof_damping[self._v].reshape(n, 3).copy()  # [N s/m]
+        self._data = world.data
+        self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
+        self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
+        self._push = np.zeros((n, 6))  # the constant force on each grip body [N]
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
-        self._velocity = np.zeros(6)
+        self._push[:, 2] = self.support
         self.offsets = np.zeros((len(self.sites), 3))
         self.grip = np.zeros(2)  # g [m]
         self.grip_velocity = np.zeros(2)  # g' [m/s]
-        self.force = np.zeros(3)  # the force applied at the last physics step [N], world frame
         self.path = spec.path
         self.following = spec.kind == "follower"
         self.release_time: float | None = None
@@ -237,30 +256,47 @@ class MujocoPartner:
         self.path = self.spec.path.moved(self.spec.path.start_time, self.grip.copy())
         self.following = self.spec.kind == "follower"
         self.release_time = None
-        self.force[:] = 0.0
+        np.subtract(self.offsets, self._base, out=self._rest)
+        self._hold()
 
-    def _handles(self, m, d) -> tuple[np.ndarray, np.ndarray]:
-        """Handle positions (n, 3) [m] and linear velocities (n, 3) [m/s], world frame."""
-        v = self._velocity
-        velocities = np.empty((len(self.sites), 3))
-        for j, site in enumerate(self.sites):
-            self._mujoco.mj_objectVelocity(m, d, self._mujoco.mjtObj.mjOBJ_SITE, site, v, 0)
-            velocities[j] = v[3:]
-        return d.site_xpos[self.sites], velocities
+    def _hold(self) -> None:
+        """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (+ support)."""
+        spring = self._spring
+        spring[:] = self._rest
+        spring[:, :2] += self.grip
+        self._push[:, :2] = self._damping[:, :2] * self.grip_velocity
+        self._data.xfrc_applied[self.bodies] = self._push
+
+    def _handles(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """Handle positions (n, 3) [m] and velocities (n, 3) [m/s], world frame (the grip bodies' joints)."""
+        n = len(self.sites)
+        return self._base + d.qpos[self._q].reshape(n, 3), d.qvel[self._v].reshape(n, 3)
+
+    @property
+    def force(self) -> np.ndarray:
+        """The force (3,) [N] the grip applies in the current state, summed over the handles, world frame."""
+        d = self._data
+        n = len(self.sites)
+        f = self._stiffness * (self._spring - d.qpos[self._q].reshape(n, 3))
+        f -= self._damping * d.qvel[self._v].reshape(n, 3)
+        f += self._push[:, :3]
+        return f.sum(axis=0)
 
     def update(self, t: float, dt: float, m, d) -> None:
         """Move the grip over one control step of ``dt`` [s] from t [s] (explicit Euler when it follows)."""
         spec = self.spec
-        horizontal = np.hypot(self.force[0], self.force[1])
-        if self.release_time is None and spec.release is not None and horizontal > spec.release:
-            self.release_time = t + RELEASE_DELAY
+        if self.release_time is None and spec.release is not None:
+            force = self.force
+            if np.hypot(force[0], force[1]) > spec.release:
+                self.release_time = t + RELEASE_DELAY
         if self.release_time is not None and t >= self.release_time:
             self.following = True
         if not self.following:
             state = self.path.sample(np.array([t + dt]))[0]
             self.grip, self.grip_velocity = state[:, 0].copy(), state[:, 1].copy()
+            self._hold()
             return
-        positions, velocities = self._handles(m, d)
+        positions, velocities = self._handles(d)
         p = (positions - self.offsets)[:, :2].mean(axis=0)
         v = velocities[:, :2].mean(axis=0)
         k, b = spec.gains
@@ -270,28 +306,59 @@ class MujocoPartner:
         )
         self.grip_velocity = velocity
         self.grip = self.grip + dt * velocity
-
-    def apply(self, m, d) -> None:
-        """The spring-damper's forces at the handles, into their bodies' ``xfrc_applied`` rows (the torque moved
-        from the handle to the body's CoM; a wrist F/T sensor sees ``xfrc_applied``, not ``qfrc_applied``)."""
-        k, b = self._gains
-        positions, velocities = self._handles(m, d)
-        offsets, bodies = self.offsets, self.bodies
-        f = np.empty((len(bodies), 3))
-        f[:, :2] = k * (self.grip + offsets[:, :2] - positions[:, :2]) + b * (self.grip_velocity - velocities[:, :2])
-        f[:, 2] = k[0] * (offsets[:, 2] - positions[:, 2]) - b[0] * velocities[:, 2] + self.support
-        xfrc = d.xfrc_applied
-        xfrc[bodies] = 0.0
-        np.add.at(xfrc, (bodies, slice(0, 3)), f)
-        np.add.at(xfrc, (bodies, slice(3, 6)), cross(positions - d.xipos[bodies], f))
-        self.force[:] = f.sum(axis=0)
+        self._hold()
 
 
-def add_table(spec, data, table: TableSpec) -> None:
+def gripped_sites(spec: SpringPartnerSpec) -> tuple[str, ...]:
+    """The sites the partner's grip holds: the far end of a carried table, else the robot's hands."""
+    return ("table_far",) if spec.table is not None else spec.hands
+
+
+def _grip_name(site: str) -> str:
+    return f"partner_grip_{site}"
+
+
+def add_partner(scene, data, spec: SpringPartnerSpec) -> None:
+    """Add a partner to a MuJoCo ``scene`` (``mujoco.MjSpec``) whose robot stands as in ``data``: the carried table
+    (:func:`add_table`) if there is one, and for each gripped site (:func:`gripped_sites`) a grip body of GRIP_MASS
+    (gravity compensated, no geoms) on three world-axis slide joints, at the site, whose stiffness and damping are
+    the site's share of the partner's gains (z: x's), tied to the site by a ``connect`` constraint (GRIP_SOLREF,
+    GRIP_SOLIMP: ~1e5 N/m, stiff against the partner's hundreds of N/m)."""
+    import mujoco
+
+    positions = {h: data.site_xpos[mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_SITE, h)].copy() for h in HANDS}
+    if spec.table is not None:
+        positions["table_far"] = add_table(scene, data, spec.table)
+    names = gripped_sites(spec)
+    share = 1.0 / len(names)
+    k, b = spec.gains
+    stiffness, damping = share * np.array([k[0], k[1], k[0]]), share * np.array([b[0], b[1], b[0]])
+    for site in names:
+        name = _grip_name(site)
+        body = scene.worldbody.add_body(name=name, pos=positions[site].tolist())
+        body.mass = GRIP_MASS
+        body.inertia = [GRIP_MASS * 1e-4] * 3
+        body.explicitinertial = True
+        body.gravcomp = 1.0
+        for axis, direction, ki, bi in zip("xyz", np.eye(3), stiffness, damping, strict=True):
+            joint = body.add_joint(name=f"{name}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=direction.tolist())
+            joint.stiffness = [float(ki), 0.0, 0.0]
+            joint.damping = [float(bi), 0.0, 0.0]
+        body.add_site(name=name)
+        eq = scene.add_equality(type=mujoco.mjtEq.mjEQ_CONNECT, name1=name, name2=site, objtype=mujoco.mjtObj.mjOBJ_SITE)
+        eq.solref = list(GRIP_SOLREF)
+        eq.solimp = list(GRIP_SOLIMP)
+
+
+def add_table(spec, data, table: TableSpec) -> np.ndarray:
     """Add the carried table to a MuJoCo ``spec`` (``mujoco.MjSpec``) whose robot stands as in ``data``: a free
     box body (visual only: no contacts) whose near edge's handles sit at the hand sites, each held to its hand by a
     soft ``connect`` equality constraint (solref 0.02 s, damping ratio 1), and a site at the far end's middle
-    (``table_far``) for the partner's grip."""
+    (``table_far``) for the partner's grip.
+
+    Returns:
+        (3,) the world position of ``table_far`` [m].
+    """
     import mujoco
 
     hands = np.array([data.site_xpos[mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_SITE, h)] for h in HANDS])
@@ -324,3 +391,4 @@ def add_table(spec, data, table: TableSpec) -> None:
         )
         eq.solref = [0.02, 1.0]
     body.add_site(name="table_far", pos=[half, 0.0, 0.0])
+    return middle + [table.length, 0.0, 0.0]

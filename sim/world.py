@@ -7,7 +7,8 @@ to the body's CoM (``n + (p_site - p_com) x f``): the same generalized force as 
 but visible to the wrist force/torque sensors (MuJoCo's force sensors see ``xfrc_applied`` and contacts, not
 ``qfrc_applied``). The World owns those two ``xfrc_applied`` rows. With wrenches scheduled, each step uses
 ``mj_step1`` / ``mj_step2`` so the application points are those of the state being integrated; without, each
-step is one ``mj_step`` (the same state).
+step is one ``mj_step`` (the same state). A partner (:mod:`sim.partner`) is part of the scene (``extend``),
+integrated by MuJoCo: its steps are plain ``mj_step`` calls too.
 
 Timing of the readings after ``step(n)``: encoders (qpos/qvel) are the new state at ``time``; the IMU comes from
 the last step's dynamics pass (state one timestep earlier), as MuJoCo computes it; the force/torque sensors are
@@ -127,11 +128,7 @@ class World:
         scene: Explicit scene path (overrides ``robot``).
         keyframe: Keyframe to start from.
         extend: ``extend(spec, data)`` adds to the scene (``mujoco.MjSpec``) before it is compiled, ``data`` the
-            plain scene at ``keyframe`` (e.g. :func:`sim.partner.add_table`); None = the scene as it is.
-
-    Attributes:
-        interaction: an object whose ``apply(model, data)`` writes forces (``xfrc_applied``) at every physics
-            step (a partner, :class:`sim.partner.MujocoPartner`); None = none (the steps cost nothing more).
+            plain scene at ``keyframe`` (e.g. :func:`sim.partner.add_partner`); None = the scene as it is.
 
     Raises:
         SimError: unknown robot or keyframe, bad timestep, or a scene lacking the expected sites/sensors.
@@ -158,7 +155,6 @@ class World:
             spec = mujoco.MjSpec.from_file(str(path))
             extend(spec, plain)
             self.model = spec.compile()
-        self.interaction = None
         self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
         self._rk4 = int(self.model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4)
@@ -324,8 +320,7 @@ class World:
         total, ft, sensordata = self._ft_sum, self._ft_adr, d.sensordata
         total[:] = 0.0
         try:
-            interaction = self.interaction
-            if not self._targets and not self._rk4 and interaction is None:
+            if not self._targets and not self._rk4:
                 d.qfrc_applied[:] = 0.0
                 for _ in range(n):
                     mujoco.mj_step(m, d)
@@ -336,8 +331,6 @@ class World:
                     d.qfrc_applied[:] = 0.0
                     if self._targets:
                         self._apply_wrenches(m, d)
-                    if interaction is not None:
-                        interaction.apply(m, d)
                     mujoco.mj_step2(m, d)
                     total += sensordata[ft]
         finally:

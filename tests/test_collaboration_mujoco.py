@@ -15,7 +15,7 @@ from sim.assets import scene_path
 from sim.config import compose_run
 from sim.loop import Loop
 from sim.metrics import run_metrics
-from sim.partner import MujocoPartner, SpringPartnerSpec, TableSpec, add_table
+from sim.partner import MujocoPartner, SpringPartnerSpec, TableSpec, add_partner, add_table
 from sim.plant import make_plant
 from sim.recording import Recorder
 from sim.world import World
@@ -71,10 +71,10 @@ def test_admittance_yields_to_the_force_error_and_holds_without_a_reference():
 # The table and the partner in MuJoCo, without the controller (the servos hold the stand pose).
 def test_table_loads_each_hand_with_a_quarter_of_its_weight():
     table = TableSpec(mass=6.0, length=1.2, width=0.6)
-    world = World(extend=lambda spec, data: add_table(spec, data, table))
     path = ComTrajectory(np.array([[0.0, 0.0], [0.0, 0.0]]), 1.0, start_time=100.0)  # a grip that holds still
-    partner = MujocoPartner(SpringPartnerSpec(1000.0, 100.0, path, table=table), world)
-    world.interaction = partner
+    spec = SpringPartnerSpec(1000.0, 100.0, path, table=table)
+    world = World(extend=lambda scene, data: add_partner(scene, data, spec))
+    partner = MujocoPartner(spec, world)
     partner.start(world.data)
     m, d = world.model, world.data
     for _ in range(300):  # 1.5 s
