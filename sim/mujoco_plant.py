@@ -61,10 +61,11 @@ class MujocoPlant(Plant):
             (:class:`wholebody.hands.HandGains` fields: the hand admittance, used with a partner or a leader).
 
     A scenario's partner (:class:`sim.partner.MujocoPartner`) holds the hands (or a table the hands hold), its
-    spring-damper part of the MuJoCo scene, its grip moved at the control rate; the controller then reads the wrist sensors, holds its hands in front
-    of the torso and, as a leader, makes them realise the plan's wrench reference (:mod:`wholebody.hands`). The
-    rows then have the wrist wrench at the CoM as ``wrench`` and ``hand_wrench``, the partner's force
-    (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
+    spring-damper part of the MuJoCo scene, its grip moved at the control rate; the controller then reads the
+    wrist sensors, holds its hands in front of the torso and, as a leader, makes them realise the plan's wrench
+    reference (:mod:`wholebody.hands`). The rows then have the wrist wrench at the CoM as ``wrench`` and
+    ``hand_wrench`` (computed for the whole period at its end, from each row's poses and readings), the partner's
+    force (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
@@ -251,7 +252,10 @@ class MujocoPlant(Plant):
         if partner is not None:
             grips = np.zeros((n, 3))
             hand_wrench, interaction = rows.hand_wrench, rows.interaction
-            hand_estimate = controller.hand_estimator.estimate
+            hands = controller.hand_estimator  # the hand wrench rows: at the end, from each row's poses and readings
+            k = len(hands.sensors)
+            hand_rot, hand_pos, hand_beyond = np.zeros((n, k, 9)), np.zeros((n, k, 3)), np.zeros((n, k, 3))
+            hand_readings = np.zeros((n, k, 6))
         m = self.world.model
         for i, t_next in enumerate(rows.t.tolist()):
             if partner is not None:
@@ -275,11 +279,10 @@ class MujocoPlant(Plant):
             if log_wrench:
                 wrench[i] = world.scheduled_wrench_at_com(t_next)
             if partner is not None:
-                w = hand_estimate(truth, true_com)
-                hand_wrench[i, :3], hand_wrench[i, 3:] = w.force, w.torque
-                wrench[i] += hand_wrench[i]
+                hands.poses(hand_rot[i], hand_pos[i], hand_beyond[i])
+                hands.readings(truth, hand_readings[i])
                 interaction[i] = partner.force
-                grips[i, :2], grips[i, 2] = partner.grip, partner.offsets[:, 2].mean()
+                grips[i, :2], grips[i, 2] = partner.grip, partner.height
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
                     handles, hand_sites = self._handles
@@ -290,6 +293,9 @@ class MujocoPlant(Plant):
             xpos.take(bodies, axis=0, out=translation[i])
             xquat.take(bodies, axis=0, out=body_quat[i])
         self._cause = self.world.fall_cause()
+        if partner is not None:
+            hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
+            wrench += hand_wrench
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation

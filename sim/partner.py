@@ -238,6 +238,9 @@ class MujocoPartner:
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
         self._push = np.zeros((n, 6))  # the constant force on each grip body [N]
+        self._mean_offset = np.zeros(2)
+        self._gains = spec.gains
+        self.height = 0.0
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
         self._push[:, 2] = self.support
         self.offsets = np.zeros((len(self.sites), 3))
@@ -257,6 +260,8 @@ class MujocoPartner:
         self.following = self.spec.kind == "follower"
         self.release_time = None
         np.subtract(self.offsets, self._base, out=self._rest)
+        self._mean_offset = -self._rest[:, :2].sum(axis=0)  # sum of (base - offset): P = mean(base + q - offset)
+        self.height = float(self.offsets[:, 2].mean())  # the grip's height [m]
         self._hold()
 
     def _hold(self) -> None:
@@ -266,11 +271,6 @@ class MujocoPartner:
         spring[:, :2] += self.grip
         self._push[:, :2] = self._damping[:, :2] * self.grip_velocity
         self._data.xfrc_applied[self.bodies] = self._push
-
-    def _handles(self, d) -> tuple[np.ndarray, np.ndarray]:
-        """Handle positions (n, 3) [m] and velocities (n, 3) [m/s], world frame (the grip bodies' joints)."""
-        n = len(self.sites)
-        return self._base + d.qpos[self._q].reshape(n, 3), d.qvel[self._v].reshape(n, 3)
 
     @property
     def force(self) -> np.ndarray:
@@ -296,14 +296,13 @@ class MujocoPartner:
             self.grip, self.grip_velocity = state[:, 0].copy(), state[:, 1].copy()
             self._hold()
             return
-        positions, velocities = self._handles(d)
-        p = (positions - self.offsets)[:, :2].mean(axis=0)
-        v = velocities[:, :2].mean(axis=0)
-        k, b = spec.gains
-        own = self.path.sample(np.array([t]))[0][:, 0] if spec.admittance_stiffness > 0.0 else self.grip
-        velocity = (-k * (self.grip - p) + b * v + spec.admittance_stiffness * (own - self.grip)) / (
-            spec.admittance_damping + b
-        )
+        n = len(self.sites)
+        p = (d.qpos[self._q].reshape(n, 3)[:, :2].sum(axis=0) + self._mean_offset) * (1.0 / n)
+        v = d.qvel[self._v].reshape(n, 3)[:, :2].sum(axis=0) * (1.0 / n)
+        k, b = self._gains
+        stiffness = spec.admittance_stiffness
+        own = self.path.sample(np.array([t]))[0][:, 0] if stiffness > 0.0 else self.grip
+        velocity = (-k * (self.grip - p) + b * v + stiffness * (own - self.grip)) / (spec.admittance_damping + b)
         self.grip_velocity = velocity
         self.grip = self.grip + dt * velocity
         self._hold()
@@ -345,7 +344,9 @@ def add_partner(scene, data, spec: SpringPartnerSpec) -> None:
             joint.stiffness = [float(ki), 0.0, 0.0]
             joint.damping = [float(bi), 0.0, 0.0]
         body.add_site(name=name)
-        eq = scene.add_equality(type=mujoco.mjtEq.mjEQ_CONNECT, name1=name, name2=site, objtype=mujoco.mjtObj.mjOBJ_SITE)
+        eq = scene.add_equality(
+            type=mujoco.mjtEq.mjEQ_CONNECT, name1=name, name2=site, objtype=mujoco.mjtObj.mjOBJ_SITE
+        )
         eq.solref = list(GRIP_SOLREF)
         eq.solimp = list(GRIP_SOLIMP)
 

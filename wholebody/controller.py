@@ -337,8 +337,7 @@ class WalkingController:
         est = self.zmp_estimator.estimate(self._vector)
         self._zmp_measured = est.zmp if est.valid else None
         if self.hands is not None:
-            for j, sensor in enumerate(self.hand_estimator.sensors):
-                self._hand_forces[j] = sensor.environment_wrench(self._vector)[0]
+            self._hand_forces[:] = self.hand_estimator.environment_wrenches(self._vector)[0]
         return est
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:

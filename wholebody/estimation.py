@@ -283,6 +283,44 @@ class HandWrenchEstimator:
     ) -> None:
         self.model = model
         self.sensors = [WrenchSensor(model, f, n, compensate_hand_weight) for f, n in sensors]
+        # All sensors at once: WrenchSensor.environment_wrench's operations on (k, 3) rows (the same bits).
+        m = model.mj_model
+        self._sites = np.array([w.site for w in self.sensors])
+        self._bodies = np.array([w.body for w in self.sensors])
+        self._readings = np.array(
+            [[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in self.sensors]
+        )
+        self._weight = m.body_subtreemass[self._bodies][:, None] * model.gravity if compensate_hand_weight else None
+
+    def poses(self, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray) -> None:
+        """Copy the sensors' poses in the model's current configuration into (k, 9) site rotations, (k, 3) site
+        positions [m] and (k, 3) CoMs of what lies beyond each sensor [m] (for :meth:`estimate_many`)."""
+        d = self.model.mj_data
+        d.site_xmat.take(self._sites, axis=0, out=rotations)
+        d.site_xpos.take(self._sites, axis=0, out=positions)
+        d.subtree_com.take(self._bodies, axis=0, out=beyond)
+
+    def readings(self, sensordata: np.ndarray, out: np.ndarray) -> None:
+        """Copy the sensors' readings (k, 6) [N, N m] (force, torque) out of a sensor vector."""
+        sensordata.take(self._readings, out=out)
+
+    def _environment(self, rotations, positions, beyond, readings) -> tuple[np.ndarray, np.ndarray]:
+        """WrenchSensor.environment_wrench on rows (..., k): forces and torques about the sites (..., k, 3)."""
+        rot = rotations.reshape(*rotations.shape[:-1], 3, 3)
+        f = -(rot @ readings[..., :3, None])[..., 0]
+        n = -(rot @ readings[..., 3:, None])[..., 0]
+        if self._weight is not None:
+            f -= self._weight
+            n -= cross(beyond - positions, self._weight)
+        return f, n
+
+    def environment_wrenches(self, sensordata: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`WrenchSensor.environment_wrench` of every sensor: forces (k, 3) [N], torques (k, 3) [N m] about
+        the sites, site positions (k, 3) [m], world-aligned (call :meth:`RobotModel.update` first)."""
+        d = self.model.mj_data
+        p = d.site_xpos[self._sites]
+        f, n = self._environment(d.site_xmat[self._sites], p, d.subtree_com[self._bodies], sensordata[self._readings])
+        return f, n, p
 
     def estimate(self, sensordata: np.ndarray, com: np.ndarray | None = None) -> ComWrench:
         """Sum of the hands' external wrenches about the CoM.
@@ -295,14 +333,18 @@ class HandWrenchEstimator:
             The wrench at the CoM.
         """
         c = self.model.mj_data.subtree_com[1].copy() if com is None else np.asarray(com, dtype=float)
-        f_tot = np.zeros(3)
-        n_tot = np.zeros(3)
-        for s in self.sensors:
-            f, n, p = s.environment_wrench(sensordata)
-            f_c, n_c = transport_wrench(f, n, p, c)
-            f_tot += f_c
-            n_tot += n_c
-        return ComWrench(force=f_tot, torque=n_tot, com=c)
+        f, n, p = self.environment_wrenches(sensordata)
+        n += cross(p - c, f)  # transported to the CoM (transport_wrench, every row)
+        return ComWrench(force=f.sum(axis=0), torque=n.sum(axis=0), com=c)
+
+    def estimate_many(
+        self, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray, readings: np.ndarray, com: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`estimate` of n instants at once, from their :meth:`poses` (n, k, ...), :meth:`readings` (n, k, 6)
+        and CoM points (n, 3) [m]: the wrenches (n, 6) [N, N m] at the CoM, the same numbers."""
+        f, n = self._environment(rotations, positions, beyond, readings)
+        n += cross(positions - com[:, None, :], f)
+        return np.concatenate([f.sum(axis=1), n.sum(axis=1)], axis=1)
 
 
 # Base estimators -------------------------------------------------------------------------------
