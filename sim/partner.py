@@ -34,7 +34,7 @@ HANDS = ("left_hand", "right_hand")  # the robot's hand sites a partner may hold
 TABLE_MAX_MASS = 10.0  # [kg]: the robot carries half of it, ~49 N on its hands at most (see TableSpec)
 RELEASE_DELAY = 0.2  # reaction time of a released partner [s]
 RELEASE_RAMP = 0.3  # time its pull takes to fade out [s]
-GRIP_MASS = 0.01  # [kg] of each MuJoCo grip body: its inertia is what the hand feels beyond the spring-damper
+GRIP_MASS = 0.03  # [kg] of each MuJoCo grip body (a tenth of a hand): its inertia is what a hand feels beyond the law
 GRIP_SOLREF = (0.002, 1.0)  # the grip's tie to its site: time constant [s] (MuJoCo keeps it >= 2 steps), damping ratio
 GRIP_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)  # impedance 0.99 at any violation: a stiff tie
 
@@ -322,7 +322,7 @@ def add_partner(scene, data, spec: SpringPartnerSpec) -> None:
     (:func:`add_table`) if there is one, and for each gripped site (:func:`gripped_sites`) a grip body of GRIP_MASS
     (gravity compensated, no geoms) on three world-axis slide joints, at the site, whose stiffness and damping are
     the site's share of the partner's gains (z: x's), tied to the site by a ``connect`` constraint (GRIP_SOLREF,
-    GRIP_SOLIMP: ~1e5 N/m, stiff against the partner's hundreds of N/m)."""
+    GRIP_SOLIMP: ~2.5e5 N/m, stiff against the partner's hundreds of N/m)."""
     import mujoco
 
     positions = {h: data.site_xpos[mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_SITE, h)].copy() for h in HANDS}
