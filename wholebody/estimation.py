@@ -318,8 +318,9 @@ class HandWrenchEstimator:
         """:meth:`WrenchSensor.environment_wrench` of every sensor: forces (k, 3) [N], torques (k, 3) [N m] about
         the sites, site positions (k, 3) [m], world-aligned (call :meth:`RobotModel.update` first)."""
         d = self.model.mj_data
-        p = d.site_xpos[self._sites]
-        f, n = self._environment(d.site_xmat[self._sites], p, d.subtree_com[self._bodies], sensordata[self._readings])
+        p = d.site_xpos.take(self._sites, axis=0)
+        beyond = d.subtree_com.take(self._bodies, axis=0)
+        f, n = self._environment(d.site_xmat.take(self._sites, axis=0), p, beyond, sensordata.take(self._readings))
         return f, n, p
 
     def estimate(self, sensordata: np.ndarray, com: np.ndarray | None = None) -> ComWrench:
