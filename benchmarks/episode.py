@@ -12,6 +12,9 @@ figure is ``first_episode_real_time_factor``, what a ``cowalk`` run sees); each 
 over all the episodes; ``mj_step_us``, the median bare ``mj_step`` time measured before each episode, tells how
 fast the machine was meanwhile (~26 us on a quiet one here), and ``physics_share`` = real-time factor x bare
 ``mj_step`` time per simulated ms, the loop's speed relative to bare physics (less sensitive to the host's load).
+``time_shares``: where the loop's wall time went (medians over the episodes): ``physics`` (bare ``mj_step`` time
+of its steps, = ``physics_share``), ``plant_other`` (the rest of the plant's periods: controller, IK, sensing,
+logging), ``wpg`` (the WPG ticks) and ``rest`` (the loop's own work and the recording).
 With several scenarios, each case's ``ratio_to_first`` compares its real-time factor with the first scenario's
 (the collaboration case ``fig3_leader_hands``, the leader with its partner holding the hands, against
 ``walk_forward``).
@@ -61,9 +64,9 @@ def mj_step_us(plant) -> float:
     return float(np.median(times)) * 1e6
 
 
-def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float], bool, float, float]:
-    """One episode: its real-time factor, the plant's period timings [us], whether it fell, its duration [s], and
-    the bare ``mj_step`` time [us] measured just before it."""
+def run(scenario: str, duration: float, record: bool) -> tuple:
+    """One episode: its real-time factor, the plant's period timings [us], whether it fell, its duration [s], the
+    bare ``mj_step`` time [us] measured just before it, and its WPG ticks' total time / wall time."""
     cfg = compose_run([f"scenario={scenario}", f"scenario.duration={duration}", "plant=mujoco"])
     plant = TimedPlant(make_plant(cfg))
     plant.start()
@@ -82,7 +85,8 @@ def run(scenario: str, duration: float, record: bool) -> tuple[float, list[float
         if recorder is not None:
             recorder.close()
     out = episode.outcome
-    return out.duration / out.wall_time, plant.periods, out.fell, out.duration, step_us
+    wpg = 1e-3 * float(np.sum(out.wpg_tick_ms)) / out.wall_time
+    return out.duration / out.wall_time, plant.periods, out.fell, out.duration, step_us, wpg
 
 
 def summary(scenario: str, solver: str, record: bool, episodes: list[tuple], default: bool) -> dict:
@@ -99,7 +103,22 @@ def summary(scenario: str, solver: str, record: bool, episodes: list[tuple], def
         "duration_s": episodes[0][3],
         "mj_step_us": round(float(np.median([e[4] for e in episodes])), 1),
         "physics_share": round(float(np.median([e[0] * e[4] * 1e-3 for e in episodes])), 3),
+        "time_shares": shares(episodes),
     }
+
+
+def shares(episodes: list[tuple]) -> dict:
+    """Median fractions of the loop's wall time: bare physics, the plant's other work, the WPG, the rest."""
+    physics = [e[0] * e[4] * 1e-3 for e in episodes]  # rtf x mj_step [us] / 1 ms: the physics' part of the wall
+    plant = [1e-6 * float(np.sum(e[1])) * e[0] / e[3] for e in episodes]  # the periods' time / wall time
+    wpg = [e[5] for e in episodes]
+    out = {
+        "physics": np.median(physics),
+        "plant_other": np.median(np.subtract(plant, physics)),
+        "wpg": np.median(wpg),
+        "rest": np.median(1.0 - np.add(plant, wpg)),
+    }
+    return {k: round(float(v), 3) for k, v in out.items()}
 
 
 def main() -> None:
