@@ -238,8 +238,8 @@ class MujocoPartner:
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
         self._push = np.zeros((n, 6))  # the constant force on each grip body [N]
-        self._mean_offset = np.zeros(2)
-        self._gains = spec.gains
+        self._mean_offset = [0.0, 0.0]
+        self._gains = tuple(g.tolist() for g in spec.gains)  # ((k_x, k_y), (b_x, b_y))
         self.height = 0.0
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
         self._push[:, 2] = self.support
@@ -260,7 +260,7 @@ class MujocoPartner:
         self.following = self.spec.kind == "follower"
         self.release_time = None
         np.subtract(self.offsets, self._base, out=self._rest)
-        self._mean_offset = -self._rest[:, :2].sum(axis=0)  # sum of (base - offset): P = mean(base + q - offset)
+        self._mean_offset = (-self._rest[:, :2].sum(axis=0)).tolist()  # sum of (base - offset): P = mean(base + q - o)
         self.height = float(self.offsets[:, 2].mean())  # the grip's height [m]
         self._hold()
 
@@ -296,15 +296,20 @@ class MujocoPartner:
             self.grip, self.grip_velocity = state[:, 0].copy(), state[:, 1].copy()
             self._hold()
             return
-        n = len(self.sites)
-        p = (d.qpos[self._q].reshape(n, 3)[:, :2].sum(axis=0) + self._mean_offset) * (1.0 / n)
-        v = d.qvel[self._v].reshape(n, 3)[:, :2].sum(axis=0) * (1.0 / n)
-        k, b = self._gains
-        stiffness = spec.admittance_stiffness
-        own = self.path.sample(np.array([t]))[0][:, 0] if stiffness > 0.0 else self.grip
-        velocity = (-k * (self.grip - p) + b * v + stiffness * (own - self.grip)) / (spec.admittance_damping + b)
-        self.grip_velocity = velocity
-        self.grip = self.grip + dt * velocity
+        n = len(self.sites)  # on Python floats (a dozen numpy calls on 2-vectors cost more than the arithmetic)
+        q, v = d.qpos[self._q].tolist(), d.qvel[self._v].tolist()
+        (kx, ky), (bx, by) = self._gains
+        gx, gy = self.grip.tolist()
+        px, py = (sum(q[0::3]) + self._mean_offset[0]) / n, (sum(q[1::3]) + self._mean_offset[1]) / n
+        vx, vy = sum(v[0::3]) / n, sum(v[1::3]) / n
+        stiffness, damping = spec.admittance_stiffness, spec.admittance_damping
+        ox, oy = self.path.sample(np.array([t]))[0][:, 0].tolist() if stiffness > 0.0 else (gx, gy)
+        velocity = (
+            (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
+            (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
+        )
+        self.grip_velocity = np.array(velocity)
+        self.grip = np.array([gx + dt * velocity[0], gy + dt * velocity[1]])
         self._hold()
 
 
