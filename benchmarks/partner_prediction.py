@@ -16,7 +16,7 @@ from metrics.json; ``median_us`` / ``p99_us`` of the WPG tick.
 from __future__ import annotations
 
 import numpy as np
-from report import emit, parser, timing
+from report import emit, parser
 
 from sim.config import compose_run
 from sim.loop import Loop
@@ -44,11 +44,13 @@ def run(scenario: str, duration: float, prediction: str) -> dict:
     force = np.linalg.norm(rows.wrench[:, :2], axis=1)
     x = rows.com[:, 0] - rows.com[0, 0]
     metrics = run_metrics(cfg, episode, "lipm")
+    ticks = episode.outcome.wpg_tick_ms
     return {
         "case": f"{scenario}_{prediction}",
         "solver": cfg.wpg.solver,
         "default": prediction == WpgConfig().prediction,
-        **timing(np.asarray(episode.outcome.wpg_tick_ms) * 1e3),
+        "median_us": round(ticks.quantile(0.5) * 1e3, 1),  # within sim.timing.RESOLUTION of the exact ones
+        "p99_us": round(ticks.quantile(0.99) * 1e3, 1),
         "peak_force_n": round(float(force.max()), 3),
         "rms_force_n": round(float(np.sqrt(np.mean(force**2))), 3),
         "com_overshoot_m": round(float(max(0.0, x.max() - x[-1])), 4),

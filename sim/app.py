@@ -53,6 +53,8 @@ PLOT_ROWS = 20_000  # at most this many rows (one in k) go to the plots
 class Signals:
     """SIGINT and SIGTERM (a scheduler, ``timeout``) during the episode interrupt it like Ctrl-C; while the outputs
     are written afterwards they are only recorded, so metrics.json, the recording and the plots are complete.
+    Inside :meth:`held` (the loop's rows file and duration_s, updated together) an interrupting signal is held and
+    raised when the section ends.
 
     Only the main thread can install handlers; elsewhere (a thread pool) this does nothing.
     """
@@ -60,6 +62,8 @@ class Signals:
     def __init__(self) -> None:
         self.received: str | None = None
         self._saved: dict = {}
+        self._holding = False  # inside held(): a signal only sets _pending
+        self._pending = False
 
     def _install(self, raising: bool) -> None:
         if threading.current_thread() is not threading.main_thread():
@@ -68,7 +72,10 @@ class Signals:
         def handler(number, frame):
             self.received = self.received or signal.Signals(number).name
             if raising:
-                raise KeyboardInterrupt
+                if self._holding:
+                    self._pending = True
+                else:
+                    raise KeyboardInterrupt
 
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous = signal.signal(sig, handler)
@@ -82,11 +89,33 @@ class Signals:
         """From now on a signal is only recorded."""
         self._install(raising=False)
 
+    def held(self) -> _Held:
+        """A section no signal interrupts: one that comes inside raises KeyboardInterrupt as the section ends."""
+        return _Held(self)
+
     def restore(self) -> None:
         """The handlers from before."""
         for sig, previous in self._saved.items():
             signal.signal(sig, previous)
         self._saved = {}
+
+
+class _Held:
+    """The context manager of :meth:`Signals.held`."""
+
+    def __init__(self, signals: Signals) -> None:
+        self.signals = signals
+
+    def __enter__(self) -> None:
+        self.signals._holding = True
+
+    def __exit__(self, kind, value, traceback) -> None:
+        signals = self.signals
+        signals._holding = False  # a signal from here on raises in the handler: the section is complete
+        if signals._pending:
+            signals._pending = False
+            if kind is None:
+                raise KeyboardInterrupt
 
 
 def exit_status(metrics: dict, received: str | None) -> int:
@@ -145,7 +174,14 @@ def run_episode(run: RunConfig, out: Path, provenance: dict | None = None) -> tu
     signals.interrupting()
     try:
         episode = Loop(
-            plant, run.wpg, run.scenario, recorder, sink=writer.write, keep_rows=False, progress=progress
+            plant,
+            run.wpg,
+            run.scenario,
+            recorder,
+            sink=writer.write,
+            keep_rows=False,
+            progress=progress,
+            atomic=signals.held,
         ).run()
     finally:
         signals.deferring()

@@ -27,6 +27,7 @@ e.g. :class:`sim.rowsfile.RowsWriter`, which keeps memory flat) and the outcome,
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
@@ -121,6 +122,9 @@ class Loop:
         sink: called with each period's rows as they come (e.g. ``RowsWriter.write``), or None.
         keep_rows: keep the rows in memory and return them in the Episode (False: ``Episode.rows`` is empty).
         progress: called with (outcome, t) after each period (e.g. :class:`sim.progress.Progress`), or None.
+        atomic: returns the context manager of a section no signal interrupts (e.g. :meth:`sim.app.Signals.held`):
+            the sink takes a period's rows and duration_s moves to its end inside it, so an interrupt never leaves
+            the rows file a period ahead of duration_s; None: no such section.
     """
 
     def __init__(
@@ -133,6 +137,7 @@ class Loop:
         sink=None,
         keep_rows: bool = True,
         progress=None,
+        atomic=None,
     ) -> None:
         self.plant = plant
         self.config = wpg_config
@@ -141,6 +146,7 @@ class Loop:
         self.sink = sink
         self.keep_rows = keep_rows
         self.progress = progress
+        self.atomic = atomic or contextlib.nullcontext
 
     def _command(self, wpg: WalkingPatternGenerator, wrench: np.ndarray) -> tuple[float, float, float]:
         """The tick's velocity command: the scenario's, plus f / b in the heading frame with damping_command."""
@@ -179,7 +185,7 @@ class Loop:
                 start = time.perf_counter()
                 try:
                     plan = wpg.tick(t, m.com_state, m.wrench, self._command(wpg, m.wrench))
-                    outcome.wpg_tick_ms.append((time.perf_counter() - start) * 1e3)
+                    outcome.wpg_tick_ms.add((time.perf_counter() - start) * 1e3)
                 except QpError:
                     outcome.qp_failures += 1
                     plan = wpg.plan
@@ -195,12 +201,11 @@ class Loop:
                 roles.fill_references(rows, plan)
                 if self.keep_rows:
                     parts.append(rows)
-                outcome.ik_ms.append(np.asarray(rows.ik_ms, dtype=float))
-                if self.sink is not None:
-                    self.sink(rows)
-                # right after the rows file has the period's rows: an interrupt landing in between, with the
-                # recording's work still to come, left the file one period ahead of duration_s
-                outcome.duration = round(t + period, 9)
+                outcome.ik_ms.add(rows.ik_ms)
+                with self.atomic():  # the rows file and duration_s move together
+                    if self.sink is not None:
+                        self.sink(rows)
+                    outcome.duration = round(t + period, 9)
                 if self.recorder is not None:
                     self.recorder.add_rows(rows)
                 cause = instability(rows, last_com) or self.plant.fall_cause()

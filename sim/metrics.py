@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .plant import Rows
+from .timing import Durations
 
 LAST_SECONDS = 5.0  # window of com_zmp_offset_m [s]
 
@@ -103,13 +104,6 @@ def row_period(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if len(t) > 1 else 0.0
 
 
-def _stats(values_ms) -> dict[str, float] | None:
-    v = np.asarray(values_ms, dtype=float)
-    if v.size == 0:
-        return None
-    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
-
-
 @dataclass
 class Outcome:
     """How an episode ended and what it cost (filled by the loop)."""
@@ -122,9 +116,9 @@ class Outcome:
     steps: int = 0
     qp_failures: int = 0
     qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
-    wpg_tick_ms: list[float] = field(default_factory=list)
+    wpg_tick_ms: Durations = field(default_factory=Durations)  # the WPG ticks' durations
     wall_time: float = 0.0  # [s]
-    ik_ms: list[np.ndarray] = field(default_factory=list)  # per period, the IK steps' durations [ms]
+    ik_ms: Durations = field(default_factory=Durations)  # the IK steps' durations
     error: str | None = None  # what escaped the loop ("ExceptionType: message"), None when nothing did
     switch_time: float | None = None  # follower -> leader (section VI) [s]
 
@@ -168,15 +162,14 @@ def episode_metrics(
         flight_time = float(flight.sum()) * row_period(t)
     else:
         velocity, offset, violation, flight_time = [0.0, 0.0], [0.0, 0.0], 0.0, 0.0
-    ik = _stats(rows.ik_ms)
     return {
         **outcome_metrics(outcome, scenario=scenario, formulation=formulation, plant=plant),
         "mean_com_velocity": [float(v) for v in velocity],
         "com_zmp_offset_m": [float(v) for v in offset],
         "max_zmp_violation_m": violation,
         "flight_time_s": flight_time,
-        "wpg_tick_ms": _stats(outcome.wpg_tick_ms) or {"median": 0.0, "p99": 0.0},
-        "ik_tick_ms": ik,
+        "wpg_tick_ms": outcome.wpg_tick_ms.summary() or {"median": 0.0, "p99": 0.0},
+        "ik_tick_ms": outcome.ik_ms.summary(),
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
         "qp_failures": int(outcome.qp_failures),
         "qp_relaxed": int(outcome.qp_relaxed),

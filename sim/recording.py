@@ -32,7 +32,9 @@ from .plant import Rows
 TIME = "time"
 FORCE_SCALE = 0.002  # arrow length per newton [m/N]
 TORQUE_SCALE = 0.004  # arrow length per newton metre [m/(N m)]
-CHUNK_ROWS = 4000  # rows kept before a flush
+CHUNK_ROWS = 4000  # rows queued at most
+CHUNK_SECONDS = 30.0  # [s] simulated time queued at most: as long in a 1-minute run as in an hour (each flush adds
+# ~50 chunks to the .rrd footer's manifest, which rerun keeps in memory until the end: ~2 kB each, ~10 MB an hour)
 POLYGON_RESOLUTION = 1e-3  # grid [m, rad] on which sole poses are compared to redraw the support polygon
 
 POINTS = {  # entity: (radius [m], colour) of its point
@@ -226,15 +228,20 @@ class Recorder:
 
     # --- accumulation ----------------------------------------------------------------------------
     def add_rows(self, rows: Rows) -> None:
-        """Queue the rows of one period; sent when CHUNK_ROWS accumulate or at :meth:`flush`."""
+        """Queue the rows of one period; what is queued is sent first when they would make it more than CHUNK_ROWS
+        rows or more than CHUNK_SECONDS of simulated time, and at :meth:`flush`."""
         if not self.enabled:
             return
         if self.rate is not None:
             rows = self._decimated(rows)
+        if not len(rows):
+            return
+        if self._rows and (
+            self._queued + len(rows) > CHUNK_ROWS or rows.t[-1] - self._rows[0].t[0] > CHUNK_SECONDS
+        ):
+            self.flush()
         self._rows.append(rows)
         self._queued += len(rows)
-        if self._queued >= CHUNK_ROWS:
-            self.flush()
 
     def _decimated(self, rows: Rows) -> Rows:
         """The first row of each 1 / rate interval not sent yet."""

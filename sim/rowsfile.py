@@ -74,41 +74,52 @@ def from_columns(table: dict[str, np.ndarray]) -> Rows:
 
 
 class RowsWriter:
-    """Appends an episode's rows to a parquet file, one row group per GROUP_ROWS rows.
+    """Appends an episode's rows to a parquet file, in row groups of ``group_rows`` rows.
+
+    The rows of each period are copied into one fixed buffer of ``group_rows`` rows per file column (~8 MB at
+    GROUP_ROWS; the recording's per-row body transforms are not kept), written out as a row group when it is full:
+    the memory is the same whatever the duration.
 
     Args:
         path: the file (``rows.parquet``), replaced if it exists.
-        group_rows: rows per row group.
+        group_rows: rows per row group (the last one may hold fewer).
     """
 
     def __init__(self, path: Path, group_rows: int = GROUP_ROWS) -> None:
         self.path = Path(path)
         self.group_rows = int(group_rows)
-        self.rows = 0  # written so far, queued included
-        self._queue: list[Rows] = []
-        self._queued = 0
+        self.rows = 0  # written so far, buffered included
+        self._buffer: dict[str, np.ndarray] | None = None  # file column: (group_rows,) values
+        self._filled = 0  # rows in the buffer
         self._writer: pq.ParquetWriter | None = None
 
     def write(self, rows: Rows) -> None:
-        """Queue the rows of one period; a row group goes to the file when ``group_rows`` accumulate."""
-        self._queue.append(rows)
-        self._queued += len(rows)
-        self.rows += len(rows)
-        if self._queued >= self.group_rows:
-            self.flush()
+        """Buffer the rows of one period; a row group goes to the file each time ``group_rows`` accumulate."""
+        values = columns(rows)
+        if self._buffer is None:
+            self._buffer = {name: np.empty(self.group_rows, dtype=v.dtype) for name, v in values.items()}
+        n, done = len(rows), 0
+        while done < n:
+            k = min(n - done, self.group_rows - self._filled)
+            for name, column in values.items():
+                self._buffer[name][self._filled : self._filled + k] = column[done : done + k]
+            self._filled += k
+            self.rows += k
+            done += k
+            if self._filled == self.group_rows:
+                self.flush()
 
     def flush(self) -> None:
-        """Write what is queued as a row group."""
-        if not self._queue:
+        """Write what is buffered as a row group."""
+        if not self._filled:
             return
-        parts = [columns(r) for r in self._queue]
-        table = pa.table({name: np.concatenate([p[name] for p in parts]) for name in parts[0]})
+        table = pa.table({name: column[: self._filled] for name, column in self._buffer.items()})
         if self._writer is None:
             self._writer = pq.ParquetWriter(self.path, table.schema)
-        try:  # a KeyboardInterrupt (a signal) right after the write must not leave the rows queued to write again
+        try:  # a KeyboardInterrupt (a signal) right after the write must not leave the rows buffered to write again
             self._writer.write_table(table)
         finally:
-            self._queue, self._queued = [], 0
+            self._filled = 0
 
     def close(self) -> None:
         """Flush and close the file (a file with the schema and no rows when nothing was written)."""
@@ -119,10 +130,15 @@ class RowsWriter:
 
 
 def read_batches(path: Path, batch_rows: int = GROUP_ROWS) -> Iterator[Rows]:
-    """The file's rows in order, ``batch_rows`` at a time (memory: one batch)."""
+    """The file's rows in order, at most ``batch_rows`` at a time, one row group read at a time (memory: one row
+    group, whatever the file's length; ``ParquetFile.iter_batches`` kept ~5 MB more per row group read)."""
     with pq.ParquetFile(path) as f:
-        for batch in f.iter_batches(batch_size=batch_rows):
-            yield from_columns({name: batch.column(name).to_numpy(zero_copy_only=False) for name in batch.schema.names})
+        for g in range(f.num_row_groups):
+            group = f.read_row_group(g, use_threads=False)
+            table = {name: group.column(name).to_numpy() for name in group.column_names}
+            del group
+            for start in range(0, len(table["t"]), batch_rows):
+                yield from_columns({name: column[start : start + batch_rows] for name, column in table.items()})
 
 
 def count_rows(path: Path) -> int:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, _stats, estimator_drift, outcome_metrics, zmp_violation
+from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, estimator_drift, outcome_metrics, zmp_violation
 from .plant import Rows
 from .rowsfile import GROUP_ROWS, read_batches
 
@@ -170,15 +170,14 @@ class EpisodeStats:
                 self.slip[j] += float(np.linalg.norm(self._last_feet[j] - self._alone_start[j]))
                 self._alone[j] = False
         n = self.rows
-        ik = np.concatenate(outcome.ik_ms) if outcome.ik_ms else np.zeros(0)
         out = {
             **outcome_metrics(outcome, scenario=scenario, formulation=formulation, plant=plant),
             "mean_com_velocity": self.velocity.value() if n else [0.0, 0.0],
             "com_zmp_offset_m": (np.array(self.com_last.value()) - self.zmp_last.value()).tolist() if n else [0.0, 0.0],
             "max_zmp_violation_m": float(self.violation),
             "flight_time_s": float(self.flight_rows) * self.dt,
-            "wpg_tick_ms": _stats(outcome.wpg_tick_ms) or {"median": 0.0, "p99": 0.0},
-            "ik_tick_ms": _stats(ik),
+            "wpg_tick_ms": outcome.wpg_tick_ms.summary() or {"median": 0.0, "p99": 0.0},
+            "ik_tick_ms": outcome.ik_ms.summary(),
             "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
             "qp_failures": int(outcome.qp_failures),
             "qp_relaxed": int(outcome.qp_relaxed),

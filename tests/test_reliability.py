@@ -19,9 +19,10 @@ from sim.config import compose_run
 from sim.loop import MAX_COM_SPEED, Loop, instability
 from sim.metrics import Outcome, run_metrics
 from sim.plant import Rows, make_plant
-from sim.recording import Recorder
-from sim.rowsfile import RowsWriter, columns, count_rows, read_rows
+from sim.recording import CHUNK_SECONDS, Recorder
+from sim.rowsfile import RowsWriter, columns, count_rows, read_batches, read_rows
 from sim.stats import file_metrics
+from sim.timing import HIGH, LOW, RESOLUTION, Durations
 
 COWALK = str(Path(sys.executable).with_name("cowalk"))
 
@@ -91,6 +92,31 @@ def test_the_rows_file_holds_every_row(tmp_path):
     np.testing.assert_array_equal(every_third.t, rows.t[::3])
 
 
+def test_the_rows_file_has_full_row_groups_and_is_read_back_one_group_at_a_time(tmp_path):
+    """Periods of 20 rows into row groups of 33: every group but the last is full; the batches never exceed the
+    batch size nor cross a group, and give the rows back in order."""
+    import pyarrow.parquet as pq
+
+    path = tmp_path / "rows.parquet"
+    writer = RowsWriter(path, group_rows=33)
+    for k in range(10):
+        rows = Rows.zeros(k * 0.1 + 0.005 * np.arange(20))
+        rows.com[:, 0] = rows.t
+        rows.contact[:, 0] = np.arange(20) % 3 == 0
+        writer.write(rows)
+    writer.close()
+    with pq.ParquetFile(path) as f:
+        sizes = [f.metadata.row_group(g).num_rows for g in range(f.num_row_groups)]
+    assert sizes == [33] * 6 + [2]
+    batches = list(read_batches(path, batch_rows=10))
+    assert [len(b) for b in batches] == [10, 10, 10, 3] * 6 + [2]
+    back = Rows.concatenate(batches)
+    t = (np.arange(10)[:, None] * 0.1 + 0.005 * np.arange(20)).ravel()
+    np.testing.assert_array_equal(back.t, t)
+    np.testing.assert_array_equal(back.com[:, 0], t)
+    np.testing.assert_array_equal(back.contact[:, 0], np.tile(np.arange(20) % 3 == 0, 10))
+
+
 def test_the_loop_keeps_no_rows_when_asked():
     run = compose_run(["plant=lipm", "scenario.duration=1"])
     seen: list[int] = []
@@ -107,6 +133,69 @@ def test_the_recording_keeps_one_row_per_interval_of_its_rate(tmp_path):
     recorder.flush()
     t = np.concatenate(sent)
     assert len(t) == 30 and np.all(np.diff(np.floor(t * 30 + 1e-9)) == 1)
+
+
+def test_the_recording_queue_never_spans_more_than_its_chunk_time(tmp_path):
+    """Flushes every CHUNK_SECONDS of simulated time: a long run queues as much as a short one (and adds chunks to
+    the .rrd manifest only every CHUNK_SECONDS)."""
+    recorder = Recorder(tmp_path / "r.rrd", "file", rate=30.0)
+    sent = []
+    recorder._send_rows = lambda rows: sent.append(rows.t.copy())
+    periods = round(4 * CHUNK_SECONDS / 0.1)
+    for k in range(periods):
+        recorder.add_rows(Rows.zeros(k * 0.1 + 0.005 * np.arange(20)))
+    assert len(sent) == 3  # the fourth chunk still queued
+    recorder.flush()
+    assert len(sent) == 4 and all(t[-1] - t[0] <= CHUNK_SECONDS for t in sent)
+    assert sum(len(t) for t in sent) == round(4 * CHUNK_SECONDS * 30)
+
+
+# --- durations in fixed memory ---------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "values",
+    [
+        np.random.default_rng(1).lognormal(np.log(0.8), 0.4, 20_000),  # IK steps [ms]
+        np.concatenate([np.random.default_rng(2).uniform(1.5, 2.5, 5000), [40.0, 55.0, 90.0]]),  # outliers
+        np.random.default_rng(3).exponential(0.05, 777) + 0.002,
+        np.array([3.0]),
+        np.array([0.7, 0.7]),
+        np.array([0.1, 10.0]),
+    ],
+    ids=["lognormal", "outliers", "exponential", "one", "two-equal", "two-far"],
+)
+def test_the_durations_quantiles_are_within_the_stated_resolution_of_the_exact_ones(values):
+    durations = Durations()
+    for part in np.array_split(values, 7):  # added period by period
+        durations.add(part)
+    assert durations.count == len(values) and durations.counts.size == Durations.BINS
+    for p in (0.0, 0.01, 0.5, 0.9, 0.99, 1.0):
+        exact = float(np.percentile(values, 100 * p))
+        assert abs(durations.quantile(p) - exact) <= RESOLUTION * exact * (1 + 1e-12), p
+    summary = durations.summary()
+    assert summary.keys() == {"median", "p99"}
+    assert summary["median"] == pytest.approx(np.median(values), rel=RESOLUTION)
+
+
+def test_the_durations_resolution_is_what_a_bin_gives():
+    """Values spread over one bin: the median is the bin's centre, off the exact one by up to RESOLUTION; a
+    single value is exact (the quantiles are clamped to the exact minimum and maximum)."""
+    assert RESOLUTION == pytest.approx(0.005, rel=0.01)
+    k = round(np.log(2.0 / LOW) / np.log(1.01))
+    edge = LOW * 1.01**k
+    durations = Durations()
+    durations.add(edge * (1 + 1e-9) * np.ones(9))  # all at the bin's lower edge
+    durations.add(edge * 1.01 * (1 - 1e-9))  # and one at its upper edge, for the maximum
+    assert durations.quantile(0.5) == pytest.approx(edge * 1.01**0.5, rel=1e-9)
+    assert durations.quantile(0.5) / (edge * (1 + 1e-9)) - 1 == pytest.approx(RESOLUTION, rel=1e-6)
+    single = Durations()
+    single.add(2.345)
+    assert single.quantile(0.5) == single.quantile(0.99) == 2.345
+    outside = Durations()
+    outside.add([0.0, HIGH * 10])
+    assert outside.quantile(0.0) == 0.0 and outside.quantile(1.0) == HIGH * 10
+    assert Durations().summary() is None
+    with pytest.raises(ValueError, match=r"durations must be finite and >= 0 ms; got -1\.0"):
+        Durations().add([1.0, -1.0])
 
 
 # --- the exit status, signals and errors ---------------------------------------------------------------------
@@ -152,6 +241,60 @@ def test_a_signal_during_the_episode_writes_everything_and_exits_128_plus_it(tmp
     assert metrics["interrupted"] and 0.0 < metrics["duration_s"] < 600
     assert {p.name for p in (out / "plots").glob("*.png")} == {"com_zmp.png", "wrench.png"}
     assert count_rows(out / "rows.parquet") == round(metrics["duration_s"] / 0.005)
+
+
+@pytest.mark.parametrize("held", [True, False], ids=["held", "unheld"])
+def test_a_signal_inside_the_sink_leaves_the_rows_file_and_duration_s_together(tmp_path, held):
+    """SIGTERM sent from inside the sink, right after the rows file took the third period: held, the loop ends
+    with duration_s at that period's end; without the held section (the control) the file is a period ahead."""
+    run = compose_run(["plant=lipm", "scenario.duration=2"])
+    writer = RowsWriter(tmp_path / "rows.parquet")
+    calls = []
+
+    def sink(rows):
+        writer.write(rows)
+        calls.append(len(rows))
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    signals = Signals()
+    signals.interrupting()
+    try:
+        loop = Loop(make_plant(run), run.wpg, run.scenario, sink=sink, atomic=signals.held if held else None)
+        outcome = loop.run().outcome
+    finally:
+        signals.restore()
+    writer.close()
+    assert outcome.interrupted and signals.received == "SIGTERM" and len(calls) == 3
+    rows = count_rows(tmp_path / "rows.parquet")
+    assert rows == 60
+    if held:
+        assert outcome.duration == 0.3 and rows == round(outcome.duration / 0.005)
+    else:
+        assert outcome.duration == 0.2  # what the held section prevents
+
+
+def test_a_held_section_raises_once_at_its_end_and_not_after_an_error():
+    signals = Signals()
+    signals.interrupting()
+    try:
+        done = []
+        with pytest.raises(KeyboardInterrupt):
+            with signals.held():
+                os.kill(os.getpid(), signal.SIGINT)
+                done.append("after the signal")
+        assert done == ["after the signal"]
+        with signals.held():  # nothing pending any more
+            pass
+        with pytest.raises(RuntimeError, match="the sink failed"):  # the error is what escapes
+            with signals.held():
+                os.kill(os.getpid(), signal.SIGINT)
+                raise RuntimeError("the sink failed")
+        with signals.held():
+            pass
+    finally:
+        signals.restore()
+    assert signals.received == "SIGINT"
 
 
 class _BrokenPlant:
@@ -229,7 +372,7 @@ def test_a_fall_exits_3_and_is_marked(tmp_path):
 
 def test_outcome_defaults_record_no_error():
     outcome = Outcome()
-    assert outcome.error is None and outcome.ik_ms == []
+    assert outcome.error is None and outcome.ik_ms.count == outcome.wpg_tick_ms.count == 0
 
 
 def test_the_rows_file_and_the_recording_take_the_same_rows(tmp_path):
