@@ -1,8 +1,11 @@
 """Memory and recording size of long episodes: ``python benchmarks/soak.py --json [--durations 60 3600]``.
 
-Runs ``cowalk scenario=walk_turn scenario.duration=D`` (recording on, default rate) in a subprocess for each D and
-reports its peak resident memory (the child's ``ru_maxrss``), the recording's and the rows file's sizes, and the
-real-time factor. Memory is flat when the peak of the longest run stays within 20 % of the shortest's.
+Runs ``cowalk scenario=walk_turn scenario.duration=D`` (recording on at the default rate, plots on) in a fresh
+process for each D and reports its peak resident memory (the child's ``ru_maxrss``, from ``os.wait4``), its
+resident memory sampled at a quarter, half and three quarters of its wall time (the loop's slope: the outputs
+are written in the last seconds), the recording's and the rows file's sizes, and the real-time factor. Memory is
+flat when the peak of the longest run stays within 20 % of the shortest's (``flat``). ``--viz none`` and
+``--no-plots`` switch the recording and the plots off, to tell the parts apart.
 """
 
 from __future__ import annotations
@@ -13,36 +16,75 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 COWALK = str(Path(sys.executable).with_name("cowalk"))
+FLAT = 1.2  # the longest run's peak over the shortest's
 
 
-def soak(duration: float, plant: str) -> dict:
-    """One episode of ``duration`` [s] in a fresh process; its peak RSS [MB] and output sizes [MB]."""
+def _rss_mb(pid: int) -> float | None:
+    """The resident memory of a running process [MB], None once it has exited."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def soak(duration: float, plant: str, viz: str, plots: bool) -> dict:
+    """One episode of ``duration`` [s] in a fresh process; its peak RSS [MB], RSS samples and output sizes [MB]."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        code = (
-            "import resource, subprocess, sys; "
-            "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL); "
-            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, p.returncode)"
-        )
-        cmd = [COWALK, f"plant={plant}", "scenario=walk_turn", f"scenario.duration={duration}", f"hydra.run.dir={out}"]
-        peak_kb, status = subprocess.run(
-            [sys.executable, "-c", code, *cmd], capture_output=True, text=True, check=True
-        ).stdout.split()
+        cmd = [
+            COWALK,
+            f"plant={plant}",
+            "scenario=walk_turn",
+            f"scenario.duration={duration}",
+            f"viz={viz}",
+            f"viz.plots={str(plots).lower()}",
+            f"hydra.run.dir={out}",
+        ]
+        start = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
+        samples: list[tuple[float, float]] = []  # (wall [s], RSS [MB])
+        while True:
+            pid, wait_status, usage = os.wait4(proc.pid, os.WNOHANG)  # reaps it once it has exited
+            if pid:
+                break
+            rss = _rss_mb(proc.pid)
+            if rss is not None:
+                samples.append((time.perf_counter() - start, rss))
+            time.sleep(0.25)
+        proc.returncode = status = os.waitstatus_to_exitcode(wait_status)
+        wall = time.perf_counter() - start
         metrics = json.loads((out / "metrics.json").read_text())
-        size = {name: (out / name).stat().st_size / 1e6 for name in ("recording.rrd", "rows.parquet")}
+        size = {
+            name: (out / name).stat().st_size / 1e6
+            for name in ("recording.rrd", "rows.parquet")
+            if (out / name).exists()
+        }
+
+    def at(fraction: float) -> float | None:
+        later = [rss for t, rss in samples if t >= fraction * wall]
+        return round(later[0], 1) if later else None
+
     return {
         "case": f"walk_turn_{duration:g}s",
         "plant": plant,
-        "default": True,
+        "viz": viz,
+        "plots": plots,
+        "default": viz == "file" and plots,
         "duration_s": duration,
         "exit_status": int(status),
         "fell": metrics["fell"],
-        "peak_rss_mb": int(peak_kb) / 1024.0,
-        "recording_mb": size["recording.rrd"],
-        "rows_mb": size["rows.parquet"],
+        "rss_mb_at_quarters": [at(0.25), at(0.5), at(0.75)],
+        "peak_rss_mb": round(usage.ru_maxrss / 1024.0, 1),
+        "recording_mb": size.get("recording.rrd"),
+        "rows_mb": size.get("rows.parquet"),
         "real_time_factor": metrics["real_time_factor"],
     }
 
@@ -52,10 +94,18 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--durations", type=float, nargs="+", default=[60.0, 3600.0], help="[s]")
     parser.add_argument("--plant", default="mujoco", choices=["mujoco", "lipm"])
+    parser.add_argument("--viz", default="file", choices=["file", "none"])
+    parser.add_argument("--no-plots", dest="plots", action="store_false")
     args = parser.parse_args()
-    results = [soak(d, args.plant) for d in args.durations]
+    results = [soak(d, args.plant, args.viz, args.plots) for d in args.durations]
     ratio = results[-1]["peak_rss_mb"] / results[0]["peak_rss_mb"]
-    report = {"benchmark": "soak", "cores": os.cpu_count(), "peak_ratio": ratio, "results": results}
+    report = {
+        "benchmark": "soak",
+        "cores": os.cpu_count(),
+        "peak_ratio": round(ratio, 3),
+        "flat": ratio <= FLAT,
+        "results": results,
+    }
     print(json.dumps(report, indent=None if args.json else 2))
 
 

@@ -236,9 +236,7 @@ class Recorder:
             rows = self._decimated(rows)
         if not len(rows):
             return
-        if self._rows and (
-            self._queued + len(rows) > CHUNK_ROWS or rows.t[-1] - self._rows[0].t[0] > CHUNK_SECONDS
-        ):
+        if self._rows and (self._queued + len(rows) > CHUNK_ROWS or rows.t[-1] - self._rows[0].t[0] > CHUNK_SECONDS):
             self.flush()
         self._rows.append(rows)
         self._queued += len(rows)
