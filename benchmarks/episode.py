@@ -85,7 +85,7 @@ def run(scenario: str, duration: float, record: bool) -> tuple:
         if recorder is not None:
             recorder.close()
     out = episode.outcome
-    wpg = 1e-3 * float(np.sum(out.wpg_tick_ms)) / out.wall_time
+    wpg = 1e-3 * out.wpg_tick_ms.total / out.wall_time
     return out.duration / out.wall_time, plant.periods, out.fell, out.duration, step_us, wpg
 
 

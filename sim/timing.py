@@ -21,7 +21,7 @@ class Durations:
     does (linear method), with each order statistic replaced by its bin's centre; since the interpolation is a
     convex combination, its error is also within RESOLUTION of the exact quantile (for values in [LOW, HIGH)). The
     minimum and the maximum are kept exactly (the ranks 0 and n - 1), and the result is clamped to them. Memory:
-    ~1900 counters, whatever the count.
+    ~1900 counters, whatever the count; the sum (:attr:`total`) is exact.
     """
 
     BINS = math.ceil(math.log(HIGH / LOW) / math.log(GROWTH))
@@ -29,6 +29,7 @@ class Durations:
     def __init__(self) -> None:
         self.counts = np.zeros(self.BINS, dtype=np.int64)
         self.count = 0
+        self.total = 0.0  # the durations' exact sum [ms]
         self.min, self.max = math.inf, -math.inf
 
     def add(self, values_ms) -> None:
@@ -42,6 +43,7 @@ class Durations:
             k = np.floor(np.log(v / LOW) / math.log(GROWTH))
         np.add.at(self.counts, np.clip(k, 0, self.BINS - 1).astype(np.int64), 1)
         self.count += v.size
+        self.total += float(v.sum())
         self.min, self.max = min(self.min, float(v.min())), max(self.max, float(v.max()))
 
     def _order_statistic(self, cumulative: np.ndarray, rank: int) -> float:

@@ -168,6 +168,7 @@ def test_the_durations_quantiles_are_within_the_stated_resolution_of_the_exact_o
     for part in np.array_split(values, 7):  # added period by period
         durations.add(part)
     assert durations.count == len(values) and durations.counts.size == Durations.BINS
+    assert durations.total == pytest.approx(float(np.sum(values)), rel=1e-12)
     for p in (0.0, 0.01, 0.5, 0.9, 0.99, 1.0):
         exact = float(np.percentile(values, 100 * p))
         assert abs(durations.quantile(p) - exact) <= RESOLUTION * exact * (1 + 1e-12), p
