@@ -1,6 +1,7 @@
 """Swing-foot trajectory: endpoints, zero end velocities, apex, validation."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,3 +120,165 @@ def test_retargeted_swing_lands_on_the_new_target_continuously_and_samples_array
     s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
     np.testing.assert_allclose(positions, base + s[:, None] * (new - P1), atol=1e-15)
     np.testing.assert_allclose(yaws, base_yaw + s * 0.1, atol=1e-15)
+
+
+# --- re-timed swings ---------------------------------------------------------------------------------------
+def _velocity(swing, t, h=1e-6, side=0):
+    """One-sided finite-difference velocity (3,) [m/s] at t: from the left (side -1) or the right (+1)."""
+    if side < 0:
+        return (swing.sample(t)[0] - swing.sample(t - h)[0]) / h
+    return (swing.sample(t + h)[0] - swing.sample(t)[0]) / h
+
+
+@pytest.mark.parametrize("new_touch", [1.45, 1.9, 2.4])  # shortened, lengthened, lengthened past 3x (alpha > 3)
+def test_a_swing_retimed_mid_flight_stays_continuous_and_lands_at_the_new_time(new_touch):
+    """Re-timed at 1.3 s (planned touch-down 1.7 s): no jump in position or velocity at 1.3 s, on the target with
+    zero velocity at the new touch-down and, unless held there after landing early on the clock (alpha > 3), not
+    before; the path is the planned one (the sole never below the ground line of both ends)."""
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make())
+    before_p, before_v = sw.sample(1.3)[0], _velocity(sw, 1.3, side=-1)
+    sw.retime(1.3, new_touch)
+    assert sw.t_touch == new_touch
+    np.testing.assert_allclose(sw.sample(1.3)[0], before_p, atol=1e-15)
+    np.testing.assert_allclose(_velocity(sw, 1.3, side=+1), before_v, atol=1e-4)
+    p_end, yaw_end = sw.sample(new_touch)
+    np.testing.assert_allclose(p_end, P1, atol=1e-12)
+    assert yaw_end == pytest.approx(0.4, abs=1e-12)
+    np.testing.assert_allclose(_velocity(sw, new_touch, side=-1), 0.0, atol=1e-5)
+    times = np.linspace(1.3, new_touch, 400)
+    positions, _ = sw.sample(times)
+    w, rate = sw.clock(times)
+    assert np.all(np.diff(w) >= -1e-12) and np.all(rate >= -1e-12)  # the foot never goes back along its path
+    planned, _ = make().sample(w)
+    np.testing.assert_allclose(positions, planned, atol=1e-15)  # the same path, at another pace
+    if new_touch - 1.3 <= 3.0 * (1.7 - 1.3):
+        assert sw.clock(new_touch - 1e-3)[0][0] < 1.7 - 1e-6  # not there before the new time on the path's clock
+    speeds = np.linalg.norm(np.diff(positions, axis=0), axis=1) / np.diff(times)
+    assert np.all(np.abs(np.diff(speeds)) < 0.05)  # no velocity jump anywhere (0.05 m/s over a 1-3 ms step)
+
+
+def test_a_retimed_swing_retargeted_again_lands_on_the_new_target_at_the_new_time():
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make())
+    sw.retarget(1.2, P1 + np.array([0.02, 0.0, 0.0]), 0.4)
+    sw.retime(1.3, 1.5)
+    p = sw.sample(1.4)[0]
+    new = P1 + np.array([0.04, -0.03, 0.0])
+    sw.retarget(1.4, new, 0.45)
+    np.testing.assert_allclose(sw.sample(1.4)[0], p, atol=1e-15)
+    p_end, yaw_end = sw.sample(1.5)
+    np.testing.assert_allclose(p_end, new, atol=1e-12)
+    assert yaw_end == pytest.approx(0.45, abs=1e-12)
+    np.testing.assert_allclose(sw.sample(1.6)[0], new, atol=1e-12)  # and stays
+    sw.retime(1.45, 1.7)  # and once more, lengthened
+    np.testing.assert_allclose(sw.sample(1.7)[0], new, atol=1e-12)
+
+
+def test_retiming_to_the_same_time_changes_nothing_and_a_landing_in_the_past_is_refused():
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make())
+    sw.retime(1.3, 1.7)
+    times = np.linspace(0.9, 1.8, 19)
+    np.testing.assert_array_equal(sw.sample(times)[0], make().sample(times)[0])
+    with pytest.raises(WholeBodyError, match="a swing re-timed at 1.500 s cannot land at 1.400 s"):
+        sw.retime(1.5, 1.4)
+
+
+# --- cross-over swings -------------------------------------------------------------------------------------
+HALF = np.array([0.112, 0.065])
+LEFT = np.array([0.0, 0.095])  # the stance sole (left), yaw 0
+RIGHT_START = np.array([0.05, -0.095, 0.0])
+CROSS = np.array([-0.245, 0.095 + 0.05, 0.0])  # behind the left sole, 5 cm past its centre line
+
+
+def _cross(yaw=0.0):
+    from wholebody.swing import swing_path
+
+    c, s = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    stance = R[:2, :2] @ LEFT
+    return swing_path(0.0, R @ RIGHT_START, yaw, 0.7, R @ CROSS, yaw, 0.05, stance, yaw, HALF), R, stance
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7])
+def test_a_cross_over_swing_passes_behind_the_stance_sole(yaw):
+    """The straight path would sweep the right sole over the left one; the path taken keeps the soles (as
+    rectangles in the stance frame) at least the 2 cm clearance apart on one axis all along, and lands."""
+    from wholebody.swing import BehindSwing, SwingTrajectory
+
+    sw, R, stance = _cross(yaw)
+    assert isinstance(sw, BehindSwing)
+    times = np.linspace(0.0, 0.7, 1401)
+    p, _ = sw.sample(times)
+    rel = (p[:, :2] - stance) @ R[:2, :2]  # in the stance frame
+    gap = np.abs(rel) - 2.0 * HALF
+    assert np.all(np.max(gap, axis=1) >= 0.02 - 1e-9), np.min(np.max(gap, axis=1))
+    np.testing.assert_allclose(p[-1], R @ CROSS, atol=1e-12)
+    np.testing.assert_allclose(p[0], R @ RIGHT_START, atol=1e-12)
+    straight = SwingTrajectory(0.0, R @ RIGHT_START, yaw, 0.7, R @ CROSS, yaw).sample(times)[0]
+    rel_straight = (straight[:, :2] - stance) @ R[:2, :2]
+    assert np.any(np.all(np.abs(rel_straight) < 2.0 * HALF, axis=1))  # it would have overlapped
+    v, _ = sw.velocity(times[1:-1])
+    fd = (sw.sample(times[1:-1] + 1e-6)[0] - sw.sample(times[1:-1] - 1e-6)[0]) / 2e-6
+    np.testing.assert_allclose(v, fd, atol=1e-6)
+    np.testing.assert_allclose(sw.velocity(np.array([0.0, 0.7]))[0], 0.0, atol=1e-15)
+
+
+def test_an_ordinary_step_keeps_the_straight_swing():
+    from wholebody.swing import SwingTrajectory, swing_path
+
+    sw = swing_path(0.0, RIGHT_START, 0.0, 0.7, RIGHT_START + [0.2, -0.02, 0.0], 0.1, 0.05, LEFT, 0.0, HALF)
+    assert type(sw) is SwingTrajectory
+
+
+def test_the_robot_swings_a_cross_over_step_within_its_joint_limits_without_the_legs_touching():
+    """The whole-body IK (the controller's, 5 ms steps) follows the cross-over swing with the CoM over the
+    left sole: the joints stay inside their ranges, the right sole tracks its path within 1 cm, lands within
+    2 mm, and the legs' collision geometries (thigh, shank, sole) stay apart all along (MuJoCo distance)."""
+    import mujoco
+
+    from wholebody.ik import IKTargets, SoleTarget, WholeBodyIK
+    from wholebody.model import RobotModel
+
+    scene = Path(__file__).resolve().parents[1] / "models" / "hrp4like" / "scene.xml"
+    robot = RobotModel(scene)
+    ik = WholeBodyIK(robot)
+    t0 = ik.current_targets()
+    left, right = t0.left_sole.position.copy(), t0.right_sole.position.copy()
+    com = np.array([left[0], left[1], t0.com[2]])
+    for k in range(200):  # the CoM onto the left sole
+        ik.step(IKTargets(t0.com + (com - t0.com) * min(1.0, (k + 1) / 150), t0.left_sole, t0.right_sole), 0.005)
+    from wholebody.swing import BehindSwing, swing_path
+
+    target = np.array([left[0] - 0.245, left[1] + 0.05, right[2]])
+    sw = swing_path(0.0, right, 0.0, 0.7, target, 0.0, 0.05, left[:2], 0.0, HALF)
+    assert isinstance(sw, BehindSwing)
+    m, d = robot.mj_model, ik.configuration.data
+    leg_bodies = [f"{side}_{b}" for side in ("left", "right") for b in ("thigh_link", "shank_link", "sole_link")]
+    legs = {
+        side: [
+            g for g in range(m.ngeom) if m.geom_contype[g] and m.body(m.geom_bodyid[g]).name in leg_bodies[k : k + 3]
+        ]
+        for k, side in ((0, "left"), (3, "right"))
+    }
+    assert len(legs["left"]) == len(legs["right"]) == 3
+    lo, hi = m.jnt_range[1:, 0], m.jnt_range[1:, 1]
+    closest, worst = np.inf, 0.0
+    for k in range(141 + 60):
+        p, _ = sw.sample(k * 0.005)
+        ik.step(IKTargets(com, SoleTarget(left), SoleTarget(p)), 0.005)
+        q = ik.qpos[7:]
+        assert np.all(q >= lo - 1e-6) and np.all(q <= hi + 1e-6)
+        mujoco.mj_kinematics(m, d)
+        if k > 10:  # the IK lags its target by a few steps
+            worst = max(worst, float(np.linalg.norm(ik.site_position("right_sole") - p)))
+        for a in legs["left"]:
+            for b in legs["right"]:
+                closest = min(closest, mujoco.mj_geomDistance(m, d, a, b, 0.5, None))
+    assert worst < 0.01, worst
+    assert np.linalg.norm(ik.site_position("right_sole") - target) < 0.002
+    assert closest > 0.01, closest  # 2.1 cm measured; the straight swing overlaps them by 0.8 mm

@@ -36,7 +36,7 @@ from .hands import HandAdmittance, HandGains
 from .ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
 from .model import RobotModel, fast_index
 from .stabilizer import ComZmpStabilizer, StabilizerGains
-from .swing import RetargetedSwing, SwingTrajectory
+from .swing import RetargetedSwing, swing_path
 
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
@@ -140,6 +140,7 @@ class WalkingController:
         else:
             self.base = make_base_estimator(options.estimator, model=robot)
         self._sole_site = {side: robot.site_id(site) for side, site in SOLES.items()}
+        self._sole_half = robot.mj_model.geom("left_sole").size[:2].copy()  # [m]
         self._sole_fz = {side: robot.sensor_slice(f"{side}_sole_force", 3).start + 2 for side in SOLES}
         m = robot.mj_model
         key = robot.keyframe_id("stand")
@@ -152,7 +153,7 @@ class WalkingController:
         self.qvel = np.zeros(m.nv)
         self._sensors = None
         self._vector: np.ndarray | None = None
-        self._swings: dict[int, RetargetedSwing] = {}
+        self._swings: dict[tuple[int, str], RetargetedSwing] = {}
         self._sole_z = 0.0
         self._plan: Plan | None = None
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
@@ -342,24 +343,31 @@ class WalkingController:
         return est
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:
-        """The swing trajectory of a planned step: made at its first sample in the air, then re-targeted
-        from each new plan's t0 to that plan's landing spot."""
+        """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
+        the straight path would pass over it: :func:`wholebody.swing.swing_path`), then from each new plan's t0
+        re-timed to that plan's landing time and re-targeted to its landing spot."""
         target = np.array([*step.target.position, self._sole_z])
-        swing = self._swings.get(step.index)
+        key = (step.index, step.side)
+        swing = self._swings.get(key)
         if swing is None:
+            stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
             swing = RetargetedSwing(
-                SwingTrajectory(
+                swing_path(
                     step.liftoff_time,
                     np.array([*step.start.position, self._sole_z]),
                     step.start.yaw,
                     step.landing_time,
                     target,
                     step.target.yaw,
-                    height=self.options.swing_height,
+                    self.options.swing_height,
+                    stance.position if isinstance(stance, Footprint) else stance.target.position,
+                    stance.yaw if isinstance(stance, Footprint) else stance.target.yaw,
+                    self._sole_half,
                 )
             )
-            self._swings = {step.index: swing, **{k: v for k, v in self._swings.items() if k > step.index - 2}}
+            self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}
         else:
+            swing.retime(plan.t0, step.landing_time)
             swing.retarget(plan.t0, target, step.target.yaw)
         return swing
 

@@ -4,6 +4,11 @@ The horizontal position and the yaw follow a minimum-jerk (quintic) profile
 s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = (t - t_lift) / (t_touch - t_lift);
 the height adds a bump h * 64 tau^3 (1 - tau)^3 on top of the same profile, which peaks
 at 1 for tau = 1/2. Both have zero velocity and acceleration at lift-off and touch-down.
+
+A swing whose straight path would sweep its sole over the stance sole (a cross-over step, landing behind the
+stance foot and past its centre line) takes :class:`BehindSwing`'s path instead: along the stance foot's axis
+first, sideways only once clear of it. A swing re-timed in the air (:meth:`RetargetedSwing.retime`) keeps its
+path and runs along it on a warped clock that lands at the new time.
 """
 
 from __future__ import annotations
@@ -137,12 +142,140 @@ class SwingTrajectory:
         return v, ds * self._dyaw
 
 
+def _min_jerk(tau):
+    """s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 of tau already in [0, 1]."""
+    return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
+def _min_jerk_inverse(s: float) -> float:
+    """The tau in [0, 1] with s(tau) = s (s clipped to [0, 1]; s is increasing: bisection)."""
+    s = min(max(s, 0.0), 1.0)
+    lo, hi = 0.0, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _min_jerk(mid) < s else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+class BehindSwing(SwingTrajectory):
+    """A swing that passes behind (or ahead of) the stance sole instead of over it.
+
+    In the stance sole's frame (origin ``stance_position`` (2,) [m], axes turned by ``stance_yaw`` [rad]) the sole
+    moves along the x axis over the phase ``[0, along]`` and sideways over ``[side_start, 1]``, each with the
+    minimum-jerk profile; ``side_start`` is the phase at which the swing sole's x is ``clear_x`` [m] from the
+    stance sole's centre on the target's side (or ``along`` if the target itself is closer), so while the soles
+    overlap along x they stay apart sideways as they were at lift-off. The height and the yaw are
+    :class:`SwingTrajectory`'s.
+
+    Args:
+        *args: as :class:`SwingTrajectory`.
+        stance_position, stance_yaw: the stance sole's centre (2,) [m] and yaw [rad].
+        clear_x: centre distance along x at which the soles are clear [m] (a sole length plus a clearance).
+        along: phase at which the motion along x ends, in (0, 1).
+        height: as :class:`SwingTrajectory`.
+    """
+
+    def __init__(self, *args, stance_position, stance_yaw: float, clear_x: float, along: float = 0.6, height=0.05):
+        super().__init__(*args, height=height)
+        if not 0.0 < along < 1.0:
+            raise WholeBodyError(f"along must be in (0, 1), got {along}")
+        c, s = math.cos(stance_yaw), math.sin(stance_yaw)
+        self._axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's x and y in the world
+        start = self._axes @ (self.p_lift[:2] - np.asarray(stance_position, dtype=float))
+        travel = self._axes @ self._dp[:2]  # (dx, dy) in the stance frame
+        self._travel = travel
+        self.along = float(along)
+        goal = start[0] + travel[0]
+        edge = math.copysign(clear_x, goal)
+        if abs(goal) < clear_x or abs(travel[0]) < 1e-12:
+            fraction = 1.0
+        else:
+            fraction = (edge - start[0]) / travel[0]
+        self.side_start = self.along * _min_jerk_inverse(fraction)
+
+    def _profiles(self, t):
+        """Phase tau (n,), the minimum-jerk progress s, s_along, s_side (n,) and their rates [1/s] at the times (n,)."""
+        tau = self._phase(t)
+        u_along = _unit(tau / self.along)
+        u_side = _unit((tau - self.side_start) / (1.0 - self.side_start))
+        inside = (t > self.t_lift) & (t < self.t_touch)
+        rates = []
+        for u, scale in ((tau, 1.0), (u_along, 1.0 / self.along), (u_side, 1.0 / (1.0 - self.side_start))):
+            rates.append(30.0 * u * u * (1.0 - u) ** 2 * scale * self._inv_duration * inside)
+        return tau, (_min_jerk(tau), _min_jerk(u_along), _min_jerk(u_side)), rates
+
+    def sample(self, t):
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        tau, (s, s_along, s_side), _ = self._profiles(times)
+        tau3, one_minus = tau * tau * tau, 1.0 - tau
+        p = np.empty((len(times), 3))
+        p[:, :2] = self.p_lift[:2] + np.outer(s_along * self._travel[0], self._axes[0])
+        p[:, :2] += np.outer(s_side * self._travel[1], self._axes[1])
+        p[:, 2] = self.p_lift[2] + s * self._dp[2] + self.height * (64.0 * tau3 * one_minus * one_minus * one_minus)
+        yaw = self.yaw_lift + s * self._dyaw
+        if np.ndim(t) == 0:
+            return p[0], float(yaw[0])
+        return p, yaw
+
+    def velocity(self, t):
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        tau, _, (ds, ds_along, ds_side) = self._profiles(times)
+        inside = (times > self.t_lift) & (times < self.t_touch)
+        dbump = 192.0 * tau * tau * (1.0 - tau) ** 2 * (1.0 - 2.0 * tau) * self._inv_duration * inside
+        v = np.empty((len(times), 3))
+        v[:, :2] = np.outer(ds_along * self._travel[0], self._axes[0]) + np.outer(
+            ds_side * self._travel[1], self._axes[1]
+        )
+        v[:, 2] = ds * self._dp[2] + self.height * dbump
+        if np.ndim(t) == 0:
+            return v[0], float(ds[0] * self._dyaw)
+        return v, ds * self._dyaw
+
+
+def swing_path(
+    t_lift: float,
+    p_lift,
+    yaw_lift: float,
+    t_touch: float,
+    p_touch,
+    yaw_touch: float,
+    height: float,
+    stance_position,
+    stance_yaw: float,
+    sole_half_size,
+    clearance: float = 0.02,
+) -> SwingTrajectory:
+    """The swing between two poses next to a stance sole: the straight :class:`SwingTrajectory` unless its sole
+    would pass within ``clearance`` [m] of the stance sole (both soles (2,) ``sole_half_size`` [m], their yaws taken
+    as the stance sole's), then the :class:`BehindSwing` around it."""
+    half = np.asarray(sole_half_size, dtype=float)
+    c, s = math.cos(stance_yaw), math.sin(stance_yaw)
+    axes = np.array([[c, s], [-s, c]])
+    base = np.asarray(stance_position, dtype=float)
+    a = axes @ (np.asarray(p_lift, dtype=float)[:2] - base)
+    b = axes @ (np.asarray(p_touch, dtype=float)[:2] - base)
+    clear = 2.0 * half + clearance
+    line = a + np.linspace(0.0, 1.0, 51)[:, None] * (b - a)
+    args = (t_lift, p_lift, yaw_lift, t_touch, p_touch, yaw_touch)
+    if not np.any(np.all(np.abs(line) < clear, axis=1)):
+        return SwingTrajectory(*args, height=height)
+    return BehindSwing(*args, stance_position=base, stance_yaw=stance_yaw, clear_x=float(clear[0]), height=height)
+
+
 class RetargetedSwing:
-    """A swing whose touch-down target moves while the foot is in the air (the WPG re-plans it).
+    """A swing whose touch-down target and time move while the foot is in the air (the WPG re-plans it).
 
     The position stays continuous: from the moment ``t_from`` [s] of a re-target, the correction
     ``new - old target`` is blended in with a minimum-jerk profile that reaches 1 at touch-down, so the
     foot lands on the new target with zero velocity and no jump.
+
+    A re-timing (:meth:`retime`) keeps the path and changes the pace along it: the swing runs on a clock w(t)
+    (the time of the trajectory planned at lift-off), w(t) = t until the first re-timing, then from each
+    re-timing at t_a a cubic with w and w' continuous at t_a that reaches the planned touch-down at the new
+    touch-down t_b with slope r_1 = beta (w(t_b) - w(t_a)) / (t_b - t_a), beta = min(1, 3 - alpha) (>= 0),
+    alpha = w'(t_a) / that secant slope: monotone while alpha <= 3 (Fritsch-Carlson); beyond, w is held at
+    touch-down once it gets there. Position and velocity stay continuous (the acceleration jumps by
+    p'(w) w''); the foot lands at t_b with zero velocity, on the path's end.
 
     Args:
         swing: the trajectory planned at lift-off.
@@ -150,9 +283,44 @@ class RetargetedSwing:
 
     def __init__(self, swing: SwingTrajectory):
         self.swing = swing
-        self._corrections: list[tuple[float, np.ndarray, float]] = []  # (t_from, dp (3,), dyaw)
+        self._corrections: list[tuple[float, np.ndarray, float]] = []  # (t_from on the clock, dp (3,), dyaw)
+        self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
+        self.t_touch = swing.t_touch  # the touch-down time in force [s]
         self.p_touch = swing.p_touch.copy()
         self.yaw_touch = swing.yaw_touch
+
+    def clock(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """The swing's clock w(t) (n,) [s] and its rate w'(t) (n,) at the times t (n,) [s]."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        w, rate = times.copy(), np.ones_like(times)
+        for t_a, c0, c1, c2, c3 in self._warps:  # each from its t_a on (later re-timings start later)
+            later = times >= t_a
+            u = times[later] - t_a
+            w[later] = c0 + u * (c1 + u * (c2 + u * c3))
+            rate[later] = c1 + u * (2.0 * c2 + u * 3.0 * c3)
+        if self._warps:
+            held = (w >= self.swing.t_touch) | (times >= self.t_touch)
+            w[held], rate[held] = self.swing.t_touch, 0.0
+        return w, rate
+
+    def retime(self, t_from: float, t_touch: float) -> None:
+        """Land at ``t_touch`` [s] instead, from time ``t_from`` [s] on (t_from < t_touch; the lift-off stays)."""
+        if abs(t_touch - self.t_touch) <= 1e-9:
+            return
+        if not t_from < t_touch:
+            raise WholeBodyError(f"a swing re-timed at {t_from:.3f} s cannot land at {t_touch:.3f} s")
+        (w_a,), (r0,) = self.clock(t_from)
+        end = self.swing.t_touch
+        duration = t_touch - t_from
+        secant = (end - w_a) / duration
+        if secant <= 0.0:  # on the clock the foot has landed already: it stays there
+            r1 = 0.0
+        else:
+            r1 = secant * max(0.0, min(1.0, 3.0 - r0 / secant))
+        c2 = (3.0 * secant - 2.0 * r0 - r1) / duration
+        c3 = (r0 + r1 - 2.0 * secant) / (duration * duration)
+        self._warps.append((float(t_from), float(w_a), float(r0), c2, c3))
+        self.t_touch = float(t_touch)
 
     def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float) -> None:
         """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s]."""
@@ -161,13 +329,16 @@ class RetargetedSwing:
         dyaw = _wrap(yaw_touch - self.yaw_touch)
         if not (np.any(dp) or dyaw):
             return
-        if t_from < self.swing.t_touch - 1e-9:
-            self._corrections.append((float(t_from), dp, dyaw))
+        on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
+        if on_clock < self.swing.t_touch - 1e-9:
+            self._corrections.append((on_clock, dp, dyaw))
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
 
     def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
         """Sole position and yaw at time t [s]: (3,) [m] and [rad] for a scalar t, (n, 3) and (n,) for (n,)."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
+        if self._warps:
+            times = self.clock(times)[0]
         p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
         for t_from, dp, dyaw in self._corrections:
