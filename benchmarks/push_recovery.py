@@ -1,6 +1,7 @@
-"""Push recovery on the ideal plant: the largest step push held at the CoM that the walk survives, per direction.
+"""Push recovery: the largest step push held at the CoM that the walk survives, per direction, on either plant.
 
 Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
+       python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
 
 Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
 applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
@@ -24,6 +25,12 @@ reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, l
 dropped bounds); ``adaptive`` adds ``GaitTiming(adapt=True)`` (the next steps re-timed when no plan of the
 timing in force ends capturable). Per case and direction: worst / median / best threshold over the onsets [N], and the
 thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for comparison.
+
+``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the
+push a step wrench at the CoM from the onset on, held; ``wpg.gait.adapt`` false / true for ``fixed`` /
+``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives = the episode
+runs 4 s past the onset without a fall (``sim.plant`` fall causes: trunk tilt, base height, ...) or an error.
+Each threshold also gives the fall cause of the smallest push that felled the robot.
 """
 
 from __future__ import annotations
@@ -41,6 +48,7 @@ from wpg.mpc import WalkingPatternGenerator, WpgConfig
 CASES = {"fixed": {}, "viable": {"viability": True}, "adaptive": {"viability": True, "gait": GaitTiming(adapt=True)}}
 DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
 SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
+MUJOCO_CASES, MUJOCO_CEILING = ("fixed", "adaptive"), 160.0
 
 
 def _turn(o, a, b) -> float:
@@ -141,6 +149,42 @@ def threshold(case: str, direction: str, onset: float, tolerance: float, reach: 
     return lo
 
 
+def mujoco_episode(case: str, force: float, direction: str, onset: float) -> dict:
+    """One MuJoCo episode (see the module docstring): :func:`sim.sweep.episode`'s summary."""
+    from sim.sweep import episode
+
+    f = force * np.array(DIRECTIONS[direction])
+    push = f"{{point:com,force:[{f[0]:.6g},{f[1]:.6g},0],torque:[0,0,0],start:{onset:.6g},ramp:0,end:null}}"
+    return episode(
+        [
+            "plant=mujoco",
+            "scenario=walk_forward",
+            f"scenario.duration={onset + AFTER:.6g}",
+            f"scenario.command.velocity=[{SPEED},0.0,0.0]",
+            f"scenario.wrenches=[{push}]",
+            f"wpg.gait.adapt={str(case == 'adaptive').lower()}",
+        ]
+    )
+
+
+def mujoco_threshold(case: str, direction: str, onset: float, tolerance: float) -> tuple[float, str | None]:
+    """Largest surviving F [N] on MuJoCo by bisection in [0, MUJOCO_CEILING], and the fall cause of the smallest
+    push found to fell the robot (None if even the ceiling was survived)."""
+    result = mujoco_episode(case, MUJOCO_CEILING, direction, onset)
+    if not (result["fell"] or result["error"]):
+        return MUJOCO_CEILING, None
+    cause = result["fall_cause"] or result["error"]
+    lo, hi = 0.0, MUJOCO_CEILING
+    while hi - lo > tolerance:
+        mid = (lo + hi) / 2.0
+        result = mujoco_episode(case, mid, direction, onset)
+        if result["fell"] or result["error"]:
+            hi, cause = mid, result["fall_cause"] or result["error"]
+        else:
+            lo = mid
+    return lo, f"{hi:g} N: {cause}"
+
+
 def limits(config: WpgConfig, direction: str) -> dict[str, float]:
     """Capture-point bounds [N] on a push held along ``direction``, from eq. (6) with f^z = 0: the push shifts
     the pendulum's pivot by ``c^z F / (m g)``.
@@ -158,41 +202,59 @@ def limits(config: WpgConfig, direction: str) -> dict[str, float]:
 
 def main() -> None:
     args_parser = parser(__doc__)
-    args_parser.add_argument("--onsets", type=int, default=8)
-    args_parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
-    args_parser.add_argument("--tolerance", type=float, default=2.5)
-    args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too")
+    args_parser.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm")
+    args_parser.add_argument("--onsets", type=int, default=None, help="onsets over a gait cycle (8 lipm, 4 mujoco)")
+    args_parser.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
+    args_parser.add_argument("--tolerance", type=float, default=None, help="[N] (2.5 lipm, 5 mujoco)")
+    args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
+    args_parser.add_argument("--jobs", type=int, default=None, help="processes (default: every core)")
     args = args_parser.parse_args()
+    mujoco = args.plant == "mujoco"
+    onsets_count = args.onsets or (4 if mujoco else 8)
+    cases = args.cases or (list(MUJOCO_CASES) if mujoco else list(CASES))
+    if mujoco and not set(cases) <= set(MUJOCO_CASES):
+        args_parser.error(
+            f"--plant mujoco runs the cases {list(MUJOCO_CASES)}, not {sorted(set(cases) - set(MUJOCO_CASES))}"
+        )
+    tolerance = args.tolerance or (5.0 if mujoco else 2.5)
     cycle = 2 * WpgConfig().gait.step_period
-    onsets = [round(FIRST_ONSET + k * cycle / args.onsets, 6) for k in range(args.onsets)]
-    jobs = [(c, d, o) for c in args.cases for d in DIRECTIONS for o in onsets]
-    with ProcessPoolExecutor() as pool:
-        settings = ([args.tolerance] * len(jobs), [args.reach] * len(jobs))
-        found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
+    onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in range(onsets_count)]
+    jobs = [(c, d, o) for c in cases for d in DIRECTIONS for o in onsets]
+    causes = [None] * len(jobs)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        if mujoco:
+            answers = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), [tolerance] * len(jobs)))
+            found, causes = [a[0] for a in answers], [a[1] for a in answers]
+        else:
+            settings = ([tolerance] * len(jobs), [args.reach] * len(jobs))
+            found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
     results = []
-    for case in args.cases:
+    for case in cases:
         for direction in DIRECTIONS:
-            values = [f for (c, d, _), f in zip(jobs, found, strict=True) if c == case and d == direction]
-            results.append(
-                {
-                    "case": case,
-                    "direction": direction,
-                    "default": case == "fixed",
-                    "worst_n": min(values),
-                    "median_n": float(np.median(values)),
-                    "best_n": max(values),
-                    "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
-                    "limits_n": limits(WpgConfig(), direction),
-                    "tolerance_n": args.tolerance,
-                    "reach_criterion": args.reach,
-                }
-            )
+            picked = [k for k, (c, d, _) in enumerate(jobs) if c == case and d == direction]
+            values = [found[k] for k in picked]
+            result = {
+                "case": case,
+                "plant": args.plant,
+                "direction": direction,
+                "default": case == "fixed",
+                "worst_n": min(values),
+                "median_n": float(np.median(values)),
+                "best_n": max(values),
+                "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
+                "limits_n": limits(WpgConfig(), direction),
+                "tolerance_n": tolerance,
+                "reach_criterion": args.reach,
+            }
+            if mujoco:
+                result["first_fall"] = {str(jobs[k][2]): causes[k] for k in picked}
+            results.append(result)
     emit(
         "push_recovery",
         results,
         args.json,
         lambda r: (
-            f"{r['case']:>7} {r['direction']}: worst {r['worst_n']:.1f} N, median {r['median_n']:.1f} N, "
+            f"{r['plant']} {r['case']:>8} {r['direction']}: worst {r['worst_n']:.1f} N, median {r['median_n']:.1f} N, "
             f"best {r['best_n']:.1f} N"
         ),
     )

@@ -217,6 +217,7 @@ class Loop:
         finally:
             outcome.steps = wpg.steps_done if wpg is not None else 0
             outcome.qp_relaxed = wpg.relaxations if wpg is not None else 0
+            outcome.nonviable, outcome.retimings = (wpg.nonviable, wpg.retimings) if wpg is not None else (0, 0)
             if self.recorder is not None:
                 try:
                     self.recorder.flush()

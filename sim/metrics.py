@@ -122,6 +122,8 @@ class Outcome:
     steps: int = 0
     qp_failures: int = 0
     qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
+    nonviable: int = 0  # ticks with no viable plan (WpgConfig.viability): the least-bad one played
+    retimings: int = 0  # ticks that re-timed (or re-ordered, crossed over) the steps (gait.adapt)
     wpg_tick_ms: list[float] = field(default_factory=list)
     wall_time: float = 0.0  # [s]
     ik_ms: list[np.ndarray] = field(default_factory=list)  # per period, the IK steps' durations [ms]
@@ -144,6 +146,13 @@ def outcome_metrics(outcome: Outcome, *, scenario: str, formulation: str, plant:
         "error": outcome.error,
         "steps": int(outcome.steps),
     }
+
+
+def viability_metrics(outcome: Outcome) -> dict:
+    """``nonviable``: ticks with no plan that ends capturable (``WpgConfig.viability``; the least-bad one played);
+    ``retimings``: ticks whose plan took a step timing other than the one in force (``wpg.gait.adapt``: re-timed,
+    re-ordered or crossed-over steps). Both 0 with the default (fixed) gait."""
+    return {"nonviable": int(outcome.nonviable), "retimings": int(outcome.retimings)}
 
 
 def episode_metrics(
@@ -180,6 +189,7 @@ def episode_metrics(
         "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
         "qp_failures": int(outcome.qp_failures),
         "qp_relaxed": int(outcome.qp_relaxed),
+        **viability_metrics(outcome),
         "estimator_drift_m": estimator_drift(rows),
         "stance_slip_m": stance_slip(rows),
         "mass_kg": float(model.mass),

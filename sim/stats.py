@@ -10,7 +10,16 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from .metrics import LAST_SECONDS, OBJECT_HOLD, Outcome, _stats, estimator_drift, outcome_metrics, zmp_violation
+from .metrics import (
+    LAST_SECONDS,
+    OBJECT_HOLD,
+    Outcome,
+    _stats,
+    estimator_drift,
+    outcome_metrics,
+    viability_metrics,
+    zmp_violation,
+)
 from .plant import Rows
 from .rowsfile import GROUP_ROWS, read_batches
 
@@ -182,6 +191,7 @@ class EpisodeStats:
             "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
             "qp_failures": int(outcome.qp_failures),
             "qp_relaxed": int(outcome.qp_relaxed),
+            **viability_metrics(outcome),
             "estimator_drift_m": {"final": self.drift_final, "max": self.drift_max},
             "stance_slip_m": float(self.slip.max()),
             "mass_kg": float(model.mass),

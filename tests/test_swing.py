@@ -208,10 +208,10 @@ def _cross(yaw=0.0):
 def test_a_cross_over_swing_passes_behind_the_stance_sole(yaw):
     """The straight path would sweep the right sole over the left one; the path taken keeps the soles (as
     rectangles in the stance frame) at least the 2 cm clearance apart on one axis all along, and lands."""
-    from wholebody.swing import BehindSwing, SwingTrajectory
+    from wholebody.swing import AroundSwing, SwingTrajectory
 
     sw, R, stance = _cross(yaw)
-    assert isinstance(sw, BehindSwing)
+    assert isinstance(sw, AroundSwing)
     times = np.linspace(0.0, 0.7, 1401)
     p, _ = sw.sample(times)
     rel = (p[:, :2] - stance) @ R[:2, :2]  # in the stance frame
@@ -226,6 +226,23 @@ def test_a_cross_over_swing_passes_behind_the_stance_sole(yaw):
     fd = (sw.sample(times[1:-1] + 1e-6)[0] - sw.sample(times[1:-1] - 1e-6)[0]) / 2e-6
     np.testing.assert_allclose(v, fd, atol=1e-6)
     np.testing.assert_allclose(sw.velocity(np.array([0.0, 0.7]))[0], 0.0, atol=1e-15)
+
+
+def test_the_step_after_a_cross_over_goes_sideways_first_while_still_ahead():
+    """The left foot, 24 cm ahead of the crossed right sole and 6 cm right of its centre, steps to 18 cm ahead and
+    30 cm left of it: sideways first (x held), then back; the soles never get closer than at lift-off."""
+    from wholebody.swing import AroundSwing, swing_path
+
+    right = np.array([-0.06, 0.15])
+    start, goal = np.array([0.18, 0.09, 0.0]), np.array([0.12, 0.45, 0.0])
+    sw = swing_path(0.0, start, 0.0, 0.5, goal, 0.0, 0.05, right, 0.0, HALF)
+    assert isinstance(sw, AroundSwing) and sw.first == 1
+    p, _ = sw.sample(np.linspace(0.0, 0.5, 1001))
+    gap = np.max(np.abs(p[:, :2] - right) - 2.0 * HALF, axis=1)
+    assert np.all(gap >= gap[0] - 1e-9), np.min(gap)  # 1.6 cm at lift-off, never less
+    beside = np.abs(p[:, 1] - right[1]) < 2.0 * HALF[1] + 0.02
+    assert beside.any() and np.all(p[beside, 0] == start[0])  # x held until clear sideways
+    np.testing.assert_allclose(p[-1], goal, atol=1e-12)
 
 
 def test_an_ordinary_step_keeps_the_straight_swing():
@@ -252,11 +269,11 @@ def test_the_robot_swings_a_cross_over_step_within_its_joint_limits_without_the_
     com = np.array([left[0], left[1], t0.com[2]])
     for k in range(200):  # the CoM onto the left sole
         ik.step(IKTargets(t0.com + (com - t0.com) * min(1.0, (k + 1) / 150), t0.left_sole, t0.right_sole), 0.005)
-    from wholebody.swing import BehindSwing, swing_path
+    from wholebody.swing import AroundSwing, swing_path
 
     target = np.array([left[0] - 0.245, left[1] + 0.05, right[2]])
     sw = swing_path(0.0, right, 0.0, 0.7, target, 0.0, 0.05, left[:2], 0.0, HALF)
-    assert isinstance(sw, BehindSwing)
+    assert isinstance(sw, AroundSwing)
     m, d = robot.mj_model, ik.configuration.data
     leg_bodies = [f"{side}_{b}" for side in ("left", "right") for b in ("thigh_link", "shank_link", "sole_link")]
     legs = {

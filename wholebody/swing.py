@@ -6,8 +6,8 @@ the height adds a bump h * 64 tau^3 (1 - tau)^3 on top of the same profile, whic
 at 1 for tau = 1/2. Both have zero velocity and acceleration at lift-off and touch-down.
 
 A swing whose straight path would sweep its sole over the stance sole (a cross-over step, landing behind the
-stance foot and past its centre line) takes :class:`BehindSwing`'s path instead: along the stance foot's axis
-first, sideways only once clear of it. A swing re-timed in the air (:meth:`RetargetedSwing.retime`) keeps its
+stance foot and past its centre line, or the step after it) takes :class:`AroundSwing`'s path instead: one axis
+of the stance foot's frame first, the other only once clear of it. A swing re-timed in the air (:meth:`RetargetedSwing.retime`) keeps its
 path and runs along it on a warped clock that lands at the new time.
 """
 
@@ -157,60 +157,65 @@ def _min_jerk_inverse(s: float) -> float:
     return 0.5 * (lo + hi)
 
 
-class BehindSwing(SwingTrajectory):
-    """A swing that passes behind (or ahead of) the stance sole instead of over it.
+class AroundSwing(SwingTrajectory):
+    """A swing that goes around the stance sole instead of over it, one axis of the stance sole's frame after the other.
 
     In the stance sole's frame (origin ``stance_position`` (2,) [m], axes turned by ``stance_yaw`` [rad]) the sole
-    moves along the x axis over the phase ``[0, along]`` and sideways over ``[side_start, 1]``, each with the
-    minimum-jerk profile; ``side_start`` is the phase at which the swing sole's x is ``clear_x`` [m] from the
-    stance sole's centre on the target's side (or ``along`` if the target itself is closer), so while the soles
-    overlap along x they stay apart sideways as they were at lift-off. The height and the yaw are
+    moves along the axis ``first`` over the phase ``[0, lead]`` and along the other one over ``[start, 1]``, each
+    with the minimum-jerk profile. ``first`` is the axis along which the target lies the farthest outside the
+    distance ``clear`` (2,) [m] of the stance sole's centre (where the soles are apart: a sole size plus a
+    clearance); ``start`` the phase at which the sole gets that far along it (``lead`` if the target is nearer).
+    Until then the other coordinate keeps its lift-off value: a cross-over step goes back first, then sideways
+    behind the stance sole; the step after it, sideways first while still ahead. The height and the yaw are
     :class:`SwingTrajectory`'s.
 
     Args:
         *args: as :class:`SwingTrajectory`.
         stance_position, stance_yaw: the stance sole's centre (2,) [m] and yaw [rad].
-        clear_x: centre distance along x at which the soles are clear [m] (a sole length plus a clearance).
-        along: phase at which the motion along x ends, in (0, 1).
+        clear: (2,) centre distances along x and y at which the soles are apart [m].
+        lead: phase at which the motion along the first axis ends, in (0, 1).
         height: as :class:`SwingTrajectory`.
     """
 
-    def __init__(self, *args, stance_position, stance_yaw: float, clear_x: float, along: float = 0.6, height=0.05):
+    def __init__(self, *args, stance_position, stance_yaw: float, clear, lead: float = 0.6, height=0.05):
         super().__init__(*args, height=height)
-        if not 0.0 < along < 1.0:
-            raise WholeBodyError(f"along must be in (0, 1), got {along}")
+        if not 0.0 < lead < 1.0:
+            raise WholeBodyError(f"lead must be in (0, 1), got {lead}")
         c, s = math.cos(stance_yaw), math.sin(stance_yaw)
-        self._axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's x and y in the world
-        start = self._axes @ (self.p_lift[:2] - np.asarray(stance_position, dtype=float))
-        travel = self._axes @ self._dp[:2]  # (dx, dy) in the stance frame
-        self._travel = travel
-        self.along = float(along)
-        goal = start[0] + travel[0]
-        edge = math.copysign(clear_x, goal)
-        if abs(goal) < clear_x or abs(travel[0]) < 1e-12:
+        axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's x and y in the world
+        start = axes @ (self.p_lift[:2] - np.asarray(stance_position, dtype=float))
+        travel = axes @ self._dp[:2]  # in the stance frame
+        goal = start + travel
+        clear = np.asarray(clear, dtype=float)
+        first = int(np.argmax(np.abs(goal) - clear))
+        self._axes = axes[[first, 1 - first]]
+        self._travel = travel[[first, 1 - first]]
+        self.lead, self.first = float(lead), first
+        if abs(goal[first]) < clear[first] or abs(travel[first]) < 1e-12:
             fraction = 1.0
         else:
-            fraction = (edge - start[0]) / travel[0]
-        self.side_start = self.along * _min_jerk_inverse(fraction)
+            fraction = (math.copysign(clear[first], goal[first]) - start[first]) / travel[first]
+        self.start = self.lead * _min_jerk_inverse(fraction)
 
     def _profiles(self, t):
-        """Phase tau (n,), the minimum-jerk progress s, s_along, s_side (n,) and their rates [1/s] at the times (n,)."""
+        """Phase tau (n,), the minimum-jerk progress s, s_1, s_2 (n,) of the phase and of both axes, and their rates
+        [1/s] at the times (n,)."""
         tau = self._phase(t)
-        u_along = _unit(tau / self.along)
-        u_side = _unit((tau - self.side_start) / (1.0 - self.side_start))
+        u_first = _unit(tau / self.lead)
+        u_second = _unit((tau - self.start) / (1.0 - self.start))
         inside = (t > self.t_lift) & (t < self.t_touch)
         rates = []
-        for u, scale in ((tau, 1.0), (u_along, 1.0 / self.along), (u_side, 1.0 / (1.0 - self.side_start))):
+        for u, scale in ((tau, 1.0), (u_first, 1.0 / self.lead), (u_second, 1.0 / (1.0 - self.start))):
             rates.append(30.0 * u * u * (1.0 - u) ** 2 * scale * self._inv_duration * inside)
-        return tau, (_min_jerk(tau), _min_jerk(u_along), _min_jerk(u_side)), rates
+        return tau, (_min_jerk(tau), _min_jerk(u_first), _min_jerk(u_second)), rates
 
     def sample(self, t):
         times = np.atleast_1d(np.asarray(t, dtype=float))
-        tau, (s, s_along, s_side), _ = self._profiles(times)
+        tau, (s, s_1, s_2), _ = self._profiles(times)
         tau3, one_minus = tau * tau * tau, 1.0 - tau
         p = np.empty((len(times), 3))
-        p[:, :2] = self.p_lift[:2] + np.outer(s_along * self._travel[0], self._axes[0])
-        p[:, :2] += np.outer(s_side * self._travel[1], self._axes[1])
+        p[:, :2] = self.p_lift[:2] + np.outer(s_1 * self._travel[0], self._axes[0])
+        p[:, :2] += np.outer(s_2 * self._travel[1], self._axes[1])
         p[:, 2] = self.p_lift[2] + s * self._dp[2] + self.height * (64.0 * tau3 * one_minus * one_minus * one_minus)
         yaw = self.yaw_lift + s * self._dyaw
         if np.ndim(t) == 0:
@@ -219,13 +224,11 @@ class BehindSwing(SwingTrajectory):
 
     def velocity(self, t):
         times = np.atleast_1d(np.asarray(t, dtype=float))
-        tau, _, (ds, ds_along, ds_side) = self._profiles(times)
+        tau, _, (ds, ds_1, ds_2) = self._profiles(times)
         inside = (times > self.t_lift) & (times < self.t_touch)
         dbump = 192.0 * tau * tau * (1.0 - tau) ** 2 * (1.0 - 2.0 * tau) * self._inv_duration * inside
         v = np.empty((len(times), 3))
-        v[:, :2] = np.outer(ds_along * self._travel[0], self._axes[0]) + np.outer(
-            ds_side * self._travel[1], self._axes[1]
-        )
+        v[:, :2] = np.outer(ds_1 * self._travel[0], self._axes[0]) + np.outer(ds_2 * self._travel[1], self._axes[1])
         v[:, 2] = ds * self._dp[2] + self.height * dbump
         if np.ndim(t) == 0:
             return v[0], float(ds[0] * self._dyaw)
@@ -247,7 +250,7 @@ def swing_path(
 ) -> SwingTrajectory:
     """The swing between two poses next to a stance sole: the straight :class:`SwingTrajectory` unless its sole
     would pass within ``clearance`` [m] of the stance sole (both soles (2,) ``sole_half_size`` [m], their yaws taken
-    as the stance sole's), then the :class:`BehindSwing` around it."""
+    as the stance sole's), then the :class:`AroundSwing`."""
     half = np.asarray(sole_half_size, dtype=float)
     c, s = math.cos(stance_yaw), math.sin(stance_yaw)
     axes = np.array([[c, s], [-s, c]])
@@ -259,7 +262,7 @@ def swing_path(
     args = (t_lift, p_lift, yaw_lift, t_touch, p_touch, yaw_touch)
     if not np.any(np.all(np.abs(line) < clear, axis=1)):
         return SwingTrajectory(*args, height=height)
-    return BehindSwing(*args, stance_position=base, stance_yaw=stance_yaw, clear_x=float(clear[0]), height=height)
+    return AroundSwing(*args, stance_position=base, stance_yaw=stance_yaw, clear=clear, height=height)
 
 
 class RetargetedSwing:

@@ -1,0 +1,77 @@
+"""Push recovery in closed loop: the adaptive gait (``wpg.gait.adapt``) on both plants, its counts in metrics.json."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.config import compose_run
+from sim.loop import Loop
+from sim.metrics import run_metrics
+from sim.plant import make_plant
+
+SCENE = Path(__file__).resolve().parents[1] / "models" / "hrp4like" / "scene.xml"
+
+
+def walk(plant: str, adapt: bool, push_y: float = 0.0, onset: float = 2.0, duration: float = 6.0):
+    """walk_forward at 0.1 m/s on ``plant``, a step push of ``push_y`` [N] along +y at the CoM from ``onset`` [s]
+    on, held: (the episode, its metrics.json dictionary)."""
+    push = f"{{point:com,force:[0,{push_y:g},0],torque:[0,0,0],start:{onset:g},ramp:0,end:null}}"
+    run = compose_run(
+        [
+            "viz=none",
+            f"plant={plant}",
+            "scenario=walk_forward",
+            f"scenario.duration={duration:g}",
+            "scenario.command.velocity=[0.1,0.0,0.0]",
+            f"scenario.wrenches=[{push}]" if push_y else "scenario.wrenches=[]",
+            f"wpg.gait.adapt={str(adapt).lower()}",
+        ]
+    )
+    plant_ = make_plant(run)
+    try:
+        episode = Loop(plant_, run.wpg, run.scenario).run()
+    finally:
+        plant_.close()
+    return episode, run_metrics(run, episode, plant)
+
+
+def nominal_landings(episode) -> tuple[list, list]:
+    """The landing times [s] of the steps the walk made, and the fixed gait's landing times of the same steps."""
+    gait = episode.wpg.config.gait
+    return [s.landing_time for s in episode.wpg.landed], [gait.landing_time(s.index) for s in episode.wpg.landed]
+
+
+def test_metrics_count_the_ticks_without_a_viable_plan_and_the_retimings():
+    """Ideal plant, 40 N held along +y from 2.0 s (the fixed gait's worst phases fall from ~23 N): the adaptive gait
+    re-times and survives, metrics.json has the WPG's counts; the fixed gait reports both keys as 0."""
+    episode, metrics = walk("lipm", True, push_y=40.0)
+    assert not metrics["fell"]
+    assert metrics["retimings"] == episode.wpg.retimings > 0
+    assert metrics["nonviable"] == episode.wpg.nonviable
+    actual, nominal = nominal_landings(episode)
+    assert actual != nominal  # the steps did land at other times
+    episode, metrics = walk("lipm", False, push_y=40.0)
+    assert metrics["retimings"] == metrics["nonviable"] == 0
+    assert isinstance(metrics["retimings"], int) and isinstance(metrics["nonviable"], int)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_the_adaptive_gait_keeps_the_nominal_timing_on_a_walk_without_pushes_on_mujoco():
+    episode, metrics = walk("mujoco", True)
+    assert not metrics["fell"]
+    assert metrics["retimings"] == metrics["nonviable"] == 0
+    actual, nominal = nominal_landings(episode)
+    assert len(actual) == 7 and np.array_equal(actual, nominal)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_on_mujoco_the_adaptive_gait_survives_a_lateral_push_that_fells_the_fixed_gait():
+    """+y (towards the stance foot), 35 N from 2.0 s, held: the fixed gait falls, the adaptive one re-times its
+    steps (the whole-body layer follows the re-timed swings) and walks on to 6 s."""
+    fixed, fixed_metrics = walk("mujoco", False, push_y=35.0)
+    assert fixed_metrics["fell"]
+    adaptive, metrics = walk("mujoco", True, push_y=35.0)
+    assert not metrics["fell"], metrics["fall_cause"]
+    assert metrics["duration_s"] == 6.0
+    assert metrics["retimings"] > 0
