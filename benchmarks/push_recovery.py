@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
        python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
+           [--state-feedback 0.3] [--swing-speed 0.8]
 
 Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
 applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
@@ -30,7 +31,9 @@ thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue
 push a step wrench at the CoM from the onset on, held; ``wpg.gait.adapt`` false / true for ``fixed`` /
 ``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives = the episode
 runs 4 s past the onset without a fall (``sim.plant`` fall causes: trunk tilt, base height, ...) or an error.
-Each threshold also gives the fall cause of the smallest push that felled the robot.
+Each threshold also gives the fall cause of the smallest push that felled the robot. ``--state-feedback k`` sets
+``plant.state_feedback`` (share of the measured CoM error fed into the WPG's state, default 0.1) for both cases,
+``--swing-speed v`` the adaptive gait's ``wpg.gait.swing_speed``.
 """
 
 from __future__ import annotations
@@ -149,8 +152,12 @@ def threshold(case: str, direction: str, onset: float, tolerance: float, reach: 
     return lo
 
 
-def mujoco_episode(case: str, force: float, direction: str, onset: float) -> dict:
-    """One MuJoCo episode (see the module docstring): :func:`sim.sweep.episode`'s summary."""
+def mujoco_episode(
+    case: str, force: float, direction: str, onset: float, swing_speed: float | None = None, feedback=None
+) -> dict:
+    """One MuJoCo episode (see the module docstring): :func:`sim.sweep.episode`'s summary; ``swing_speed`` [m/s]:
+    ``wpg.gait.swing_speed`` of the adaptive gait; ``feedback``: ``plant.state_feedback`` of both (None: the
+    plant's default)."""
     from sim.sweep import episode
 
     f = force * np.array(DIRECTIONS[direction])
@@ -163,21 +170,25 @@ def mujoco_episode(case: str, force: float, direction: str, onset: float) -> dic
             f"scenario.command.velocity=[{SPEED},0.0,0.0]",
             f"scenario.wrenches=[{push}]",
             f"wpg.gait.adapt={str(case == 'adaptive').lower()}",
+            *([f"wpg.gait.swing_speed={swing_speed:g}"] if swing_speed and case == "adaptive" else []),
+            *([f"plant.state_feedback={feedback:g}"] if feedback is not None else []),
         ]
     )
 
 
-def mujoco_threshold(case: str, direction: str, onset: float, tolerance: float) -> tuple[float, str | None]:
+def mujoco_threshold(
+    case: str, direction: str, onset: float, tolerance: float, swing_speed: float | None = None, feedback=None
+) -> tuple[float, str | None]:
     """Largest surviving F [N] on MuJoCo by bisection in [0, MUJOCO_CEILING], and the fall cause of the smallest
     push found to fell the robot (None if even the ceiling was survived)."""
-    result = mujoco_episode(case, MUJOCO_CEILING, direction, onset)
+    result = mujoco_episode(case, MUJOCO_CEILING, direction, onset, swing_speed, feedback)
     if not (result["fell"] or result["error"]):
         return MUJOCO_CEILING, None
     cause = result["fall_cause"] or result["error"]
     lo, hi = 0.0, MUJOCO_CEILING
     while hi - lo > tolerance:
         mid = (lo + hi) / 2.0
-        result = mujoco_episode(case, mid, direction, onset)
+        result = mujoco_episode(case, mid, direction, onset, swing_speed, feedback)
         if result["fell"] or result["error"]:
             hi, cause = mid, result["fall_cause"] or result["error"]
         else:
@@ -208,6 +219,10 @@ def main() -> None:
     args_parser.add_argument("--tolerance", type=float, default=None, help="[N] (2.5 lipm, 5 mujoco)")
     args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
     args_parser.add_argument("--jobs", type=int, default=None, help="processes (default: every core)")
+    args_parser.add_argument(
+        "--swing-speed", type=float, default=None, help="wpg.gait.swing_speed [m/s] of the adaptive gait (mujoco)"
+    )
+    args_parser.add_argument("--state-feedback", type=float, default=None, help="plant.state_feedback (mujoco)")
     args = args_parser.parse_args()
     mujoco = args.plant == "mujoco"
     onsets_count = args.onsets or (4 if mujoco else 8)
@@ -223,7 +238,8 @@ def main() -> None:
     causes = [None] * len(jobs)
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
-            answers = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), [tolerance] * len(jobs)))
+            settings = ([tolerance] * len(jobs), [args.swing_speed] * len(jobs), [args.state_feedback] * len(jobs))
+            answers = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), *settings))
             found, causes = [a[0] for a in answers], [a[1] for a in answers]
         else:
             settings = ([tolerance] * len(jobs), [args.reach] * len(jobs))
@@ -248,6 +264,8 @@ def main() -> None:
             }
             if mujoco:
                 result["first_fall"] = {str(jobs[k][2]): causes[k] for k in picked}
+                result["swing_speed"] = args.swing_speed if case == "adaptive" else None
+                result["state_feedback"] = args.state_feedback
             results.append(result)
     emit(
         "push_recovery",

@@ -247,3 +247,34 @@ def test_the_adaptive_gait_survives_a_50_n_lateral_push_with_steps_inside_their_
         crossed += not normal
         feet[foot.side] = foot
     assert crossed == 1  # one cross-over step, then side steps inside the footstep box
+
+
+def test_a_swing_speed_bounds_the_next_step_from_its_lift_off_and_its_target_once_in_the_air():
+    """gait.swing_speed = 0.5 m/s, 40 N held along +y: on every plan, the next step to land lies within v times its
+    single support of the footprint it lifts off from, and once that foot is in the air, its target moves from one
+    plan to the next by at most v times the time left to touch-down (per axis of the support foot's frame)."""
+    v = 0.5
+    config = WpgConfig(viability=True, gait=GaitTiming(adapt=True, swing_speed=v))
+    wpg, plans, log = record(config, 6.0, (0.1, 0.0, 0.0), held((0.0, 40.0)))
+    assert wpg.retimings > 0
+    checked_lift = checked_air = 0
+    for previous, plan in zip(plans, plans[1:]):
+        step = plan.next_step(plan.t0)
+        if step is None:
+            continue
+        yaw = plan.feet[other(step.side)].yaw  # the support foot's (the other foot is down: it is the next step)
+        travel = local(step.target.position, step.start.position, yaw)
+        assert np.all(np.abs(travel) <= v * (step.landing_time - step.liftoff_time) + 1e-6), (plan.t0, travel)
+        checked_lift += 1
+        before = next((s for s in previous.steps if s.index == step.index and s.side == step.side), None)
+        if before is not None and step.liftoff_time < plan.t0 - 1e-9:
+            moved = local(step.target.position, before.target.position, yaw)
+            assert np.all(np.abs(moved) <= v * (step.landing_time - plan.t0) + 1e-6), (plan.t0, moved)
+            checked_air += 1
+    assert checked_lift > 40 and checked_air > 20
+
+
+def test_a_swing_speed_must_be_a_positive_speed():
+    with pytest.raises(ConfigError) as err:
+        GaitTiming(adapt=True, swing_speed=0.0)
+    assert str(err.value) == "gait.swing_speed must be a finite speed > 0 [m/s] or null, got 0.0"

@@ -67,6 +67,10 @@ class GaitTiming:
             timing (the paper's).
         min_single_support, max_single_support: the single supports a re-timed step may take [s]: the
             fastest swing the leg's servos carry, and the longest stance held.
+        swing_speed: with ``adapt``, the largest mean speed of a swing foot [m/s] (the leg's servos), per axis of
+            the support foot's frame: the next step to land stays within ``swing_speed`` times its single support
+            of the footprint it lifts off from, and once in the air its target moves by at most ``swing_speed``
+            times the time left to touch-down from the last plan's; None: no bound (the ideal plant).
     """
 
     first_ds: float = 0.3
@@ -77,6 +81,7 @@ class GaitTiming:
     adapt: bool = False
     min_single_support: float = 0.3
     max_single_support: float = 1.0
+    swing_speed: float | None = None
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
@@ -90,6 +95,8 @@ class GaitTiming:
                 f"gait.single_support = {self.single_support:g} s must lie in [min_single_support, "
                 f"max_single_support] = [{self.min_single_support:g}, {self.max_single_support:g}] s"
             )
+        if self.swing_speed is not None and not (math.isfinite(self.swing_speed) and self.swing_speed > 0.0):
+            raise ConfigError(f"gait.swing_speed must be a finite speed > 0 [m/s] or null, got {self.swing_speed!r}")
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):
             raise ConfigError(f"gait.steps must be a non-negative integer or null, got {self.steps!r}")
 

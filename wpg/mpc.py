@@ -530,7 +530,10 @@ class WalkingPatternGenerator:
             steps.append(FreeStep(j, side, yaw_of[j], previous_free, yaw_of[j - 1]))
             previous = self._known(j - 1, timing).position if previous_free < 0 else np.zeros(2)
             crossing = getattr(timing, "crossing", False) and j == timing.anchor
-            step_params += (previous, *(self._cross_boxes if crossing else self._step_boxes)[side])
+            box = (self._cross_boxes if crossing else self._step_boxes)[side]
+            if j == self.steps_done and cfg.gait.adapt and cfg.gait.swing_speed is not None:
+                box = self._swing_box(t0, j, timing, previous, yaw_of[j - 1], box)
+            step_params += (previous, *box)
 
         # Support region of each sample: centre, yaw, half-size; then every contact's position and yaw.
         pattern = self._pattern(t0, timing, len(free))
@@ -592,6 +595,29 @@ class WalkingPatternGenerator:
             yaws,
             timing,
         )
+
+    def _swing_box(self, t0: float, j: int, timing, previous: np.ndarray, yaw: float, box) -> tuple:
+        """Step j's box (lower, upper) (2,) [m] in the frame (yaw [rad]) of the support foot at ``previous`` (2,) [m],
+        cut to what the swing foot reaches (``GaitTiming.swing_speed`` v): within v times its single support of
+        the footprint it lifts off from and, once in the air, within v times the time to touch-down of the last
+        plan's target. Where that leaves nothing, the cut's edge nearest the box (the foot goes where it can)."""
+        v, now = self.config.gait.swing_speed, t0 - self.start_time
+        lift, land = timing.liftoff_time(j), timing.landing_time(j)
+        rot = rotation(yaw)
+        centres = [(self._known(j, timing).position, v * (land - lift))]
+        planned = next((s for s in (self.plan.steps if self.plan else ()) if s.index == j), None)
+        if planned is not None and lift < now - 1e-9 and planned.side == timing.swing_side(j):
+            centres.append((planned.target.position, v * max(land - now, 0.0)))
+        lower, upper = box
+        cut_lo, cut_hi = np.full(2, -np.inf), np.full(2, np.inf)
+        for centre, reach in centres:
+            local = rot.T @ (centre - previous)
+            cut_lo, cut_hi = np.maximum(cut_lo, local - reach), np.minimum(cut_hi, local + reach)
+        cut_hi = np.maximum(cut_hi, cut_lo)  # two cuts that do not meet: the first's edge nearest the second
+        lo, hi = np.maximum(lower, cut_lo), np.minimum(upper, cut_hi)
+        empty = lo > hi  # the foot cannot reach the box: the reach wins (eq. 19's box is the approximation)
+        lo[empty] = hi[empty] = np.where(cut_lo > upper, cut_lo, cut_hi)[empty]
+        return lo, hi
 
     def _pattern(self, t0: float, timing: GaitTiming | Timeline, free: int) -> SupportPattern:
         """The support pattern of the tick at t0 [s] with ``free`` free steps: the schedule's for the base gait,
