@@ -5,13 +5,18 @@ application point (``--points``: com, left_hand, right_hand; the ideal plant has
 (standard, baseline), a bisection on the magnitude of a sustained horizontal push, ramped in over 1 s from t = 1 s,
 standing (no command), for the largest one survived ``--duration`` seconds. One task per cell (its bisection is
 sequential); the cells spread over the launcher. Writes ``tolerance_map.csv`` and ``tolerance_map.png`` (polar) into
-``--out``.
+``--out``. With ``--onsets K`` the map is measured walking instead (forward at ``--speed``, 0.1 m/s), the push a step
+held from K onsets over one gait cycle once the walk is established (2.0 s + k 1.6 s / K), the episode running
+``--duration`` past the onset; each cell then reports its worst / median / best threshold over the gait phase.
+``--adapt`` runs the adaptive gait (``wpg.gait.adapt=true``) in every episode of either sweep.
 
 ``fuzz``: N random-push episodes drawn from ``--seed``: point, direction, magnitude (0 - ``--max-force``), a step or a
 ramped push, held or released, a torque one time in three, a walking command. Reports crashes (an error escaped the
 loop), NaN (a row not finite), falls (and those below the map's tolerance, with ``--map``), falls after a tick that
 relaxed the leg-reach rows (``qp_relaxed``), the fall rate by push magnitude and the slowest episode. Writes
-``fuzz.csv``; the summary is one JSON object on stdout.
+``fuzz.csv``; the summary is one JSON object on stdout. ``--after S`` starts every push at S [s] or later (the walk
+established: 2 s), and each episode records the gait phase of its onset (``onset_phase``, in [0, 1) of the 1.6 s
+cycle from the first lift-off); the summary gives the fall rate of 15-45 N pushes.
 
 Launchers: ``--launcher joblib`` (default; ``--jobs`` processes), ``ray`` (a local Ray, or ``--address`` of a cluster;
 ``pip install 'cowalk[sweep]'``), ``serial``.
@@ -37,6 +42,8 @@ POINTS = ("com", "left_hand", "right_hand")
 FORMULATIONS = ("standard", "baseline")
 LAUNCHERS = ("joblib", "ray", "serial")
 MAGNITUDE_BINS = (0.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0)  # [N] edges of the fall-rate table
+FIRST_ONSET, GAIT_CYCLE, FIRST_LIFT = 2.0, 1.6, 0.3  # [s]: the walk established; two steps of the default gait
+BAND = (15.0, 45.0)  # [N] the pushes whose fall rate the fuzz summary gives
 
 
 # --- one episode -----------------------------------------------------------------------------------------------
@@ -112,44 +119,75 @@ def launch(function: Callable, tasks: Sequence, launcher: str, jobs: int, addres
 
 
 # --- the push-tolerance map ------------------------------------------------------------------------------------
-def survives(plant: str, formulation: str, point: str, angle: float, force: float, duration: float) -> bool:
+def survives(
+    plant: str, formulation: str, point: str, angle: float, force: float, duration: float, walk=None, adapt=False
+) -> bool:
     """True when the robot stands ``duration`` [s] under a sustained horizontal push of ``force`` [N] at ``point``
-    along ``angle`` [rad], ramped in over 1 s from t = 1 s."""
-    push = _wrench(point, (force * math.cos(angle), force * math.sin(angle), 0.0), (0, 0, 0), 1.0, 1.0, None)
+    along ``angle`` [rad], ramped in over 1 s from t = 1 s; with ``walk`` = (speed [m/s], onset [s]), walking forward
+    instead, the push a step held from the onset on, for ``duration`` past it. ``adapt``: ``wpg.gait.adapt``."""
+    direction = (force * math.cos(angle), force * math.sin(angle), 0.0)
+    speed, onset = walk if walk is not None else (0.0, None)
+    push = (
+        _wrench(point, direction, (0, 0, 0), 1.0, 1.0, None)
+        if walk is None
+        else _wrench(point, direction, (0, 0, 0), onset, 0.0, None)
+    )
     result = episode(
         [
             f"plant={plant}",
             "scenario=walk_forward",
             f"scenario.name=map_{point}",
             f"scenario.formulation={formulation}",
-            f"scenario.duration={duration:g}",
-            "scenario.command.velocity=[0.0,0.0,0.0]",
+            f"scenario.duration={duration + (onset or 0.0):g}",
+            f"scenario.command.velocity=[{speed:g},0.0,0.0]",
             f"scenario.wrenches=[{push}]",
+            *(["wpg.gait.adapt=true"] if adapt else []),
         ]
     )
     return not (result["fell"] or result["error"])
 
 
-def tolerance(cell: tuple) -> dict:
-    """One cell of the map: (plant, formulation, point, angle [rad], duration [s], tolerance [N], high [N]) ->
-    the largest surviving force [N] by bisection in [0, high], and the episodes it took."""
-    plant, formulation, point, angle, duration, resolution, high = cell
+def _bisect(high: float, resolution: float, alive) -> tuple[float, int]:
+    """The largest force in [0, high] [N] for which ``alive(force)`` holds (monotone assumed), to ``resolution``
+    [N], and the episodes it took."""
     lo, hi, episodes = 0.0, float(high), 1
-    if survives(plant, formulation, point, angle, hi, duration):
-        lo = hi
-    else:
-        while hi - lo > resolution:
-            mid = 0.5 * (lo + hi)
-            episodes += 1
-            lo, hi = (mid, hi) if survives(plant, formulation, point, angle, mid, duration) else (lo, mid)
-    return {
+    if alive(hi):
+        return hi, episodes
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        episodes += 1
+        lo, hi = (mid, hi) if alive(mid) else (lo, mid)
+    return lo, episodes
+
+
+def tolerance(cell: tuple) -> dict:
+    """One cell of the map: (plant, formulation, point, angle [rad], duration [s], tolerance [N], high [N], onsets
+    [s] (empty: standing), speed [m/s], adapt) -> the largest surviving force [N] by bisection in [0, high] (the
+    worst over the onsets, with their median and best), and the episodes it took."""
+    plant, formulation, point, angle, duration, resolution, high, onsets, speed, adapt = cell
+    found, episodes = [], 0
+    for onset in onsets or (None,):
+        walk = None if onset is None else (speed, onset)
+        force, count = _bisect(
+            high, resolution, lambda f, w=walk: survives(plant, formulation, point, angle, f, duration, w, adapt)
+        )
+        found.append(force)
+        episodes += count
+    row = {
         "plant": plant,
         "formulation": formulation,
         "point": point,
         "direction_deg": round(math.degrees(angle), 6),
-        "largest_force_n": lo,
+        "largest_force_n": min(found),
         "episodes": episodes,
     }
+    if onsets:
+        row |= {
+            "median_force_n": float(np.median(found)),
+            "best_force_n": max(found),
+            "per_onset_n": " ".join(f"{o:g}:{f:g}" for o, f in zip(onsets, found, strict=True)),
+        }
+    return row
 
 
 def tolerance_map(args) -> dict:
@@ -157,8 +195,9 @@ def tolerance_map(args) -> dict:
     if args.plant == "lipm" and points != ["com"]:
         points = ["com"]  # the ideal plant has no hands
     angles = [2.0 * math.pi * k / args.directions for k in range(args.directions)]
+    onsets = tuple(round(FIRST_ONSET + k * GAIT_CYCLE / args.onsets, 6) for k in range(args.onsets))
     cells = [
-        (args.plant, f, p, a, args.duration, args.tolerance, args.high)
+        (args.plant, f, p, a, args.duration, args.tolerance, args.high, onsets, args.speed, args.adapt)
         for f in FORMULATIONS
         for p in points
         for a in angles
@@ -168,7 +207,8 @@ def tolerance_map(args) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     _write_csv(out / "tolerance_map.csv", results)
-    plot_map(results, out / "tolerance_map.png", f"push tolerance, {args.plant}, standing {args.duration:g} s")
+    how = f"walking {args.speed:g} m/s, worst of {args.onsets} onsets" if onsets else f"standing {args.duration:g} s"
+    plot_map(results, out / "tolerance_map.png", f"push tolerance, {args.plant}, {how}{', adaptive' * args.adapt}")
     summary = {
         f"{f}/{p}": {
             "min_n": min(r["largest_force_n"] for r in results if (r["formulation"], r["point"]) == (f, p)),
@@ -177,9 +217,18 @@ def tolerance_map(args) -> dict:
         for f in FORMULATIONS
         for p in points
     }
+    if onsets:  # over the directions: the worst phase's, the median phase's and the best phase's range
+        for f in FORMULATIONS:
+            for p in points:
+                cell = [r for r in results if (r["formulation"], r["point"]) == (f, p)]
+                for key in ("median_force_n", "best_force_n"):
+                    values = [r[key] for r in cell]
+                    summary[f"{f}/{p}"][key.replace("_force_n", "")] = {"min_n": min(values), "max_n": max(values)}
     return {
         "sweep": "tolerance_map",
         "plant": args.plant,
+        "onsets": list(onsets),
+        "adapt": args.adapt,
         "launcher": args.launcher,
         "cells": len(cells),
         "episodes": sum(r["episodes"] for r in results),
@@ -218,15 +267,16 @@ def plot_map(results: list[dict], path: Path, title: str) -> None:
 
 
 # --- the fuzz --------------------------------------------------------------------------------------------------
-def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float) -> dict:
+def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float, after: float = 0.5) -> dict:
     """One random episode: push point, direction [rad], magnitude [N], step or ramped, held or released, a torque
-    [N m] one time in three, a walking command [m/s, m/s, rad/s] within what the steps reach."""
+    [N m] one time in three, a walking command [m/s, m/s, rad/s] within what the steps reach; the push starts in
+    [after, max(after, duration / 2)] [s]."""
     point = "com" if plant == "lipm" else POINTS[int(rng.integers(len(POINTS)))]
     angle = float(rng.uniform(0.0, 2.0 * math.pi))
     magnitude = float(rng.uniform(0.0, max_force))
     step = bool(rng.random() < 0.5)
     ramp = 0.0 if step else float(rng.uniform(0.2, 2.0))
-    start = float(rng.uniform(0.5, duration / 2.0))
+    start = float(rng.uniform(after, max(after, duration / 2.0)))
     end = None if rng.random() < 0.5 else start + ramp + float(rng.uniform(0.2, 2.0))
     torque = np.zeros(3)
     if rng.random() < 1.0 / 3.0:
@@ -239,6 +289,7 @@ def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float
         "force_n": magnitude,
         "kind": "step" if step else "ramp",
         "start_s": start,
+        "onset_phase": ((start - FIRST_LIFT) % GAIT_CYCLE) / GAIT_CYCLE,
         "ramp_s": ramp,
         "end_s": end,
         "torque_nm": float(np.linalg.norm(torque)),
@@ -249,7 +300,8 @@ def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float
 
 def fuzz_episode(task: tuple) -> dict:
     """One fuzz episode: (index, plant, draw, duration [s], seed) -> the draw and the episode's result."""
-    index, plant, push, duration, seed = task
+    index, plant, push, duration, seed, *rest = task
+    adapt = bool(rest and rest[0])
     a = math.radians(push["direction_deg"])
     force = (push["force_n"] * math.cos(a), push["force_n"] * math.sin(a), 0.0)
     wrench = _wrench(push["point"], force, push["torque"], push["start_s"], push["ramp_s"], push["end_s"])
@@ -264,6 +316,7 @@ def fuzz_episode(task: tuple) -> dict:
                 f"scenario.seed={seed}",
                 f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
                 f"scenario.wrenches=[{wrench}]",
+                *(["wpg.gait.adapt=true"] if adapt else []),
             ]
         )
     except Exception as exc:  # noqa: BLE001 - a crash of the episode's set-up is what the fuzz reports
@@ -285,8 +338,8 @@ def map_tolerance(table: list[dict], point: str, direction_deg: float) -> float 
 
 def fuzz(args) -> dict:
     rng = np.random.default_rng(args.seed)
-    draws = [draw(rng, args.plant, args.max_force, args.duration) for _ in range(args.episodes)]
-    tasks = [(i, args.plant, d, args.duration, args.seed * 100_003 + i) for i, d in enumerate(draws)]
+    draws = [draw(rng, args.plant, args.max_force, args.duration, args.after) for _ in range(args.episodes)]
+    tasks = [(i, args.plant, d, args.duration, args.seed * 100_003 + i, args.adapt) for i, d in enumerate(draws)]
     start = time.perf_counter()
     results = launch(fuzz_episode, tasks, args.launcher, args.jobs, args.address)
     table = []
@@ -329,6 +382,11 @@ def fuzz(args) -> dict:
         "falls_after_qp_relaxed": sum(r["qp_relaxed"] > 0 for r in falls),
         "episodes_with_qp_relaxed": sum(r["qp_relaxed"] > 0 for r in results),
         "fall_rate_by_force": by_magnitude,
+        "band_n": list(BAND),
+        "band_episodes": len(band := [r for r in results if BAND[0] <= r["force_n"] < BAND[1]]),
+        "band_falls": sum(r["fell"] for r in band),
+        "adapt": args.adapt,
+        "after_s": args.after,
         "slowest": {"episode": slowest["episode"], "wall_s": slowest["wall_s"]},
         "wall_s": time.perf_counter() - start,
         "csv": str(out / "fuzz.csv"),
@@ -355,18 +413,22 @@ def main(argv: Sequence[str] | None = None) -> None:
         p.add_argument("--jobs", type=int, default=2, help="processes (joblib) or CPUs of a local Ray")
         p.add_argument("--address", default=None, help="a Ray cluster's address (ray launcher)")
         p.add_argument("--out", default=f"{name}_out", help="folder of the CSV (and plot)")
+        p.add_argument("--adapt", action="store_true", help="the adaptive gait (wpg.gait.adapt=true)")
     m = sub.choices["map"]
     m.add_argument("--directions", type=int, default=16)
     m.add_argument("--points", default=",".join(POINTS))
     m.add_argument("--duration", type=float, default=6.0, help="episode length [s]")
     m.add_argument("--tolerance", type=float, default=10.0, help="bisection resolution [N]")
     m.add_argument("--high", type=float, default=300.0, help="largest force tried [N]")
+    m.add_argument("--onsets", type=int, default=0, help="walking, K step-push onsets over a gait cycle (0: standing)")
+    m.add_argument("--speed", type=float, default=0.1, help="walking speed with --onsets [m/s]")
     f = sub.choices["fuzz"]
     f.add_argument("--episodes", type=int, default=200)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--duration", type=float, default=6.0, help="episode length [s]")
     f.add_argument("--max-force", type=float, default=150.0, help="[N]")
     f.add_argument("--map", default=None, help="tolerance_map.csv to compare the falls against")
+    f.add_argument("--after", type=float, default=0.5, help="earliest push start [s] (2: the walk established)")
     args = parser.parse_args(argv)
     report = tolerance_map(args) if args.command == "map" else fuzz(args)
     print(json.dumps(report))

@@ -75,3 +75,47 @@ def test_on_mujoco_the_adaptive_gait_survives_a_lateral_push_that_fells_the_fixe
     assert not metrics["fell"], metrics["fall_cause"]
     assert metrics["duration_s"] == 6.0
     assert metrics["retimings"] > 0
+
+
+def test_the_walking_map_reports_thresholds_over_the_gait_phase(tmp_path, capsys):
+    """``map --onsets 2 --adapt`` on the ideal plant: step pushes held from 2.0 and 2.8 s while walking; each cell's
+    worst <= median <= best, the per-onset thresholds listed, the summary over the directions."""
+    import csv
+    import json
+
+    from sim import sweep
+
+    args = ["--plant", "lipm", "--directions", "2", "--duration", "3", "--tolerance", "40", "--high", "160"]
+    sweep.main(["map", *args, "--onsets", "2", "--adapt", "--launcher", "serial", "--out", str(tmp_path)])
+    report = json.loads(capsys.readouterr().out)
+    assert report["onsets"] == [2.0, 2.8] and report["adapt"]
+    with open(tmp_path / "tolerance_map.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4
+    for r in rows:
+        per_onset = [float(x.split(":")[1]) for x in r["per_onset_n"].split()]
+        assert len(per_onset) == 2 and float(r["largest_force_n"]) == min(per_onset)
+        assert float(r["largest_force_n"]) <= float(r["median_force_n"]) <= float(r["best_force_n"]) == max(per_onset)
+    summary = report["summary"]["standard/com"]
+    assert summary["min_n"] <= summary["median"]["min_n"] <= summary["best"]["min_n"]
+
+
+def test_the_fuzz_pushes_after_the_walk_is_established_and_records_the_phase(tmp_path, capsys):
+    import csv
+    import json
+
+    from sim import sweep
+
+    args = ["--plant", "lipm", "--episodes", "4", "--duration", "5", "--seed", "3", "--after", "2", "--adapt"]
+    sweep.main(["fuzz", *args, "--launcher", "serial", "--out", str(tmp_path)])
+    report = json.loads(capsys.readouterr().out)
+    with open(tmp_path / "fuzz.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert report["after_s"] == 2.0 and report["adapt"] and report["crashes"] == 0
+    for r in rows:
+        start, phase = float(r["start_s"]), float(r["onset_phase"])
+        assert 2.0 <= start <= 2.5 and 0.0 <= phase < 1.0
+        assert phase == pytest.approx(((start - 0.3) % 1.6) / 1.6)
+    band = [r for r in rows if 15.0 <= float(r["force_n"]) < 45.0]
+    assert report["band_episodes"] == len(band)
+    assert report["band_falls"] == sum(r["fell"] == "True" for r in band)
