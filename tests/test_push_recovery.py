@@ -119,3 +119,40 @@ def test_the_fuzz_pushes_after_the_walk_is_established_and_records_the_phase(tmp
     band = [r for r in rows if 15.0 <= float(r["force_n"]) < 45.0]
     assert report["band_episodes"] == len(band)
     assert report["band_falls"] == sum(r["fell"] == "True" for r in band)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_on_mujoco_a_swing_retimed_in_the_air_stays_continuous(monkeypatch):
+    """45 N along +y from 2.0 s, adaptive gait: the right foot, in the air since 1.9 s, gets an earlier landing;
+    from lift-off to the new landing its commanded sole's velocity changes by < 0.2 m/s per 5 ms control step
+    (second difference < 1 mm), and it is down at the new landing; a swing kept on its lift-off timing jumps
+    several cm onto the target there (9 cm measured)."""
+    from wholebody import controller, swing
+
+    retimed, soles = [], []
+    retime, follow = swing.RetargetedSwing.retime, controller.WalkingController.follow
+
+    def counting_retime(self, t_from, t_touch):
+        if abs(t_touch - self.t_touch) > 1e-9:
+            retimed.append((t_from, self.t_touch, t_touch))
+        retime(self, t_from, t_touch)
+
+    def recording_follow(self, plan, times, end):
+        out = follow(self, plan, times, end)
+        soles.append((times.copy(), self._period[1].copy()))
+        return out
+
+    monkeypatch.setattr(swing.RetargetedSwing, "retime", counting_retime)
+    monkeypatch.setattr(controller.WalkingController, "follow", recording_follow)
+    walk("mujoco", True, push_y=45.0, duration=3.0)
+    assert any(t_from < t_new < t_old for t_from, t_old, t_new in retimed)  # a swing shortened in flight
+    times = np.concatenate([t for t, _ in soles])
+    path = np.concatenate([p for _, p in soles])
+    landing = next(r for r in retimed if r[0] < r[2] < r[1])[2]
+    for _, t_old, t_new in retimed:  # the same swing re-timed again: (2.0 s, 2.6 -> 2.5 s), (2.2 s, 2.5 -> 2.4 s)
+        landing = t_new if abs(t_old - landing) < 1e-9 else landing
+    window = (times >= 1.9) & (times <= landing + 1e-9)  # the right sole from lift-off to the new landing
+    sole = path[window, 1]
+    change = np.linalg.norm(np.diff(sole, 2, axis=0), axis=1)  # velocity change per step x 5 ms
+    assert change.max() < 1e-3, change.max()
+    assert path[window, 1][-1, 2] == pytest.approx(path[window, 1][0, 2], abs=1e-12)  # down at the new landing
