@@ -258,7 +258,7 @@ def test_a_swing_speed_bounds_the_next_step_from_its_lift_off_and_its_target_onc
     wpg, plans, log = record(config, 6.0, (0.1, 0.0, 0.0), held((0.0, 40.0)))
     assert wpg.retimings > 0
     checked_lift = checked_air = 0
-    for previous, plan in zip(plans, plans[1:]):
+    for previous, plan in zip(plans, plans[1:], strict=False):
         step = plan.next_step(plan.t0)
         if step is None:
             continue

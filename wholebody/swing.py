@@ -7,8 +7,8 @@ at 1 for tau = 1/2. Both have zero velocity and acceleration at lift-off and tou
 
 A swing whose straight path would sweep its sole over the stance sole (a cross-over step, landing behind the
 stance foot and past its centre line, or the step after it) takes :class:`AroundSwing`'s path instead: one axis
-of the stance foot's frame first, the other only once clear of it. A swing re-timed in the air (:meth:`RetargetedSwing.retime`) keeps its
-path and runs along it on a warped clock that lands at the new time.
+of the stance foot's frame first, the other only once clear of it. A swing re-timed in the air
+(:meth:`RetargetedSwing.retime`) keeps its path and runs along it on a warped clock that lands at the new time.
 """
 
 from __future__ import annotations
