@@ -299,3 +299,23 @@ def test_the_robot_swings_a_cross_over_step_within_its_joint_limits_without_the_
     assert worst < 0.01, worst
     assert np.linalg.norm(ik.site_position("right_sole") - target) < 0.002
     assert closest > 0.01, closest  # 2.1 cm measured; the straight swing overlaps them by 0.8 mm
+
+
+def test_a_swing_retargeted_behind_the_stance_sole_goes_around_it():
+    """The right foot swings ahead (0.7 s); 0.1 s after lift-off its target becomes a cross-over spot behind the left
+    sole. Blended in at once the correction sweeps the sole over the stance sole; with the stance sole given it
+    goes back first and sideways once clear; no jump at the re-target, on the new target at touch-down."""
+    from wholebody.swing import RetargetedSwing, SwingTrajectory
+
+    def swung(stance):
+        sw = RetargetedSwing(SwingTrajectory(0.0, RIGHT_START, 0.0, 0.7, RIGHT_START + [0.2, 0.0, 0.0], 0.0))
+        before = sw.sample(0.1)[0]
+        sw.retarget(0.1, CROSS, 0.0, stance)
+        np.testing.assert_allclose(sw.sample(0.1)[0], before, atol=1e-15)
+        np.testing.assert_allclose(sw.sample(0.7)[0], CROSS, atol=1e-12)
+        p, _ = sw.sample(np.linspace(0.1, 0.7, 1201))
+        return np.max(np.abs(p[:, :2] - LEFT) - 2.0 * HALF, axis=1)  # > 0: apart along some axis
+
+    assert swung(None).min() < 0.0  # the soles would overlap
+    gap = swung((LEFT, 0.0, 2.0 * HALF + 0.02))
+    assert gap.min() >= min(gap[0], 0.02) - 1e-9, gap.min()

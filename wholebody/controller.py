@@ -40,6 +40,7 @@ from .swing import RetargetedSwing, swing_path
 
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
+SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance sole (wholebody.swing.swing_path)
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -349,8 +350,8 @@ class WalkingController:
         target = np.array([*step.target.position, self._sole_z])
         key = (step.index, step.side)
         swing = self._swings.get(key)
+        stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
         if swing is None:
-            stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
             swing = RetargetedSwing(
                 swing_path(
                     step.liftoff_time,
@@ -363,12 +364,17 @@ class WalkingController:
                     stance.position if isinstance(stance, Footprint) else stance.target.position,
                     stance.yaw if isinstance(stance, Footprint) else stance.target.yaw,
                     self._sole_half,
+                    SOLE_CLEARANCE,
                 )
             )
             self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}
         else:
             swing.retime(plan.t0, step.landing_time)
-            swing.retarget(plan.t0, target, step.target.yaw)
+            if isinstance(stance, Footprint):  # a target moved behind the stance sole goes around it too
+                around = (stance.position, stance.yaw, 2.0 * self._sole_half + SOLE_CLEARANCE)
+                swing.retarget(plan.t0, target, step.target.yaw, around)
+            else:
+                swing.retarget(plan.t0, target, step.target.yaw)
         return swing
 
     def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -325,8 +325,13 @@ class RetargetedSwing:
         self._warps.append((float(t_from), float(w_a), float(r0), c2, c3))
         self.t_touch = float(t_touch)
 
-    def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float) -> None:
-        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s]."""
+    def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float, stance=None) -> None:
+        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s].
+
+        ``stance``: (centre (2,) [m], yaw [rad], clear (2,) [m]) of the stance sole (``clear`` as
+        :class:`AroundSwing`'s). When the correction blended in on every axis at once would bring the sole within
+        ``clear`` of it on both axes, it is blended in one axis of the stance frame first (over the first 60 % of
+        the time left), the other from when the sole is clear along the first (as :class:`AroundSwing`)."""
         p = np.asarray(p_touch, dtype=float)
         dp = p - self.p_touch
         dyaw = _wrap(yaw_touch - self.yaw_touch)
@@ -334,21 +339,61 @@ class RetargetedSwing:
             return
         on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
         if on_clock < self.swing.t_touch - 1e-9:
-            self._corrections.append((on_clock, dp, dyaw))
+            entry = (on_clock, dp, dyaw)
+            self._corrections.append(entry if stance is None else self._around(entry, p, *stance))
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
+
+    def _around(self, entry, target, centre, yaw, clear, lead: float = 0.6):
+        """The correction ``entry`` (t_from on the clock, dp, dyaw), split by axis of the stance frame if blended
+        in at once it would sweep the sole over the stance sole: (t_from, dp, dyaw, (first (3,), second (3,),
+        end of the first [s], start of the second [s])) then."""
+        t_from, dp, dyaw = entry
+        grid = np.linspace(t_from, self.swing.t_touch, 41)
+        base = self._sample_on_clock(grid)[0]
+        c, s = math.cos(yaw), math.sin(yaw)
+        axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's axes in the world
+        centre, clear = np.asarray(centre, dtype=float), np.asarray(clear, dtype=float)
+
+        def local(path):
+            return (path[:, :2] - centre) @ axes.T
+
+        tau = (grid - t_from) / (self.swing.t_touch - t_from)
+        if not np.any(np.all(np.abs(local(base + _min_jerk(tau)[:, None] * dp)) < clear, axis=1)):
+            return entry
+        goal = axes @ (target[:2] - centre)
+        first = int(np.argmax(np.abs(goal) - clear))
+        along = np.zeros(3)
+        along[:2] = axes[first] * (axes[first] @ dp[:2])
+        end = t_from + lead * (self.swing.t_touch - t_from)
+        progress = _min_jerk(_unit((grid - t_from) / (end - t_from)))
+        moved = local(base + progress[:, None] * along)[:, first]
+        outside = np.abs(moved) >= clear[first]
+        later = np.flatnonzero(outside & (np.sign(moved) == np.sign(goal[first])))
+        start = float(grid[later[0]]) if len(later) and outside[later[0] :].all() else end
+        return (t_from, dp, dyaw, (along, dp - along, end, min(start, end)))
+
+    def _sample_on_clock(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (n, 3) and yaws (n,) at the swing clock's times (n,) [s]."""
+        p, yaw = self.swing.sample(times)
+        t_touch = self.swing.t_touch
+        for t_from, dp, dyaw, *split in self._corrections:
+            tau = _unit((times - t_from) / (t_touch - t_from))
+            s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            if split:
+                first, second, end, start = split[0]
+                p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
+                p = p + _min_jerk(_unit((times - start) / (t_touch - start)))[:, None] * second
+            else:
+                p = p + s[:, None] * dp
+            yaw = yaw + s * dyaw
+        return p, yaw
 
     def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
         """Sole position and yaw at time t [s]: (3,) [m] and [rad] for a scalar t, (n, 3) and (n,) for (n,)."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
         if self._warps:
             times = self.clock(times)[0]
-        p, yaw = self.swing.sample(times)
-        t_touch = self.swing.t_touch
-        for t_from, dp, dyaw in self._corrections:
-            tau = _unit((times - t_from) / (t_touch - t_from))
-            s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-            p = p + s[:, None] * dp
-            yaw = yaw + s * dyaw
+        p, yaw = self._sample_on_clock(times)
         if np.ndim(t) == 0:
             return p[0], float(yaw[0])
         return p, yaw
