@@ -1,0 +1,158 @@
+"""Push recovery in closed loop: the adaptive gait (``wpg.gait.adapt``) on both plants, its counts in metrics.json."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.config import compose_run
+from sim.loop import Loop
+from sim.metrics import run_metrics
+from sim.plant import make_plant
+
+SCENE = Path(__file__).resolve().parents[1] / "models" / "hrp4like" / "scene.xml"
+
+
+def walk(plant: str, adapt: bool, push_y: float = 0.0, onset: float = 2.0, duration: float = 6.0):
+    """walk_forward at 0.1 m/s on ``plant``, a step push of ``push_y`` [N] along +y at the CoM from ``onset`` [s]
+    on, held: (the episode, its metrics.json dictionary)."""
+    push = f"{{point:com,force:[0,{push_y:g},0],torque:[0,0,0],start:{onset:g},ramp:0,end:null}}"
+    run = compose_run(
+        [
+            "viz=none",
+            f"plant={plant}",
+            "scenario=walk_forward",
+            f"scenario.duration={duration:g}",
+            "scenario.command.velocity=[0.1,0.0,0.0]",
+            f"scenario.wrenches=[{push}]" if push_y else "scenario.wrenches=[]",
+            f"wpg.gait.adapt={str(adapt).lower()}",
+        ]
+    )
+    plant_ = make_plant(run)
+    try:
+        episode = Loop(plant_, run.wpg, run.scenario).run()
+    finally:
+        plant_.close()
+    return episode, run_metrics(run, episode, plant)
+
+
+def nominal_landings(episode) -> tuple[list, list]:
+    """The landing times [s] of the steps the walk made, and the fixed gait's landing times of the same steps."""
+    gait = episode.wpg.config.gait
+    return [s.landing_time for s in episode.wpg.landed], [gait.landing_time(s.index) for s in episode.wpg.landed]
+
+
+def test_metrics_count_the_ticks_without_a_viable_plan_and_the_retimings():
+    """Ideal plant, 40 N held along +y from 2.0 s (the fixed gait's worst phases fall from ~23 N): the adaptive gait
+    re-times and survives, metrics.json has the WPG's counts; the fixed gait reports both keys as 0."""
+    episode, metrics = walk("lipm", True, push_y=40.0)
+    assert not metrics["fell"]
+    assert metrics["retimings"] == episode.wpg.retimings > 0
+    assert metrics["nonviable"] == episode.wpg.nonviable
+    actual, nominal = nominal_landings(episode)
+    assert actual != nominal  # the steps did land at other times
+    episode, metrics = walk("lipm", False, push_y=40.0)
+    assert metrics["retimings"] == metrics["nonviable"] == 0
+    assert isinstance(metrics["retimings"], int) and isinstance(metrics["nonviable"], int)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_the_adaptive_gait_keeps_the_nominal_timing_on_a_walk_without_pushes_on_mujoco():
+    episode, metrics = walk("mujoco", True)
+    assert not metrics["fell"]
+    assert metrics["retimings"] == metrics["nonviable"] == 0
+    actual, nominal = nominal_landings(episode)
+    assert len(actual) == 7 and np.array_equal(actual, nominal)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_on_mujoco_the_adaptive_gait_survives_a_lateral_push_that_fells_the_fixed_gait():
+    """+y (towards the stance foot), 35 N from 2.0 s, held: the fixed gait falls, the adaptive one re-times its
+    steps (the whole-body layer follows the re-timed swings) and walks on to 6 s."""
+    fixed, fixed_metrics = walk("mujoco", False, push_y=35.0)
+    assert fixed_metrics["fell"]
+    adaptive, metrics = walk("mujoco", True, push_y=35.0)
+    assert not metrics["fell"], metrics["fall_cause"]
+    assert metrics["duration_s"] == 6.0
+    assert metrics["retimings"] > 0
+
+
+def test_the_walking_map_reports_thresholds_over_the_gait_phase(tmp_path, capsys):
+    """``map --onsets 2 --adapt`` on the ideal plant: step pushes held from 2.0 and 2.8 s while walking; each cell's
+    worst <= median <= best, the per-onset thresholds listed, the summary over the directions."""
+    import csv
+    import json
+
+    from sim import sweep
+
+    args = ["--plant", "lipm", "--directions", "2", "--duration", "3", "--tolerance", "40", "--high", "160"]
+    sweep.main(["map", *args, "--onsets", "2", "--adapt", "--launcher", "serial", "--out", str(tmp_path)])
+    report = json.loads(capsys.readouterr().out)
+    assert report["onsets"] == [2.0, 2.8] and report["adapt"]
+    with open(tmp_path / "tolerance_map.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4
+    for r in rows:
+        per_onset = [float(x.split(":")[1]) for x in r["per_onset_n"].split()]
+        assert len(per_onset) == 2 and float(r["largest_force_n"]) == min(per_onset)
+        assert float(r["largest_force_n"]) <= float(r["median_force_n"]) <= float(r["best_force_n"]) == max(per_onset)
+    summary = report["summary"]["standard/com"]
+    assert summary["min_n"] <= summary["median"]["min_n"] <= summary["best"]["min_n"]
+
+
+def test_the_fuzz_pushes_after_the_walk_is_established_and_records_the_phase(tmp_path, capsys):
+    import csv
+    import json
+
+    from sim import sweep
+
+    args = ["--plant", "lipm", "--episodes", "4", "--duration", "5", "--seed", "3", "--after", "2", "--adapt"]
+    sweep.main(["fuzz", *args, "--launcher", "serial", "--out", str(tmp_path)])
+    report = json.loads(capsys.readouterr().out)
+    with open(tmp_path / "fuzz.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert report["after_s"] == 2.0 and report["adapt"] and report["crashes"] == 0
+    for r in rows:
+        start, phase = float(r["start_s"]), float(r["onset_phase"])
+        assert 2.0 <= start <= 2.5 and 0.0 <= phase < 1.0
+        assert phase == pytest.approx(((start - 0.3) % 1.6) / 1.6)
+    band = [r for r in rows if 15.0 <= float(r["force_n"]) < 45.0]
+    assert report["band_episodes"] == len(band)
+    assert report["band_falls"] == sum(r["fell"] == "True" for r in band)
+
+
+@pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
+def test_on_mujoco_a_swing_retimed_in_the_air_stays_continuous(monkeypatch):
+    """45 N along +y from 2.0 s, adaptive gait: the right foot, in the air since 1.9 s, gets an earlier landing;
+    from lift-off to the new landing its commanded sole's velocity changes by < 0.2 m/s per 5 ms control step
+    (second difference < 1 mm), and it is down at the new landing; a swing kept on its lift-off timing jumps
+    several cm onto the target there (9 cm measured)."""
+    from wholebody import controller, swing
+
+    retimed, soles = [], []
+    retime, follow = swing.RetargetedSwing.retime, controller.WalkingController.follow
+
+    def counting_retime(self, t_from, t_touch):
+        if abs(t_touch - self.t_touch) > 1e-9:
+            retimed.append((t_from, self.t_touch, t_touch))
+        retime(self, t_from, t_touch)
+
+    def recording_follow(self, plan, times, end):
+        out = follow(self, plan, times, end)
+        soles.append((times.copy(), self._period[1].copy()))
+        return out
+
+    monkeypatch.setattr(swing.RetargetedSwing, "retime", counting_retime)
+    monkeypatch.setattr(controller.WalkingController, "follow", recording_follow)
+    walk("mujoco", True, push_y=45.0, duration=3.0)
+    assert any(t_from < t_new < t_old for t_from, t_old, t_new in retimed)  # a swing shortened in flight
+    times = np.concatenate([t for t, _ in soles])
+    path = np.concatenate([p for _, p in soles])
+    landing = next(r for r in retimed if r[0] < r[2] < r[1])[2]
+    for _, t_old, t_new in retimed:  # the same swing re-timed again: (2.0 s, 2.6 -> 2.5 s), (2.2 s, 2.5 -> 2.4 s)
+        landing = t_new if abs(t_old - landing) < 1e-9 else landing
+    window = (times >= 1.9) & (times <= landing + 1e-9)  # the right sole from lift-off to the new landing
+    sole = path[window, 1]
+    change = np.linalg.norm(np.diff(sole, 2, axis=0), axis=1)  # velocity change per step x 5 ms
+    assert change.max() < 1e-3, change.max()
+    assert path[window, 1][-1, 2] == pytest.approx(path[window, 1][0, 2], abs=1e-12)  # down at the new landing
