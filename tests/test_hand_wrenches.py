@@ -27,6 +27,7 @@ def test_all_sensors_and_all_rows_at_once_give_the_per_sensor_numbers():
         for j, sensor in enumerate(estimator.sensors):
             f, t, p = sensor.environment_wrench(sensordata)
             assert np.array_equal(estimator.environment_wrenches(sensordata)[0][j], f)
+            assert np.array_equal(estimator.environment_forces(sensordata)[j], f)
             f, t = transport_wrench(f, t, p, coms[i])
             force += f
             torque += t

@@ -135,7 +135,7 @@ class WalkingController:
             sites = [robot.site_id(f"{side}_hand") for side in SIDES]
             robot.update(robot.mj_model.key_qpos[robot.keyframe_id("stand")])
             self.hands = HandAdmittance(d.site_xpos[sites] - d.subtree_com[1], hands)
-        self._hand_forces = np.zeros((2, 3))  # the environment's forces on the hands at the last sense() [N]
+        self._hand_forces = [[0.0] * 3, [0.0] * 3]  # the environment's forces on the hands at the last sense() [N]
         if options.estimator == "ground_truth":
             self.base = make_base_estimator("ground_truth", sim_data=ground_truth)
         else:
@@ -289,7 +289,7 @@ class WalkingController:
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
         wrenches = None
         if self.hands is not None and plan.wrench_reference is not None:
-            wrenches = plan.sample_wrench(times)  # the wrench the hands realise (the leader's choice, eq. 27-30)
+            wrenches = plan.sample_wrench(times).tolist()  # the wrench the hands realise (the leader's, eq. 27-30)
         self._period = (references, soles, sole_yaws.tolist(), wrenches)
         return states, planned_zmps
 
@@ -313,7 +313,7 @@ class WalkingController:
         if self.hands is not None:
             targets.left_hand, targets.right_hand = self.hands.step(
                 self.dt,
-                np.array([x, y, self.com_height]),
+                (x, y, self.com_height),
                 targets.torso_yaw,
                 self._hand_forces,
                 None if wrenches is None else wrenches[i],
@@ -339,7 +339,7 @@ class WalkingController:
         est = self.zmp_estimator.estimate(self._vector)
         self._zmp_measured = est.zmp if est.valid else None
         if self.hands is not None:
-            self._hand_forces[:] = self.hand_estimator.environment_wrenches(self._vector)[0]
+            self._hand_forces = self.hand_estimator.environment_forces(self._vector).tolist()
         return est
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:

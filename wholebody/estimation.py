@@ -291,6 +291,13 @@ class HandWrenchEstimator:
             [[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in self.sensors]
         )
         self._weight = m.body_subtreemass[self._bodies][:, None] * model.gravity if compensate_hand_weight else None
+        k = len(self.sensors)  # buffers of environment_forces (the controller's, every control step)
+        self._rot = np.zeros((k, 9))
+        self._rot33 = self._rot.reshape(k, 3, 3)
+        self._read = np.zeros((k, 6))
+        self._read_force = self._read[:, :3, None]
+        self._force = np.zeros((k, 3, 1))
+        self._force_rows = self._force.reshape(k, 3)
 
     def poses(self, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray) -> None:
         """Copy the sensors' poses in the model's current configuration into (k, 9) site rotations, (k, 3) site
@@ -322,6 +329,19 @@ class HandWrenchEstimator:
         beyond = d.subtree_com.take(self._bodies, axis=0)
         f, n = self._environment(d.site_xmat.take(self._sites, axis=0), p, beyond, sensordata.take(self._readings))
         return f, n, p
+
+    def environment_forces(self, sensordata: np.ndarray) -> np.ndarray:
+        """The forces (k, 3) [N] of :meth:`environment_wrenches` alone, the same numbers (the same operations on
+        the same layout), into a buffer overwritten at the next call; no torques (the hands' admittance reads the
+        forces only, every control step)."""
+        self.model.mj_data.site_xmat.take(self._sites, 0, self._rot)
+        sensordata.take(self._readings, out=self._read)
+        f = self._force_rows
+        np.matmul(self._rot33, self._read_force, self._force)
+        np.negative(f, f)
+        if self._weight is not None:
+            np.subtract(f, self._weight, f)
+        return f
 
     def estimate(self, sensordata: np.ndarray, com: np.ndarray | None = None) -> ComWrench:
         """Sum of the hands' external wrenches about the CoM.

@@ -61,20 +61,24 @@ def distribute(reference: np.ndarray, lever: np.ndarray, yaw: float) -> np.ndarr
         lever: (a, s, h) [m]: forward, half-separation and depth below the CoM of the hands (heading frame).
         yaw: heading [rad].
     """
-    _, s, h = lever
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    _, s, h = (float(x) for x in lever)
+    fx, fy, pair = _shares([float(x) for x in reference], s, h, math.cos(yaw), math.sin(yaw))
+    return np.array([[fx, fy, pair], [fx, fy, -pair]])
+
+
+def _shares(reference, s: float, h: float, cy: float, sy: float) -> tuple[float, float, float]:
+    """:func:`distribute` on Python floats: each hand's horizontal force (f^x / 2, f^y / 2) [N] and the left hand's
+    vertical force of the pair [N] (the right's is its negative), for ``reference`` (6 floats), the lever's s and h
+    [m] and the heading's cos and sin."""
     fx, fy, nx, ny = reference[0], reference[1], reference[3], reference[4]
     # the torque left after the half forces' own moment, about the heading frame's x axis
     dnx, dny = nx - h * fy, ny + h * fx
-    pair = (cy * dnx + sy * dny) / (2.0 * s)
-    forces = np.empty((2, 3))
-    forces[:, 0], forces[:, 1] = 0.5 * fx, 0.5 * fy
-    forces[0, 2], forces[1, 2] = pair, -pair
-    return forces
+    return 0.5 * fx, 0.5 * fy, (cy * dnx + sy * dny) / (2.0 * s)
 
 
 class HandAdmittance:
-    """The two hands' targets, every control step.
+    """The two hands' targets, every control step (on Python floats: a dozen numpy calls on (2, 3) arrays cost
+    several times the arithmetic).
 
     Args:
         offsets: (2, 3) nominal positions of the (left, right) hand sites relative to the CoM, heading frame [m].
@@ -88,31 +92,55 @@ class HandAdmittance:
         self.lever = np.array([0.5 * (left[0] + right[0]), 0.5 * (left[1] - right[1]), -0.5 * (left[2] + right[2])])
         if not (self.lever[0] > 0.0 and self.lever[1] > 0.0):
             raise WholeBodyError(f"the hands must be ahead of the CoM and apart, got offsets {self.offsets.tolist()}")
-        self.offset = np.zeros((2, 3))  # the admittance's offsets [m], world frame
+        self._lever = self.lever[1:].tolist()  # s, h [m]
+        self._nominal = self.offsets.tolist()
+        self._yaw = math.nan  # the heading of the rotated nominal offsets below (recomputed when it changes)
+        self._rotated = self._nominal
+        self._offset = [0.0] * 6  # the admittance's offsets [m], world frame: left x, y, z, then right
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The admittance's offsets (2, 3) [m] of the (left, right) hands from their nominal places, world frame."""
+        return np.reshape(self._offset, (2, 3))
 
     def reset(self) -> None:
-        self.offset[:] = 0.0
+        self._offset = [0.0] * 6
 
-    def step(
-        self, dt: float, com: np.ndarray, yaw: float, measured: np.ndarray, wrench: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The (left, right) hand targets (3,) [m] for one control step of ``dt`` [s].
+    def step(self, dt: float, com, yaw: float, measured, wrench) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The (left, right) hand targets (3 floats each) [m] for one control step of ``dt`` [s].
 
         Args:
-            com: the CoM target (3,) [m] the hands move with.
+            com: the CoM target (3,) [m] the hands move with (an array or 3 floats).
             yaw: heading [rad].
-            measured: (2, 3) forces the environment applies on the (left, right) hands [N] (wrist sensors).
-            wrench: the CoM wrench reference (6,) [N, N m], or None (hands held at their nominal place).
+            measured: (2, 3) forces the environment applies on the (left, right) hands [N] (wrist sensors; an array
+                or nested sequences of floats).
+            wrench: the CoM wrench reference (6,) [N, N m] (an array or 6 floats), or None (hands held at their
+                nominal place).
         """
         g = self.gains
-        if wrench is None:
-            self.offset *= max(0.0, 1.0 - dt / g.release_time)
-        else:
-            error = measured - distribute(wrench, self.lever, yaw)
-            error[:, 2] -= error[:, 2].mean()  # vertically, the difference between the hands only
-            self.offset += (dt / g.damping) * error
-            np.clip(self.offset, -g.offset_limit, g.offset_limit, out=self.offset)
         cy, sy = math.cos(yaw), math.sin(yaw)
-        rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        targets = com + self.offsets @ rotation.T + self.offset
-        return targets[0], targets[1]
+        if wrench is None:
+            scale = max(0.0, 1.0 - dt / g.release_time)
+            offset = [o * scale for o in self._offset]
+        else:
+            if isinstance(measured, np.ndarray):
+                measured = measured.tolist()
+            if isinstance(wrench, np.ndarray):
+                wrench = wrench.tolist()
+            (lx, ly, lz), (rx, ry, rz) = measured
+            hx, hy, pair = _shares(wrench, *self._lever, cy, sy)
+            lz, rz = lz - pair, rz - -pair
+            mean = (lz + rz) / 2  # vertically, the difference between the hands only
+            error = (lx - hx, ly - hy, lz - mean, rx - hx, ry - hy, rz - mean)
+            gain, limit = dt / g.damping, g.offset_limit
+            offset = [min(max(o + gain * e, -limit), limit) for o, e in zip(self._offset, error, strict=True)]
+        self._offset = offset
+        if yaw != self._yaw:
+            self._yaw = yaw
+            self._rotated = [(cy * a - sy * b, sy * a + cy * b, c) for a, b, c in self._nominal]
+        cx, cy_, cz = com
+        (ax, ay, az), (bx, by, bz) = self._rotated
+        return (
+            (cx + ax + offset[0], cy_ + ay + offset[1], cz + az + offset[2]),
+            (cx + bx + offset[3], cy_ + by + offset[4], cz + bz + offset[5]),
+        )

@@ -294,7 +294,7 @@ class IKTargets:
         left_sole: Left sole pose (held when in stance, tracked when swinging).
         right_sole: Right sole pose.
         torso_yaw: Yaw of the pelvis and torso [rad] (roll and pitch target 0).
-        left_hand: Left hand site position (3,) [m], or None for no hand task.
+        left_hand: Left hand site position (3,) [m] (an array or 3 floats), or None for no hand task.
         right_hand: Right hand site position (3,) [m], or None.
     """
 
@@ -302,8 +302,8 @@ class IKTargets:
     left_sole: SoleTarget
     right_sole: SoleTarget
     torso_yaw: float = 0.0
-    left_hand: np.ndarray | None = None
-    right_hand: np.ndarray | None = None
+    left_hand: npt.ArrayLike | None = None
+    right_hand: npt.ArrayLike | None = None
 
 
 @dataclass(frozen=True)
