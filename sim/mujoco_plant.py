@@ -250,7 +250,7 @@ class MujocoPlant(Plant):
         estimate_zmp = controller.zmp_estimator.estimate
         partner = self.partner
         if partner is not None:
-            grips = np.zeros((n, 3))
+            partner.record(n)
             hand_wrench, interaction = rows.hand_wrench, rows.interaction
             hands = controller.hand_estimator  # the hand wrench rows: at the end, from each row's poses and readings
             k = len(hands.sensors)
@@ -281,8 +281,7 @@ class MujocoPlant(Plant):
             if partner is not None:
                 hands.poses(hand_rot[i], hand_pos[i], hand_beyond[i])
                 hands.readings(truth, hand_readings[i])
-                interaction[i] = partner.force
-                grips[i, :2], grips[i, 2] = partner.grip, partner.height
+                partner.log(i)
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
                     handles, hand_sites = self._handles
@@ -296,6 +295,7 @@ class MujocoPlant(Plant):
         if partner is not None:
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench
+            interaction[:], grips = partner.logged()
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation

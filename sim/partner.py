@@ -238,14 +238,18 @@ class MujocoPartner:
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
         self._push = np.zeros((n, 6))  # the constant force on each grip body [N]
+        self._push_xy, self._damping_xy = self._push[:, :2], self._damping[:, :2].copy()
+        self._qpos, self._qvel = world.data.qpos[self._q], world.data.qvel[self._v]  # (views) the grips' joints
+        self._state = np.zeros(5)  # g (x, y, 0) [m], g' (x, y) [m/s]: :attr:`grip`, :attr:`grip_velocity` are views
+        self._log_q, self._log_v, self._log_state = np.zeros((0, 3 * n)), np.zeros((0, 3 * n)), np.zeros((0, 5))
         self._mean_offset = [0.0, 0.0]
         self._gains = tuple(g.tolist() for g in spec.gains)  # ((k_x, k_y), (b_x, b_y))
         self.height = 0.0
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
         self._push[:, 2] = self.support
         self.offsets = np.zeros((len(self.sites), 3))
-        self.grip = np.zeros(2)  # g [m]
-        self.grip_velocity = np.zeros(2)  # g' [m/s]
+        self.grip = self._state[:2]  # g [m] (view)
+        self.grip_velocity = self._state[3:]  # g' [m/s] (view)
         self.path = spec.path
         self.following = spec.kind == "follower"
         self.release_time: float | None = None
@@ -253,8 +257,8 @@ class MujocoPartner:
     def start(self, data) -> None:
         """At t = 0 (the world just reset): the grip where the handles are, its path from there."""
         positions = data.site_xpos[self.sites]
-        self.grip = positions[:, :2].mean(axis=0)
-        self.grip_velocity = np.zeros(2)
+        self.grip[:] = positions[:, :2].mean(axis=0)
+        self.grip_velocity[:] = 0.0
         self.offsets = positions - np.array([*self.grip, 0.0])
         self.path = self.spec.path.moved(self.spec.path.start_time, self.grip.copy())
         self.following = self.spec.kind == "follower"
@@ -266,10 +270,8 @@ class MujocoPartner:
 
     def _hold(self) -> None:
         """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (+ support)."""
-        spring = self._spring
-        spring[:] = self._rest
-        spring[:, :2] += self.grip
-        self._push[:, :2] = self._damping[:, :2] * self.grip_velocity
+        np.add(self._rest, self._state[:3], out=self._spring)
+        np.multiply(self._damping_xy, self.grip_velocity, out=self._push_xy)
         self._data.xfrc_applied[self.bodies] = self._push
 
     @property
@@ -293,7 +295,7 @@ class MujocoPartner:
             self.following = True
         if not self.following:
             state = self.path.sample(np.array([t + dt]))[0]
-            self.grip, self.grip_velocity = state[:, 0].copy(), state[:, 1].copy()
+            self.grip[:], self.grip_velocity[:] = state[:, 0], state[:, 1]
             self._hold()
             return
         n = len(self.sites)  # on Python floats (a dozen numpy calls on 2-vectors cost more than the arithmetic)
@@ -308,9 +310,36 @@ class MujocoPartner:
             (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
             (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
         )
-        self.grip_velocity = np.array(velocity)
-        self.grip = np.array([gx + dt * velocity[0], gy + dt * velocity[1]])
+        self.grip_velocity[:] = velocity
+        self.grip[:] = gx + dt * velocity[0], gy + dt * velocity[1]
         self._hold()
+
+    def record(self, steps: int) -> None:
+        """Start logging a control period of ``steps`` steps (:meth:`log` after each, :meth:`logged` at its end)."""
+        if len(self._log_q) != steps:
+            self._log_q, self._log_v = np.zeros((steps, self._log_q.shape[1])), np.zeros((steps, self._log_v.shape[1]))
+            self._log_state = np.zeros((steps, 5))
+
+    def log(self, i: int) -> None:
+        """Keep the state after control step i of the period: the grips' joints and the grip."""
+        self._log_q[i] = self._qpos
+        self._log_v[i] = self._qvel
+        self._log_state[i] = self._state
+
+    def logged(self) -> tuple[np.ndarray, np.ndarray]:
+        """The logged steps' forces (steps, 3) [N] (:attr:`force` at each, the same numbers) and grips (steps, 3)
+        ``[g^x, g^y, height]`` [m]."""
+        steps, n = len(self._log_q), len(self.sites)
+        state = self._log_state[:, None, :]
+        f = self._stiffness * (self._rest + state[:, :, :3] - self._log_q.reshape(steps, n, 3))
+        f -= self._damping * self._log_v.reshape(steps, n, 3)
+        push = np.empty((steps, n, 3))
+        np.multiply(self._damping_xy, state[:, :, 3:], out=push[:, :, :2])
+        push[:, :, 2] = self.support
+        f += push
+        grips = self._log_state[:, :3].copy()
+        grips[:, 2] = self.height
+        return f.sum(axis=1), grips
 
 
 def gripped_sites(spec: SpringPartnerSpec) -> tuple[str, ...]:
