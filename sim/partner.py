@@ -237,7 +237,7 @@ class MujocoPartner:
         self._data = world.data
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
-        self._push = np.zeros((n, 6))  # the constant force on each grip body [N]
+        self._push = world.data.xfrc_applied[self.bodies]  # (view) the constant force on each grip body [N]
         self._push_xy, self._damping_xy = self._push[:, :2], self._damping[:, :2].copy()
         self._qpos, self._qvel = world.data.qpos[self._q], world.data.qvel[self._v]  # (views) the grips' joints
         self._state = np.zeros(5)  # g (x, y, 0) [m], g' (x, y) [m/s]: :attr:`grip`, :attr:`grip_velocity` are views
@@ -246,7 +246,6 @@ class MujocoPartner:
         self._gains = tuple(g.tolist() for g in spec.gains)  # ((k_x, k_y), (b_x, b_y))
         self.height = 0.0
         self.support = 0.0 if spec.table is None else 0.5 * spec.table.mass * float(-m.opt.gravity[2])
-        self._push[:, 2] = self.support
         self.offsets = np.zeros((len(self.sites), 3))
         self.grip = self._state[:2]  # g [m] (view)
         self.grip_velocity = self._state[3:]  # g' [m/s] (view)
@@ -266,13 +265,15 @@ class MujocoPartner:
         np.subtract(self.offsets, self._base, out=self._rest)
         self._mean_offset = (-self._rest[:, :2].sum(axis=0)).tolist()  # sum of (base - offset): P = mean(base + q - o)
         self.height = float(self.offsets[:, 2].mean())  # the grip's height [m]
+        self._push[:] = 0.0
+        self._push[:, 2] = self.support
         self._hold()
 
     def _hold(self) -> None:
-        """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (+ support)."""
+        """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (the support is
+        written at :meth:`start`)."""
         np.add(self._rest, self._state[:3], out=self._spring)
         np.multiply(self._damping_xy, self.grip_velocity, out=self._push_xy)
-        self._data.xfrc_applied[self.bodies] = self._push
 
     @property
     def force(self) -> np.ndarray:
@@ -299,7 +300,7 @@ class MujocoPartner:
             self._hold()
             return
         n = len(self.sites)  # on Python floats (a dozen numpy calls on 2-vectors cost more than the arithmetic)
-        q, v = d.qpos[self._q].tolist(), d.qvel[self._v].tolist()
+        q, v = self._qpos.tolist(), self._qvel.tolist()
         (kx, ky), (bx, by) = self._gains
         gx, gy = self.grip.tolist()
         px, py = (sum(q[0::3]) + self._mean_offset[0]) / n, (sum(q[1::3]) + self._mean_offset[1]) / n
@@ -310,8 +311,7 @@ class MujocoPartner:
             (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
             (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
         )
-        self.grip_velocity[:] = velocity
-        self.grip[:] = gx + dt * velocity[0], gy + dt * velocity[1]
+        self._state[:] = gx + dt * velocity[0], gy + dt * velocity[1], 0.0, *velocity
         self._hold()
 
     def record(self, steps: int) -> None:
