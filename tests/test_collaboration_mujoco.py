@@ -67,6 +67,46 @@ def test_admittance_yields_to_the_force_error_and_holds_without_a_reference():
     assert np.abs(hands.offset).max() < 0.05 * math.exp(-3.9)
 
 
+def _admittance_in_numpy(hands, dt, com, yaw, measured, wrench, offset):
+    """The admittance law of HandAdmittance.step written with numpy arrays (its form before it moved to Python
+    floats): the offset (2, 3) updated in place, the two targets returned."""
+    g = hands.gains
+    if wrench is None:
+        offset *= max(0.0, 1.0 - dt / g.release_time)
+    else:
+        error = measured - distribute(wrench, hands.lever, yaw)
+        error[:, 2] -= error[:, 2].mean()
+        offset += (dt / g.damping) * error
+        np.clip(offset, -g.offset_limit, g.offset_limit, out=offset)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    rotation = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return com + hands.offsets @ rotation.T + offset
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.4])
+def test_admittance_on_floats_is_the_law_in_numpy(yaw):
+    """Bit for bit at a zero heading (the collaboration episodes' rows do not move); at another heading the
+    rotated nominal offsets are summed in another order than numpy's matmul: equal to rounding."""
+    offsets = np.array([[0.09, 0.23, -0.16], [0.09, -0.23, -0.16]])
+    hands = HandAdmittance(offsets, HandGains(damping=40.0, offset_limit=0.03, release_time=0.5))
+    rng = np.random.default_rng(3)
+    offset, largest = np.zeros((2, 3)), 0.0
+    for k in range(400):
+        com = rng.normal(size=3)
+        measured = 15.0 * rng.normal(size=(2, 3)) + [30.0, 0.0, 0.0]  # pushed forward: the offset reaches its bound
+        wrench = None if k % 7 == 3 else 10.0 * rng.normal(size=6)
+        expected = _admittance_in_numpy(hands, 0.005, com, yaw, measured, wrench, offset)
+        left, right = hands.step(0.005, tuple(com.tolist()), yaw, measured.tolist(), wrench)
+        if yaw == 0.0:
+            assert np.array_equal([left, right], expected)
+            assert np.array_equal(hands.offset, offset)
+        else:
+            assert np.allclose([left, right], expected, rtol=0.0, atol=1e-15)
+            assert np.allclose(hands.offset, offset, rtol=0.0, atol=1e-15)
+        largest = max(largest, np.abs(offset).max())
+    assert largest == 0.03
+
+
 # --------------------------------------------------------------------------------------------------
 # The table and the partner in MuJoCo, without the controller (the servos hold the stand pose).
 def test_table_loads_each_hand_with_a_quarter_of_its_weight():
@@ -91,6 +131,36 @@ def test_table_loads_each_hand_with_a_quarter_of_its_weight():
     assert partner.force[2] == pytest.approx(weight / 2.0, rel=0.03)
     tilt = math.degrees(math.acos(d.xmat[world.body_id("table")][8]))
     assert tilt < 1.0
+
+
+@pytest.mark.parametrize("kind", ["spring", "follower"])
+def test_partner_period_log_gives_its_force_and_grip_at_every_step(kind):
+    """MujocoPartner.logged (the rows' interaction force and grip, computed for a period at its end) is its force and
+    grip read after every control step, bit for bit; the grip pulls the hands 0.2 m forward (or yields to them)."""
+    path = ComTrajectory(np.array([[0.0, 0.0], [0.2, 0.05]]), 1.0, start_time=0.1)
+    spec = SpringPartnerSpec(
+        800.0, 60.0, path, kind=kind, admittance_damping=40.0, admittance_stiffness=30.0, lateral_stiffness=300.0
+    )
+    world = World(extend=lambda scene, data: add_partner(scene, data, spec))
+    partner = MujocoPartner(spec, world)
+    partner.start(world.data)
+    m, d = world.model, world.data
+    for period in range(3):
+        steps = 20 + period  # a period of another length re-sizes the log
+        partner.record(steps)
+        forces, grips = np.zeros((steps, 3)), np.zeros((steps, 3))
+        for i in range(steps):
+            partner.update(d.time, 0.005, m, d)
+            world.step(5)
+            forces[i] = partner.force
+            grips[i, :2], grips[i, 2] = partner.grip, partner.height
+            partner.log(i)
+        logged_forces, logged_grips = partner.logged()
+        assert np.array_equal(logged_forces, forces) and np.array_equal(logged_grips, grips)
+    if kind == "spring":  # the grip on its path (0.2 s into it at the end): it pulls the hands forward
+        assert forces[-1, 0] > 5.0 and grips[-1, 0] > grips[0, 0]
+    else:  # the follower's grip yields and moves toward its own path, slowly (30 N/m against 40 N s/m)
+        assert 0.0 < forces[-1, 0] < 1.0 and grips[-1, 0] > grips[0, 0]
 
 
 # --------------------------------------------------------------------------------------------------
