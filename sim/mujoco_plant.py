@@ -65,7 +65,8 @@ class MujocoPlant(Plant):
     wrist sensors, holds its hands in front of the torso and, as a leader, makes them realise the plan's wrench
     reference (:mod:`wholebody.hands`). The rows then have the wrist wrench at the CoM as ``wrench`` and
     ``hand_wrench`` (computed for the whole period at its end, from each row's poses and readings), the partner's
-    force (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
+    force (``interaction``) and its grip (``extra["partner_grip"]``; both at the period's end too, from the partner's
+    log of each row, :meth:`sim.partner.MujocoPartner.logged`), and the table's tilt and hold (``object_*``).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
