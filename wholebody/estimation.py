@@ -298,6 +298,8 @@ class HandWrenchEstimator:
         self._read_force = self._read[:, :3, None]
         self._force = np.zeros((k, 3, 1))
         self._force_rows = self._force.reshape(k, 3)
+        # -(R s) - W as (-W) - R s: the same bits (IEEE addition commutes, negation is exact), one call less
+        self._negative_weight = np.zeros((k, 3)) if self._weight is None else -self._weight
 
     def poses(self, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray) -> None:
         """Copy the sensors' poses in the model's current configuration into (k, 9) site rotations, (k, 3) site
@@ -336,12 +338,8 @@ class HandWrenchEstimator:
         forces only, every control step)."""
         self.model.mj_data.site_xmat.take(self._sites, 0, self._rot)
         sensordata.take(self._readings, out=self._read)
-        f = self._force_rows
         np.matmul(self._rot33, self._read_force, self._force)
-        np.negative(f, f)
-        if self._weight is not None:
-            np.subtract(f, self._weight, f)
-        return f
+        return np.subtract(self._negative_weight, self._force_rows, self._force_rows)
 
     def estimate(self, sensordata: np.ndarray, com: np.ndarray | None = None) -> ComWrench:
         """Sum of the hands' external wrenches about the CoM.
