@@ -65,7 +65,8 @@ class MujocoPlant(Plant):
     wrist sensors, holds its hands in front of the torso and, as a leader, makes them realise the plan's wrench
     reference (:mod:`wholebody.hands`). The rows then have the wrist wrench at the CoM as ``wrench`` and
     ``hand_wrench`` (computed for the whole period at its end, from each row's poses and readings), the partner's
-    force (``interaction``) and its grip (``extra["partner_grip"]``), and the table's tilt and hold (``object_*``).
+    force (``interaction``) and its grip (``extra["partner_grip"]``; both at the period's end too, from the partner's
+    log of each row, :meth:`sim.partner.MujocoPartner.logged`), and the table's tilt and hold (``object_*``).
 
     Raises:
         SimError: an unknown option or a bad value; the message names the valid ones.
@@ -250,7 +251,7 @@ class MujocoPlant(Plant):
         estimate_zmp = controller.zmp_estimator.estimate
         partner = self.partner
         if partner is not None:
-            grips = np.zeros((n, 3))
+            partner.record(n)
             hand_wrench, interaction = rows.hand_wrench, rows.interaction
             hands = controller.hand_estimator  # the hand wrench rows: at the end, from each row's poses and readings
             k = len(hands.sensors)
@@ -281,8 +282,7 @@ class MujocoPlant(Plant):
             if partner is not None:
                 hands.poses(hand_rot[i], hand_pos[i], hand_beyond[i])
                 hands.readings(truth, hand_readings[i])
-                interaction[i] = partner.force
-                grips[i, :2], grips[i, 2] = partner.grip, partner.height
+                partner.log(i)
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
                     handles, hand_sites = self._handles
@@ -296,6 +296,7 @@ class MujocoPlant(Plant):
         if partner is not None:
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench
+            interaction[:], grips = partner.logged()
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
