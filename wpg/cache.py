@@ -20,6 +20,7 @@ class BoundedCache(Generic[V]):
     def __init__(self, capacity: int = 64):
         self.capacity = int(capacity)
         self._entries: OrderedDict[Hashable, V] = OrderedDict()
+        self.hits = self.misses = 0  # lookups that found / did not find their key
 
     def get(self, key: Hashable, build: Callable[[], V]) -> V:
         """The value under ``key``, built by ``build()`` (and kept) when absent."""
@@ -29,7 +30,10 @@ class BoundedCache(Generic[V]):
     def lookup(self, key: Hashable) -> V | None:
         """The value under ``key``, or None."""
         value = self._entries.get(key)
-        if value is not None:
+        if value is None:
+            self.misses += 1
+        else:
+            self.hits += 1
             self._entries.move_to_end(key)
         return value
 

@@ -6,7 +6,10 @@ A tick has three parts, each its own method:
 2. :meth:`WalkingPatternGenerator.build` is pure: it returns the tick's QP (and its :class:`TickData`) without
    changing the WPG. Every per-tick number goes into the parameter vector P (:class:`wpg.terms.ParamLayout`);
    ``H``, ``C`` and the maps ``g = G P``, ``[lower; upper] = B P`` come from the terms once per QP structure
-   (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both;
+   (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
+   heights follow the measured f^z (eq. 6), which can change every tick: the pieces of the terms that do not
+   read the ZMP (``reads_zmp``) are also kept under the structure without them, and only the ZMP's rows,
+   its term's part of ``H`` and the terminal capture point are built again when the heights change;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -111,7 +114,8 @@ def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: floa
 
 @dataclass(frozen=True)
 class _Maps:
-    """What a QP structure fixes besides H: ``C``, and ``g = G @ P[g_cols]``, ``[lower; upper] = B @ P[b_cols]``."""
+    """What a QP structure fixes besides H: ``C``, and ``g = G @ P[g_cols]``, ``[lower; upper] = B @ P[b_cols]``;
+    ``pieces``: the rows of each constraint in C."""
 
     G: np.ndarray
     g_cols: slice
@@ -119,6 +123,7 @@ class _Maps:
     B: np.ndarray
     b_cols: slice
     rows: int
+    pieces: tuple[slice, ...]
 
 
 _WRENCH_CHANNELS = np.array([0, 1, 3, 4])  # f^x, f^y, n^x, n^y of a wrench [f, n]: the leader's variables
@@ -130,6 +135,15 @@ def _vertical(wrench: np.ndarray) -> np.ndarray:
     out[:, 2] = wrench[:, 2]
     out.setflags(write=False)
     return out
+
+
+def _per_axis(layout: Layout, umat: np.ndarray) -> np.ndarray:
+    """(2N, n) Jacobian of a per-axis jerk map ``umat`` (N, N): x rows read the x jerks, y rows the y jerks."""
+    N = layout.horizon
+    J = np.zeros((2 * N, layout.size))
+    J[:N, layout.jerk_axis(0)] = umat
+    J[N:, layout.jerk_axis(1)] = umat
+    return J
 
 
 def _trimmed(A: np.ndarray) -> tuple[np.ndarray, slice]:
@@ -152,6 +166,7 @@ class _Tick:
     steps: tuple[FreeStep, ...]
     free_index: dict[int, int]
     pattern: SupportPattern
+    motion_key: tuple  # what the kinematics but the ZMP's depend on
     kinematics_key: tuple
     zmp_height: np.ndarray
     zmp_offset: np.ndarray
@@ -164,8 +179,13 @@ class _Tick:
     @property
     def structure(self) -> tuple:
         """What the constraint maps depend on besides the formulation."""
+        return (self.kinematics_key, *self.structure_without_zmp[1:])
+
+    @property
+    def structure_without_zmp(self) -> tuple:
+        """What the maps of the terms that do not read the ZMP depend on besides the formulation."""
         return (
-            self.kinematics_key,
+            self.motion_key,
             self.params.key,
             self.pattern.signature,
             self.yaws.tobytes(),
@@ -225,10 +245,15 @@ class WalkingPatternGenerator:
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
         self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
         self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
+        self._motion: BoundedCache[Kinematics] = BoundedCache(cache_size)  # without the ZMP
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
+        self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
+        # the same for the terms that do not read the ZMP, under the structure without the ZMP heights
+        self._maps_without_zmp: BoundedCache[_Maps] = BoundedCache(cache_size)
+        self._seen_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
         self._wrench_terms: BoundedCache[tuple] = BoundedCache(min(cache_size, 4))
         self._layouts: BoundedCache[Layout] = BoundedCache(cache_size)
@@ -561,7 +586,8 @@ class WalkingPatternGenerator:
         if form.wrench_variable:  # the QP chooses the wrench; only its f^z is prescribed (eq. 27)
             predicted = self._wrench_terms.get(("prescribed", predicted.tobytes()), lambda: _vertical(predicted))
         h, offset = self._wrench_terms.get(predicted.tobytes(), lambda: cfg.model.zmp_terms(predicted))
-        kinematics_key = (layout, h.tobytes(), pattern.centre_var.tobytes(), self._force_model())
+        motion_key = (layout, pattern.centre_var.tobytes(), self._force_model())
+        kinematics_key = (motion_key, h.tobytes())
 
         impedance = form.impedance is not None
         # wrench variables per sample, when the wrench's change is weighed (eq. 29's rate term)
@@ -594,6 +620,7 @@ class WalkingPatternGenerator:
             tuple(steps),
             free,
             pattern,
+            motion_key,
             kinematics_key,
             h,
             offset,
@@ -645,48 +672,53 @@ class WalkingPatternGenerator:
         rel = js - self.steps_done
         return self._patterns.get((kinds.tobytes(), rel.tobytes(), free), lambda: support_pattern(kinds, rel, free))
 
-    def _kinematics_of(self, tick: _Tick) -> Kinematics:
-        """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure (cached)."""
+    def _motion_of(self, tick: _Tick) -> Kinematics:
+        """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure but the ZMP's, which depends on
+        the ZMP heights too (``zmp`` None; cached under the structure without them)."""
 
         def build() -> Kinematics:
             layout, pv = tick.layout, self.preview
-            N, n = layout.horizon, layout.size
-            Ox, Ou = pv.zmp_matrices(tick.zmp_height)
+            # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
+            S_pos, S_vel, S_acc = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x))
+            J_pos, J_vel = _per_axis(layout, pv.pos_u), _per_axis(layout, pv.vel_u)
+            J_force, S_force = self._force_jacobians(layout, J_pos, J_vel, S_pos, S_vel)
+            k = Kinematics(
+                position=(J_pos, S_pos),
+                velocity=(J_vel, S_vel),
+                acceleration=(_per_axis(layout, pv.acc_u), S_acc),
+                zmp=None,
+                force=(J_force, S_force),
+            )
+            for pair in (k.position, k.velocity, k.acceleration, k.force):
+                for m in pair:
+                    m.setflags(write=False)
+            return k
 
-            def per_axis(umat: np.ndarray) -> np.ndarray:
-                J = np.zeros((2 * N, n))
-                J[:N, layout.jerk_axis(0)] = umat
-                J[N:, layout.jerk_axis(1)] = umat
-                return J
+        return self._motion.get(tick.motion_key, build)
 
-            J_zmp = per_axis(Ou)
+    def _kinematics_of(self, tick: _Tick) -> Kinematics:
+        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached)."""
+
+        def build() -> Kinematics:
+            layout, N, motion = tick.layout, tick.layout.horizon, self._motion_of(tick)
+            Ox, Ou = self.preview.zmp_matrices(tick.zmp_height)
+            J_zmp = _per_axis(layout, Ou)
             centre_var = tick.pattern.centre_var
             rows = np.flatnonzero(centre_var >= 0)
             J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
             J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
-            # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
-            S_pos, S_vel, S_acc, S_zmp = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x, Ox))
-            J_pos, J_vel = per_axis(pv.pos_u), per_axis(pv.vel_u)
-            J_force, S_force = self._force_jacobians(layout, J_pos, J_vel, S_pos, S_vel)
+            J_force, S_force = motion.force
             # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
             cz_load = np.tile(tick.zmp_height / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
             J_zmp += cz_load * J_force
-            S_zmp = S_zmp + cz_load * S_force
+            S_zmp = np.kron(np.eye(2), Ox) + cz_load * S_force
             if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
                 inverse_load = tick.zmp_height / (self.config.model.mass * self.config.model.com_height)
                 J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
                 J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
-            k = Kinematics(
-                position=(J_pos, S_pos),
-                velocity=(J_vel, S_vel),
-                acceleration=(per_axis(pv.acc_u), S_acc),
-                zmp=(J_zmp, S_zmp),
-                force=(J_force, S_force),
-            )
-            for pair in (k.position, k.velocity, k.acceleration, k.zmp, k.force):
-                for m in pair:
-                    m.setflags(write=False)
-            return k
+            J_zmp.setflags(write=False)
+            S_zmp.setflags(write=False)
+            return dataclasses.replace(motion, zmp=(J_zmp, S_zmp))
 
         return self._kinematics.get(tick.kinematics_key, build)
 
@@ -714,40 +746,60 @@ class WalkingPatternGenerator:
                 S[axis * N : (axis + 1) * N, 3 * axis + 1] += b
         return J, S
 
-    def _data(self, tick: _Tick) -> TickData:
+    def _data(self, tick: _Tick, zmp: bool = True) -> TickData:
+        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see."""
         return TickData(
             layout=tick.layout,
             params=tick.params,
             period=self.config.period,
-            kinematics=self._kinematics_of(tick),
+            kinematics=self._kinematics_of(tick) if zmp else self._motion_of(tick),
             region_yaw=tick.region_yaw,
             steps=tick.steps,
             contact_sample=tick.pattern.contact_sample,
             contact_free=tick.pattern.contact_free,
             contact_yaw=tick.contact_yaw,
             p=tick.p,
-            zmp_height=tick.zmp_height,
+            zmp_height=tick.zmp_height if zmp else None,
         )
+
+    def _constraints(self, relax: bool) -> tuple:
+        return tuple(c for c in self.formulation.constraints if not (relax and c.relaxable))
 
     def _problem(self, tick: _Tick, relax: bool = False) -> QpProblem:
         """The tick's QP. ``H`` is kept per cost structure and formulation. ``g``, ``C`` and the bounds come
         from maps kept for a structure met before (a periodic walk meets each one again one step later);
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
-        evaluated at this tick's P instead, which costs less than building its maps."""
-        form, p = self.formulation, tick.p
-        built: list[TickData] = []
+        evaluated at this tick's P instead, which costs less than building its maps. When only the ZMP
+        heights are new (a measured f^z), the terms that do not read the ZMP come from maps kept for the
+        structure without them (built the second time it is met) and the others are evaluated at P."""
+        form, p, column = self.formulation, tick.p, tick.p[:, None]
+        built: dict[bool, TickData] = {}
 
-        def data() -> TickData:  # built at most once, and only when something is missing
-            if not built:
-                built.append(self._data(tick))
-            return built[0]
+        def data(zmp: bool = True) -> TickData:  # built at most once each, and only when something is missing
+            if zmp not in built:
+                built[zmp] = self._data(tick, zmp)
+            return built[zmp]
+
+        def term_costs() -> tuple:  # (W J^T, W J^T J) of each objective that does not read the ZMP, else None
+            parts = []
+            for term in form.active_objectives:
+                if term.reads_zmp:
+                    parts.append(None)
+                else:
+                    J, _ = term.residual(data(False), column)
+                    WJt = term.weight * J.T
+                    parts.append((WJt, WJt @ J))
+            return tuple(parts)
 
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+            parts = self._term_costs.get((form.key, tick.motion_key, tick.params.key), term_costs)
             H, weighted = 0, ()
-            for term in form.active_objectives:
-                J, _ = term.residual(data(), p[:, None])
-                WJt = term.weight * J.T
-                H, weighted = H + WJt @ J, (*weighted, WJt)
+            for term, part in zip(form.active_objectives, parts, strict=True):
+                if part is None:
+                    J, _ = term.residual(data(), column)
+                    WJt = term.weight * J.T
+                    part = (WJt, WJt @ J)
+                H, weighted = H + part[1], (*weighted, part[0])
             return H, weighted
 
         H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
@@ -759,27 +811,47 @@ class WalkingPatternGenerator:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
         self._seen.put(key, True)
-        column = p[:, None]
-        g = 0
+        rest_key = (form.key, relax, tick.structure_without_zmp)
+        rest = self._maps_without_zmp.lookup(rest_key)
+        if rest is None and rest_key in self._seen_without_zmp:
+            rest = self._maps_without_zmp.put(rest_key, self._parametric_maps(data(False), weighted, relax))
+        self._seen_without_zmp.put(rest_key, True)
+        g = 0 if rest is None else rest.G @ p[rest.g_cols]
         for term, WJt in zip(form.active_objectives, weighted, strict=True):
-            g = g - WJt @ term.residual(data(), column)[1][:, 0]
-        pieces = [c.bounds(data(), column) for c in form.constraints if not (relax and c.relaxable)]
+            if rest is None or term.reads_zmp:
+                g = g - WJt @ term.residual(data(), column)[1][:, 0]
+        if rest is not None:
+            rest_bounds = rest.B @ p[rest.b_cols]
+            rest_pieces = iter(rest.pieces)
+        pieces = []
+        for c in self._constraints(relax):
+            if rest is None or c.reads_zmp:
+                C, lower, upper = c.bounds(data(), column)
+                pieces.append((C, lower[:, 0], upper[:, 0]))
+            else:
+                rows = next(rest_pieces)
+                pieces.append((rest.C[rows], rest_bounds[rows], rest_bounds[rest.rows :][rows]))
         C = np.vstack([b[0] for b in pieces])
-        lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
+        lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
 
     def _parametric_maps(self, data: TickData, weighted: tuple[np.ndarray, ...], relax: bool) -> _Maps:
         """The terms evaluated on the identity: ``g = G P`` and ``[lower; upper] = B P`` for every tick of this
-        structure, each trimmed to the parameter columns it reads."""
+        structure, each trimmed to the parameter columns it reads. On data without the ZMP, those of the
+        terms that do not read it."""
         identity = np.eye(data.params.size)
-        G = 0
+        zmp = data.kinematics.zmp is not None
+        G = np.zeros((data.layout.size, data.params.size))
         for term, WJt in zip(self.formulation.active_objectives, weighted, strict=True):
-            G = G - WJt @ term.residual(data, identity)[1]
-        pieces = [c.bounds(data, identity) for c in self.formulation.constraints if not (relax and c.relaxable)]
-        C = np.vstack([b[0] for b in pieces])  # (stays writable: daqp takes writable buffers, never writes)
-        C.setflags(write=True)
-        B = np.vstack([*(b[1] for b in pieces), *(b[2] for b in pieces)])
-        return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0])
+            if zmp or not term.reads_zmp:
+                G = G - WJt @ term.residual(data, identity)[1]
+        pieces = [c.bounds(data, identity) for c in self._constraints(relax) if zmp or not c.reads_zmp]
+        C = np.vstack([np.zeros((0, data.layout.size)), *(b[0] for b in pieces)])
+        C.setflags(write=True)  # (stays writable: daqp takes writable buffers, never writes)
+        B = np.vstack([np.zeros((0, data.params.size)), *(b[1] for b in pieces), *(b[2] for b in pieces)])
+        ends = np.cumsum([0, *(len(b[0]) for b in pieces)])
+        rows = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(ends))
+        return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0], rows)
 
     def _plan(self, tick: _Tick, state: np.ndarray, solution) -> Plan:
         layout, timing = tick.layout, tick.timeline
@@ -802,7 +874,7 @@ class WalkingPatternGenerator:
                 )
             )
             last[step.side] = target
-        kinematics = self._kinematics_of(tick)
+        kinematics = self._motion_of(tick)
         J, S = kinematics.sample_states
         states = np.empty((N + 1, 2, 3))
         states[0] = state

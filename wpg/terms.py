@@ -152,12 +152,14 @@ class Affine:
 @dataclass(frozen=True)
 class Kinematics:
     """Jacobians (2N, n) of the horizon's CoM position, velocity, acceleration, ZMP and horizontal force,
-    and their maps (2N, 6) from the CoM state (x rows then y rows); cached per cost structure."""
+    and their maps (2N, 6) from the CoM state (x rows then y rows); cached per cost structure. The ZMP's pair
+    depends on the ZMP heights (eq. 6) too, the others do not: ``zmp`` is None in the kinematics the WPG keeps
+    across ZMP heights."""
 
     position: tuple[np.ndarray, np.ndarray]
     velocity: tuple[np.ndarray, np.ndarray]
     acceleration: tuple[np.ndarray, np.ndarray]
-    zmp: tuple[np.ndarray, np.ndarray]  # ZMP minus its support region's centre
+    zmp: tuple[np.ndarray, np.ndarray] | None  # ZMP minus its support region's centre
     force: tuple[np.ndarray, np.ndarray]  # the part of the force that depends on X and the state
 
     @cached_property
@@ -194,6 +196,11 @@ class TickData:
         p: the parameter vector of the tick it was built for.
         zmp_height: (N,) ``m c^z / (m g - f^z)`` of each interval [m], eq. (6) (the pendulum's, for the
             capture point of :class:`TerminalCapturePoint`).
+
+    The ZMP heights follow the measured f^z, which can change every tick: a term or constraint that reads the ZMP
+    (``zmp_from_centre``) or ``zmp_height`` declares ``reads_zmp = True``, and the WPG keeps the other terms' pieces
+    across ZMP heights, building them from data without the ZMP (``kinematics.zmp`` and ``zmp_height`` None;
+    reading the ZMP there raises :class:`wpg.errors.ConfigError`).
     """
 
     layout: Layout
@@ -226,6 +233,8 @@ class TickData:
     @property
     def zmp_from_centre(self) -> Affine:
         """ZMP minus the centre of its support region, world frame [m] (eq. 8-10)."""
+        if self.kinematics.zmp is None:
+            raise ConfigError("a term read the ZMP without declaring it: set reads_zmp = True on its class")
         return self._affine(self.kinematics.zmp, self.params.zmp_shift)
 
     @property
@@ -241,6 +250,7 @@ class Term:
 
     weight: float
     equation: ClassVar[str] = ""
+    reads_zmp: ClassVar[bool] = False  # reads ``data.zmp_from_centre`` / ``data.zmp_height`` (see TickData)
 
     def residual(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
         """(J, r): J depends on the tick's structure only, r (rows, k) is linear in ``p`` (len(P), k)."""
@@ -310,6 +320,7 @@ class ZmpCentring(Term):
     """``||Z||^2``: ZMP to the centre of its support region, eq. (18)."""
 
     equation = "18"
+    reads_zmp = True
 
     def residual(self, data, p):
         zmp = data.zmp_from_centre
@@ -436,6 +447,7 @@ class Constraint:
 
     equation: ClassVar[str] = ""
     relaxable: ClassVar[bool] = False
+    reads_zmp: ClassVar[bool] = False  # reads ``data.zmp_from_centre`` / ``data.zmp_height`` (see TickData)
 
     def bounds(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
         """(C, lower, upper): C depends on the tick's structure only, the bounds (rows, k) are linear in
@@ -459,6 +471,7 @@ class ZmpSupport(Constraint):
     """ZMP inside the rotated support rectangle of each sample, eq. (13)-(14)."""
 
     equation = "13-14"
+    reads_zmp = True
 
     def bounds(self, data, p):
         N, zmp = data.layout.horizon, data.zmp_from_centre
@@ -539,6 +552,7 @@ class TerminalCapturePoint(Constraint):
     """
 
     equation = "6 (terminal capture point)"
+    reads_zmp = True
 
     def bounds(self, data, p):
         N = data.layout.horizon
