@@ -9,7 +9,10 @@ Cases, each replayed by every solver; every tick is timed with perf_counter:
   ``ratio_to_standard`` is the issue's speed criterion (<= 2.5);
 - ``follower``: critically damped, k = 50 N/m, a 10 N push ramping in over 1 s (the paper's Fig. 2);
 - ``leader``: 1 m forward in 10 s with the wrench as a QP variable, +-20 N, +-20 N m (Fig. 3; ~100 variables),
-  its wrench reference realised by the plant.
+  its wrench reference realised by the plant;
+- ``leader_measured_fz``: the same leader with a vertical force f^z measured at the hands that changes every
+  tick (around -10 N, +-2 N and noise, as the wrist sensors of ``fig3_leader_hands`` on MuJoCo): new ZMP
+  heights (eq. 6) every tick.
 ``max_error`` is the largest |x - x_ref| over the ticks, x_ref being an exact solve of the KKT system on the
 active set of a tight reference answer. ``ratio_to_standard`` compares medians of the same run and solver.
 """
@@ -29,7 +32,7 @@ from wpg.solver import QpProblem, QpSolver
 from wpg.terms import Impedance, WrenchBox
 from wpg.trajectory import ComTrajectory
 
-CASES = ("standard", "standard_adaptive", "follower", "leader")
+CASES = ("standard", "standard_adaptive", "follower", "leader", "leader_measured_fz")
 
 
 def setup(case: str, config: WpgConfig):
@@ -45,6 +48,15 @@ def setup(case: str, config: WpgConfig):
     trajectory = ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 10.0, start_time=1.0)
     form = make_formulation("leader", weights, trajectory=trajectory, wrench_bounds=WrenchBox(20.0, 20.0))
     realised = lambda t, plan: np.zeros(6) if plan is None else plan.sample_wrench(t)[0]  # noqa: E731
+    if case == "leader_measured_fz":
+        noise = np.random.default_rng(0)
+
+        def measured(t, plan):
+            wrench = realised(t, plan).copy()
+            wrench[2] = -10.0 + 2.0 * np.sin(3.0 * t) + noise.normal(0.0, 0.5)  # [N]
+            return wrench
+
+        return WalkingPatternGenerator(config, form), measured, (0, 0, 0)
     return WalkingPatternGenerator(config, form), realised, (0, 0, 0)
 
 

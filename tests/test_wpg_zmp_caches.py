@@ -45,7 +45,7 @@ def assert_same_qp(a, b):
 
 
 @pytest.mark.parametrize("viability", [False, True], ids=["paper", "viability"])
-def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_hits_the_zmp_free_caches(viability):
+def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_keeps_the_rest(viability):
     wpg = leader(viability)
     plant = LipmPlant(wpg.config.model, np.zeros((2, 3)))
     rng = np.random.default_rng(3)
@@ -61,7 +61,7 @@ def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_hits_
         plant.advance(plan.jerk[0], wpg.config.period)
     assert wpg._maps.hits == 0 and wpg._kinematics.hits == 0  # every tick's ZMP heights are new
     # what does not read the ZMP is kept: the structures of a straight walk come back every step
-    for cache in (wpg._motion, wpg._term_costs, wpg._maps_without_zmp):
+    for cache in (wpg._motion, wpg._term_costs):
         assert cache.hits > 0.5 * (cache.hits + cache.misses), (cache.hits, cache.misses)
 
 
@@ -73,7 +73,7 @@ def test_a_constant_fz_keeps_using_the_whole_maps():
         wrench = np.zeros(6) if wpg.plan is None else wpg.plan.sample_wrench(t)[0].copy()
         wrench[2] = -15.0
         plant.advance(wpg.tick(t, plant.state, wrench).jerk[0], wpg.config.period)
-    assert wpg._maps.hits > 30 and wpg._maps_without_zmp.hits == 0 and len(wpg._maps_without_zmp) == 0
+    assert wpg._maps.hits > 30 and wpg._costs.hits > 30
 
 
 @dataclass(frozen=True)

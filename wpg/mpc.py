@@ -7,9 +7,10 @@ A tick has three parts, each its own method:
    changing the WPG. Every per-tick number goes into the parameter vector P (:class:`wpg.terms.ParamLayout`);
    ``H``, ``C`` and the maps ``g = G P``, ``[lower; upper] = B P`` come from the terms once per QP structure
    (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
-   heights follow the measured f^z (eq. 6), which can change every tick: the pieces of the terms that do not
-   read the ZMP (``reads_zmp``) are also kept under the structure without them, and only the ZMP's rows,
-   its term's part of ``H`` and the terminal capture point are built again when the heights change;
+   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's and the
+   part of ``H`` of the objectives that do not read the ZMP (``reads_zmp``) are also kept under the structure
+   without them, so that new heights cost the ZMP's pair, its objective's part of ``H`` and the terms
+   evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -114,8 +115,7 @@ def standing_feet(width: float = 0.19, x: float = 0.0, y: float = 0.0, yaw: floa
 
 @dataclass(frozen=True)
 class _Maps:
-    """What a QP structure fixes besides H: ``C``, and ``g = G @ P[g_cols]``, ``[lower; upper] = B @ P[b_cols]``;
-    ``pieces``: the rows of each constraint in C."""
+    """What a QP structure fixes besides H: ``C``, and ``g = G @ P[g_cols]``, ``[lower; upper] = B @ P[b_cols]``."""
 
     G: np.ndarray
     g_cols: slice
@@ -123,7 +123,6 @@ class _Maps:
     B: np.ndarray
     b_cols: slice
     rows: int
-    pieces: tuple[slice, ...]
 
 
 _WRENCH_CHANNELS = np.array([0, 1, 3, 4])  # f^x, f^y, n^x, n^y of a wrench [f, n]: the leader's variables
@@ -179,13 +178,8 @@ class _Tick:
     @property
     def structure(self) -> tuple:
         """What the constraint maps depend on besides the formulation."""
-        return (self.kinematics_key, *self.structure_without_zmp[1:])
-
-    @property
-    def structure_without_zmp(self) -> tuple:
-        """What the maps of the terms that do not read the ZMP depend on besides the formulation."""
         return (
-            self.motion_key,
+            self.kinematics_key,
             self.params.key,
             self.pattern.signature,
             self.yaws.tobytes(),
@@ -251,9 +245,6 @@ class WalkingPatternGenerator:
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
-        # the same for the terms that do not read the ZMP, under the structure without the ZMP heights
-        self._maps_without_zmp: BoundedCache[_Maps] = BoundedCache(cache_size)
-        self._seen_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
         self._wrench_terms: BoundedCache[tuple] = BoundedCache(min(cache_size, 4))
         self._layouts: BoundedCache[Layout] = BoundedCache(cache_size)
@@ -763,15 +754,15 @@ class WalkingPatternGenerator:
         )
 
     def _constraints(self, relax: bool) -> tuple:
+        """The formulation's constraints, without the relaxable ones when ``relax``."""
         return tuple(c for c in self.formulation.constraints if not (relax and c.relaxable))
 
     def _problem(self, tick: _Tick, relax: bool = False) -> QpProblem:
         """The tick's QP. ``H`` is kept per cost structure and formulation. ``g``, ``C`` and the bounds come
         from maps kept for a structure met before (a periodic walk meets each one again one step later);
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
-        evaluated at this tick's P instead, which costs less than building its maps. When only the ZMP
-        heights are new (a measured f^z), the terms that do not read the ZMP come from maps kept for the
-        structure without them (built the second time it is met) and the others are evaluated at P."""
+        evaluated at this tick's P instead, which costs less than building its maps (so are new ZMP heights,
+        a measured f^z: the part of ``H`` of the objectives that do not read the ZMP comes from their cache)."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
         built: dict[bool, TickData] = {}
 
@@ -811,47 +802,26 @@ class WalkingPatternGenerator:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
         self._seen.put(key, True)
-        rest_key = (form.key, relax, tick.structure_without_zmp)
-        rest = self._maps_without_zmp.lookup(rest_key)
-        if rest is None and rest_key in self._seen_without_zmp:
-            rest = self._maps_without_zmp.put(rest_key, self._parametric_maps(data(False), weighted, relax))
-        self._seen_without_zmp.put(rest_key, True)
-        g = 0 if rest is None else rest.G @ p[rest.g_cols]
+        g = 0
         for term, WJt in zip(form.active_objectives, weighted, strict=True):
-            if rest is None or term.reads_zmp:
-                g = g - WJt @ term.residual(data(), column)[1][:, 0]
-        if rest is not None:
-            rest_bounds = rest.B @ p[rest.b_cols]
-            rest_pieces = iter(rest.pieces)
-        pieces = []
-        for c in self._constraints(relax):
-            if rest is None or c.reads_zmp:
-                C, lower, upper = c.bounds(data(), column)
-                pieces.append((C, lower[:, 0], upper[:, 0]))
-            else:
-                rows = next(rest_pieces)
-                pieces.append((rest.C[rows], rest_bounds[rows], rest_bounds[rest.rows :][rows]))
+            g = g - WJt @ term.residual(data(), column)[1][:, 0]
+        pieces = [c.bounds(data(), column) for c in self._constraints(relax)]
         C = np.vstack([b[0] for b in pieces])
-        lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
+        lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
 
     def _parametric_maps(self, data: TickData, weighted: tuple[np.ndarray, ...], relax: bool) -> _Maps:
         """The terms evaluated on the identity: ``g = G P`` and ``[lower; upper] = B P`` for every tick of this
-        structure, each trimmed to the parameter columns it reads. On data without the ZMP, those of the
-        terms that do not read it."""
+        structure, each trimmed to the parameter columns it reads."""
         identity = np.eye(data.params.size)
-        zmp = data.kinematics.zmp is not None
-        G = np.zeros((data.layout.size, data.params.size))
+        G = 0
         for term, WJt in zip(self.formulation.active_objectives, weighted, strict=True):
-            if zmp or not term.reads_zmp:
-                G = G - WJt @ term.residual(data, identity)[1]
-        pieces = [c.bounds(data, identity) for c in self._constraints(relax) if zmp or not c.reads_zmp]
-        C = np.vstack([np.zeros((0, data.layout.size)), *(b[0] for b in pieces)])
-        C.setflags(write=True)  # (stays writable: daqp takes writable buffers, never writes)
-        B = np.vstack([np.zeros((0, data.params.size)), *(b[1] for b in pieces), *(b[2] for b in pieces)])
-        ends = np.cumsum([0, *(len(b[0]) for b in pieces)])
-        rows = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(ends))
-        return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0], rows)
+            G = G - WJt @ term.residual(data, identity)[1]
+        pieces = [c.bounds(data, identity) for c in self._constraints(relax)]
+        C = np.vstack([b[0] for b in pieces])  # (stays writable: daqp takes writable buffers, never writes)
+        C.setflags(write=True)
+        B = np.vstack([*(b[1] for b in pieces), *(b[2] for b in pieces)])
+        return _Maps(*_trimmed(G), C, *_trimmed(B), C.shape[0])
 
     def _plan(self, tick: _Tick, state: np.ndarray, solution) -> Plan:
         layout, timing = tick.layout, tick.timeline
