@@ -174,6 +174,7 @@ class _Tick:
     contact_yaw: np.ndarray
     yaws: np.ndarray
     timeline: GaitTiming | Timeline
+    com_reference: np.ndarray | None  # the leader's (N, 2, 3) at the samples (eq. 26), else None
 
     @property
     def structure(self) -> tuple:
@@ -601,8 +602,9 @@ class WalkingPatternGenerator:
             p[params.anchor] = state[:, 0] if self._anchor is None else self._anchor
         if channels:
             p[params.previous_wrench] = self._previous_wrench(wrench)[_WRENCH_CHANNELS[:channels]]
-        if form.trajectory is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
-            p[params.com_reference] = form.trajectory.sample(t0 + self._times).transpose(2, 1, 0).reshape(-1)
+        reference = None if form.trajectory is None else form.trajectory.sample(t0 + self._times)
+        if reference is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
+            p[params.com_reference] = reference.transpose(2, 1, 0).reshape(-1)
         return _Tick(
             t0,
             layout,
@@ -620,6 +622,7 @@ class WalkingPatternGenerator:
             contact_yaw,
             yaws,
             timing,
+            reference,
         )
 
     def _previous_wrench(self, measured: np.ndarray) -> np.ndarray:
@@ -857,7 +860,6 @@ class WalkingPatternGenerator:
             if layout.wrench_torque:
                 wrench[:, 3], wrench[:, 4] = x[layout.torque_axis(0)], x[layout.torque_axis(1)]
             zmp_offset = self.config.model.zmp_terms(wrench)[1]
-        trajectory = self.formulation.trajectory
         return Plan(
             t0=tick.t0,
             period=self.config.period,
@@ -872,7 +874,7 @@ class WalkingPatternGenerator:
             model=self.config.model,
             formulation=self.formulation.name,
             wrench_reference=wrench if layout.wrench_force else None,
-            com_reference=None if trajectory is None else trajectory.sample(tick.t0 + self._times),
+            com_reference=tick.com_reference,
             solution=solution,
             sample_states=states,
         )
