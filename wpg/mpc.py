@@ -7,10 +7,10 @@ A tick has three parts, each its own method:
    changing the WPG. Every per-tick number goes into the parameter vector P (:class:`wpg.terms.ParamLayout`);
    ``H``, ``C`` and the maps ``g = G P``, ``[lower; upper] = B P`` come from the terms once per QP structure
    (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
-   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's and the
-   part of ``H`` of the objectives that do not read the ZMP (``reads_zmp``) are also kept under the structure
-   without them, so that new heights cost the ZMP's pair, its objective's part of ``H`` and the terms
-   evaluated at P;
+   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, and the
+   part of ``H`` and the residual's map of each objective that does not read the ZMP (``reads_zmp``), are also
+   kept under the structure without them, so that new heights cost the ZMP's pair, its objective's part of
+   ``H`` and the ZMP objective and the constraints evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -764,8 +764,9 @@ class WalkingPatternGenerator:
         """The tick's QP. ``H`` is kept per cost structure and formulation. ``g``, ``C`` and the bounds come
         from maps kept for a structure met before (a periodic walk meets each one again one step later);
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
-        evaluated at this tick's P instead, which costs less than building its maps (so are new ZMP heights,
-        a measured f^z: the part of ``H`` of the objectives that do not read the ZMP comes from their cache)."""
+        evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
+        differ from the last plan's (a measured f^z), but for the objectives that do not read the ZMP: their parts of
+        ``H`` and of ``g`` come from what is kept for the structure without the heights (``_term_costs``)."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
         built: dict[bool, TickData] = {}
 
@@ -774,19 +775,23 @@ class WalkingPatternGenerator:
                 built[zmp] = self._data(tick, zmp)
             return built[zmp]
 
-        def term_costs() -> tuple:  # (W J^T, W J^T J) of each objective that does not read the ZMP, else None
-            parts = []
+        def term_costs() -> tuple:
+            """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
+            ``r = R P[cols]`` as (R, cols)."""
+            parts, identity = [], np.eye(tick.params.size)
             for term in form.active_objectives:
                 if term.reads_zmp:
                     parts.append(None)
                 else:
                     J, _ = term.residual(data(False), column)
                     WJt = term.weight * J.T
-                    parts.append((WJt, WJt @ J))
+                    parts.append((WJt, WJt @ J, *_trimmed(term.residual(data(False), identity)[1])))
             return tuple(parts)
 
+        costs_key = (form.key, tick.motion_key, tick.params.key)
+
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
-            parts = self._term_costs.get((form.key, tick.motion_key, tick.params.key), term_costs)
+            parts = self._term_costs.get(costs_key, term_costs)
             H, weighted = 0, ()
             for term, part in zip(form.active_objectives, parts, strict=True):
                 if part is None:
@@ -805,9 +810,15 @@ class WalkingPatternGenerator:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
         self._seen.put(key, True)
+        # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
+        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
+        parts = self._term_costs.lookup(costs_key) if moved else None
         g = 0
-        for term, WJt in zip(form.active_objectives, weighted, strict=True):
-            g = g - WJt @ term.residual(data(), column)[1][:, 0]
+        for i, (term, WJt) in enumerate(zip(form.active_objectives, weighted, strict=True)):
+            if parts is not None and parts[i] is not None:
+                g = g - WJt @ (parts[i][2] @ p[parts[i][3]])
+            else:
+                g = g - WJt @ term.residual(data(), column)[1][:, 0]
         pieces = [c.bounds(data(), column) for c in self._constraints(relax)]
         C = np.vstack([b[0] for b in pieces])
         lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
