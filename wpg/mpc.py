@@ -812,13 +812,14 @@ class WalkingPatternGenerator:
         self._seen.put(key, True)
         # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
         moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
-        parts = self._term_costs.lookup(costs_key) if moved else None
+        parts = (self._term_costs.lookup(costs_key) if moved else None) or (None,) * len(weighted)
         g = 0
-        for i, (term, WJt) in enumerate(zip(form.active_objectives, weighted, strict=True)):
-            if parts is not None and parts[i] is not None:
-                g = g - WJt @ (parts[i][2] @ p[parts[i][3]])
-            else:
+        for term, WJt, part in zip(form.active_objectives, weighted, parts, strict=True):
+            if part is None:
                 g = g - WJt @ term.residual(data(), column)[1][:, 0]
+            else:
+                R, cols = part[2:]
+                g = g - WJt @ (R @ p[cols])
         pieces = [c.bounds(data(), column) for c in self._constraints(relax)]
         C = np.vstack([b[0] for b in pieces])
         lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
