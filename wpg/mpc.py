@@ -179,8 +179,13 @@ class _Tick:
     @property
     def structure(self) -> tuple:
         """What the constraint maps depend on besides the formulation."""
+        return (self.kinematics_key, *self.structure_without_zmp[1:])
+
+    @property
+    def structure_without_zmp(self) -> tuple:
+        """What the maps of the constraints that do not read the ZMP depend on besides the formulation."""
         return (
-            self.kinematics_key,
+            self.motion_key,
             self.params.key,
             self.pattern.signature,
             self.yaws.tobytes(),
@@ -244,6 +249,7 @@ class WalkingPatternGenerator:
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
+        self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -820,10 +826,37 @@ class WalkingPatternGenerator:
             else:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])
-        pieces = [c.bounds(data(), column) for c in self._constraints(relax)]
+        constraints, pieces = self._constraints(relax), []
+        kept_key = (form.key, relax, tick.structure_without_zmp)
+        kept = self._constraint_maps.lookup(kept_key) if moved else None
+        if moved and kept is None:  # for the next ticks of this structure
+            self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
+        for c, part in zip(constraints, kept or (None,) * len(constraints), strict=True):
+            if part is None:
+                C, lower, upper = c.bounds(data(), column)
+                pieces.append((C, lower[:, 0], upper[:, 0]))
+            else:
+                C, B, cols = part
+                bounds = B @ p[cols]
+                pieces.append((C, bounds[: len(C)], bounds[len(C) :]))
         C = np.vstack([b[0] for b in pieces])
-        lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
+        lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
+
+    @staticmethod
+    def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:
+        """Of each constraint that does not read the ZMP (else None), on data without it: (C, B, cols) with
+        ``[lower; upper] = B P[cols]``."""
+        identity = np.eye(data.params.size)
+        parts = []
+        for c in constraints:
+            if c.reads_zmp:
+                parts.append(None)
+            else:
+                C, lower, upper = c.bounds(data, identity)
+                C.setflags(write=False)
+                parts.append((C, *_trimmed(np.vstack([lower, upper]))))
+        return tuple(parts)
 
     def _parametric_maps(self, data: TickData, weighted: tuple[np.ndarray, ...], relax: bool) -> _Maps:
         """The terms evaluated on the identity: ``g = G P`` and ``[lower; upper] = B P`` for every tick of this

@@ -197,9 +197,9 @@ class TickData:
         zmp_height: (N,) ``m c^z / (m g - f^z)`` of each interval [m], eq. (6) (the pendulum's, for the
             capture point of :class:`TerminalCapturePoint`).
 
-    The ZMP heights follow the measured f^z, which can change every tick: a cost term that reads the ZMP
-    (``zmp_from_centre``) or ``zmp_height`` declares ``reads_zmp = True``, and the WPG keeps the other terms' parts
-    of H across ZMP heights, building them from data without the ZMP (``kinematics.zmp`` and ``zmp_height`` None;
+    The ZMP heights follow the measured f^z, which can change every tick: a term or constraint that reads the ZMP
+    (``zmp_from_centre``) or ``zmp_height`` declares ``reads_zmp = True``, and the WPG keeps the others' pieces
+    across ZMP heights, building them from data without the ZMP (``kinematics.zmp`` and ``zmp_height`` None;
     reading the ZMP there raises :class:`wpg.errors.ConfigError`).
     """
 
@@ -250,7 +250,7 @@ class Term:
 
     weight: float
     equation: ClassVar[str] = ""
-    reads_zmp: ClassVar[bool] = False  # its J reads ``data.zmp_from_centre`` / ``data.zmp_height`` (see TickData)
+    reads_zmp: ClassVar[bool] = False  # reads ``data.zmp_from_centre`` / ``data.zmp_height`` (see TickData)
 
     def residual(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
         """(J, r): J depends on the tick's structure only, r (rows, k) is linear in ``p`` (len(P), k)."""
@@ -447,6 +447,7 @@ class Constraint:
 
     equation: ClassVar[str] = ""
     relaxable: ClassVar[bool] = False
+    reads_zmp: ClassVar[bool] = False  # reads ``data.zmp_from_centre`` / ``data.zmp_height`` (see TickData)
 
     def bounds(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
         """(C, lower, upper): C depends on the tick's structure only, the bounds (rows, k) are linear in
@@ -470,6 +471,7 @@ class ZmpSupport(Constraint):
     """ZMP inside the rotated support rectangle of each sample, eq. (13)-(14)."""
 
     equation = "13-14"
+    reads_zmp = True
 
     def bounds(self, data, p):
         N, zmp = data.layout.horizon, data.zmp_from_centre
@@ -550,6 +552,7 @@ class TerminalCapturePoint(Constraint):
     """
 
     equation = "6 (terminal capture point)"
+    reads_zmp = True
 
     def bounds(self, data, p):
         N = data.layout.horizon
