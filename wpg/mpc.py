@@ -7,10 +7,10 @@ A tick has three parts, each its own method:
    changing the WPG. Every per-tick number goes into the parameter vector P (:class:`wpg.terms.ParamLayout`);
    ``H``, ``C`` and the maps ``g = G P``, ``[lower; upper] = B P`` come from the terms once per QP structure
    (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
-   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, and the
-   part of ``H`` and the residual's map of each objective that does not read the ZMP (``reads_zmp``), are also
-   kept under the structure without them, so that new heights cost the ZMP's pair, its objective's part of
-   ``H`` and the ZMP objective and the constraints evaluated at P;
+   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, the
+   parts of ``H`` and ``g`` of the objectives and the maps of the constraints that do not read the ZMP
+   (``reads_zmp``) are also kept under the structure without them, so that new heights cost the ZMP's pair,
+   and the terms that read it (ZMP centring, support, terminal capture point) evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -771,8 +771,8 @@ class WalkingPatternGenerator:
         from maps kept for a structure met before (a periodic walk meets each one again one step later);
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
         evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
-        differ from the last plan's (a measured f^z), but for the objectives that do not read the ZMP: their parts of
-        ``H`` and of ``g`` come from what is kept for the structure without the heights (``_term_costs``)."""
+        differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
+        and ``g`` and their rows come from what is kept for the structure without the heights."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
         built: dict[bool, TickData] = {}
 
