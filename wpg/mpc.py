@@ -6,7 +6,11 @@ A tick has three parts, each its own method:
 2. :meth:`WalkingPatternGenerator.build` is pure: it returns the tick's QP (and its :class:`TickData`) without
    changing the WPG. Every per-tick number goes into the parameter vector P (:class:`wpg.terms.ParamLayout`);
    ``H``, ``C`` and the maps ``g = G P``, ``[lower; upper] = B P`` come from the terms once per QP structure
-   (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both;
+   (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
+   heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, the
+   parts of ``H`` and ``g`` of the objectives and the maps of the constraints that do not read the ZMP
+   (``reads_zmp``) are also kept under the structure without them, so that new heights cost the ZMP's pair,
+   and the terms that read it (ZMP centring, support, terminal capture point) evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -132,6 +136,15 @@ def _vertical(wrench: np.ndarray) -> np.ndarray:
     return out
 
 
+def _per_axis(layout: Layout, umat: np.ndarray) -> np.ndarray:
+    """(2N, n) Jacobian of a per-axis jerk map ``umat`` (N, N): x rows read the x jerks, y rows the y jerks."""
+    N = layout.horizon
+    J = np.zeros((2 * N, layout.size))
+    J[:N, layout.jerk_axis(0)] = umat
+    J[N:, layout.jerk_axis(1)] = umat
+    return J
+
+
 def _trimmed(A: np.ndarray) -> tuple[np.ndarray, slice]:
     """``A`` restricted to the range of the parameter columns it reads, and that range."""
     used = np.flatnonzero(np.any(A != 0.0, axis=0))
@@ -152,6 +165,7 @@ class _Tick:
     steps: tuple[FreeStep, ...]
     free_index: dict[int, int]
     pattern: SupportPattern
+    motion_key: tuple  # what the kinematics but the ZMP's depend on
     kinematics_key: tuple
     zmp_height: np.ndarray
     zmp_offset: np.ndarray
@@ -160,12 +174,18 @@ class _Tick:
     contact_yaw: np.ndarray
     yaws: np.ndarray
     timeline: GaitTiming | Timeline
+    com_reference: np.ndarray | None  # the leader's (N, 2, 3) at the samples (eq. 26), else None
 
     @property
     def structure(self) -> tuple:
         """What the constraint maps depend on besides the formulation."""
+        return (self.kinematics_key, *self.structure_without_zmp[1:])
+
+    @property
+    def structure_without_zmp(self) -> tuple:
+        """What the maps of the constraints that do not read the ZMP depend on besides the formulation."""
         return (
-            self.kinematics_key,
+            self.motion_key,
             self.params.key,
             self.pattern.signature,
             self.yaws.tobytes(),
@@ -225,8 +245,11 @@ class WalkingPatternGenerator:
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
         self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
         self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
+        self._motion: BoundedCache[Kinematics] = BoundedCache(cache_size)  # without the ZMP
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
+        self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
+        self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -561,7 +584,8 @@ class WalkingPatternGenerator:
         if form.wrench_variable:  # the QP chooses the wrench; only its f^z is prescribed (eq. 27)
             predicted = self._wrench_terms.get(("prescribed", predicted.tobytes()), lambda: _vertical(predicted))
         h, offset = self._wrench_terms.get(predicted.tobytes(), lambda: cfg.model.zmp_terms(predicted))
-        kinematics_key = (layout, h.tobytes(), pattern.centre_var.tobytes(), self._force_model())
+        motion_key = (layout, pattern.centre_var.tobytes(), self._force_model())
+        kinematics_key = (motion_key, h.tobytes())
 
         impedance = form.impedance is not None
         # wrench variables per sample, when the wrench's change is weighed (eq. 29's rate term)
@@ -584,8 +608,9 @@ class WalkingPatternGenerator:
             p[params.anchor] = state[:, 0] if self._anchor is None else self._anchor
         if channels:
             p[params.previous_wrench] = self._previous_wrench(wrench)[_WRENCH_CHANNELS[:channels]]
-        if form.trajectory is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
-            p[params.com_reference] = form.trajectory.sample(t0 + self._times).transpose(2, 1, 0).reshape(-1)
+        reference = None if form.trajectory is None else form.trajectory.sample(t0 + self._times)
+        if reference is not None:  # (N, 2, 3) -> positions, velocities, accelerations; x rows then y rows
+            p[params.com_reference] = reference.transpose(2, 1, 0).reshape(-1)
         return _Tick(
             t0,
             layout,
@@ -594,6 +619,7 @@ class WalkingPatternGenerator:
             tuple(steps),
             free,
             pattern,
+            motion_key,
             kinematics_key,
             h,
             offset,
@@ -602,6 +628,7 @@ class WalkingPatternGenerator:
             contact_yaw,
             yaws,
             timing,
+            reference,
         )
 
     def _previous_wrench(self, measured: np.ndarray) -> np.ndarray:
@@ -645,48 +672,53 @@ class WalkingPatternGenerator:
         rel = js - self.steps_done
         return self._patterns.get((kinds.tobytes(), rel.tobytes(), free), lambda: support_pattern(kinds, rel, free))
 
-    def _kinematics_of(self, tick: _Tick) -> Kinematics:
-        """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure (cached)."""
+    def _motion_of(self, tick: _Tick) -> Kinematics:
+        """The horizon's Jacobians and state maps (eq. 9-11) of the tick's structure but the ZMP's, which depends on
+        the ZMP heights too (``zmp`` None; cached under the structure without them)."""
 
         def build() -> Kinematics:
             layout, pv = tick.layout, self.preview
-            N, n = layout.horizon, layout.size
-            Ox, Ou = pv.zmp_matrices(tick.zmp_height)
+            # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
+            S_pos, S_vel, S_acc = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x))
+            J_pos, J_vel = _per_axis(layout, pv.pos_u), _per_axis(layout, pv.vel_u)
+            J_force, S_force = self._force_jacobians(layout, J_pos, J_vel, S_pos, S_vel)
+            k = Kinematics(
+                position=(J_pos, S_pos),
+                velocity=(J_vel, S_vel),
+                acceleration=(_per_axis(layout, pv.acc_u), S_acc),
+                zmp=None,
+                force=(J_force, S_force),
+            )
+            for pair in (k.position, k.velocity, k.acceleration, k.force):
+                for m in pair:
+                    m.setflags(write=False)
+            return k
 
-            def per_axis(umat: np.ndarray) -> np.ndarray:
-                J = np.zeros((2 * N, n))
-                J[:N, layout.jerk_axis(0)] = umat
-                J[N:, layout.jerk_axis(1)] = umat
-                return J
+        return self._motion.get(tick.motion_key, build)
 
-            J_zmp = per_axis(Ou)
+    def _kinematics_of(self, tick: _Tick) -> Kinematics:
+        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached)."""
+
+        def build() -> Kinematics:
+            layout, N, motion = tick.layout, tick.layout.horizon, self._motion_of(tick)
+            Ox, Ou = self.preview.zmp_matrices(tick.zmp_height)
+            J_zmp = _per_axis(layout, Ou)
             centre_var = tick.pattern.centre_var
             rows = np.flatnonzero(centre_var >= 0)
             J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
             J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
-            # maps from the state [x, x', x'', y, y', y''] to the zero-jerk responses, x rows then y rows
-            S_pos, S_vel, S_acc, S_zmp = (np.kron(np.eye(2), m) for m in (pv.pos_x, pv.vel_x, pv.acc_x, Ox))
-            J_pos, J_vel = per_axis(pv.pos_u), per_axis(pv.vel_u)
-            J_force, S_force = self._force_jacobians(layout, J_pos, J_vel, S_pos, S_vel)
+            J_force, S_force = motion.force
             # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
             cz_load = np.tile(tick.zmp_height / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
             J_zmp += cz_load * J_force
-            S_zmp = S_zmp + cz_load * S_force
+            S_zmp = np.kron(np.eye(2), Ox) + cz_load * S_force
             if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
                 inverse_load = tick.zmp_height / (self.config.model.mass * self.config.model.com_height)
                 J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
                 J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
-            k = Kinematics(
-                position=(J_pos, S_pos),
-                velocity=(J_vel, S_vel),
-                acceleration=(per_axis(pv.acc_u), S_acc),
-                zmp=(J_zmp, S_zmp),
-                force=(J_force, S_force),
-            )
-            for pair in (k.position, k.velocity, k.acceleration, k.zmp, k.force):
-                for m in pair:
-                    m.setflags(write=False)
-            return k
+            J_zmp.setflags(write=False)
+            S_zmp.setflags(write=False)
+            return dataclasses.replace(motion, zmp=(J_zmp, S_zmp))
 
         return self._kinematics.get(tick.kinematics_key, build)
 
@@ -714,40 +746,65 @@ class WalkingPatternGenerator:
                 S[axis * N : (axis + 1) * N, 3 * axis + 1] += b
         return J, S
 
-    def _data(self, tick: _Tick) -> TickData:
+    def _data(self, tick: _Tick, zmp: bool = True) -> TickData:
+        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see."""
         return TickData(
             layout=tick.layout,
             params=tick.params,
             period=self.config.period,
-            kinematics=self._kinematics_of(tick),
+            kinematics=self._kinematics_of(tick) if zmp else self._motion_of(tick),
             region_yaw=tick.region_yaw,
             steps=tick.steps,
             contact_sample=tick.pattern.contact_sample,
             contact_free=tick.pattern.contact_free,
             contact_yaw=tick.contact_yaw,
             p=tick.p,
-            zmp_height=tick.zmp_height,
+            zmp_height=tick.zmp_height if zmp else None,
         )
+
+    def _constraints(self, relax: bool) -> tuple:
+        """The formulation's constraints, without the relaxable ones when ``relax``."""
+        return tuple(c for c in self.formulation.constraints if not (relax and c.relaxable))
 
     def _problem(self, tick: _Tick, relax: bool = False) -> QpProblem:
         """The tick's QP. ``H`` is kept per cost structure and formulation. ``g``, ``C`` and the bounds come
         from maps kept for a structure met before (a periodic walk meets each one again one step later);
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
-        evaluated at this tick's P instead, which costs less than building its maps."""
-        form, p = self.formulation, tick.p
-        built: list[TickData] = []
+        evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
+        differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
+        and ``g`` and their rows come from what is kept for the structure without the heights."""
+        form, p, column = self.formulation, tick.p, tick.p[:, None]
+        built: dict[bool, TickData] = {}
 
-        def data() -> TickData:  # built at most once, and only when something is missing
-            if not built:
-                built.append(self._data(tick))
-            return built[0]
+        def data(zmp: bool = True) -> TickData:  # built at most once each, and only when something is missing
+            if zmp not in built:
+                built[zmp] = self._data(tick, zmp)
+            return built[zmp]
+
+        def term_costs() -> tuple:
+            """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
+            ``r = R P[cols]`` as (R, cols)."""
+            parts, identity = [], np.eye(tick.params.size)
+            for term in form.active_objectives:
+                if term.reads_zmp:
+                    parts.append(None)
+                else:
+                    J, _ = term.residual(data(False), column)
+                    WJt = term.weight * J.T
+                    parts.append((WJt, WJt @ J, *_trimmed(term.residual(data(False), identity)[1])))
+            return tuple(parts)
+
+        costs_key = (form.key, tick.motion_key, tick.params.key)
 
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+            parts = self._term_costs.get(costs_key, term_costs)
             H, weighted = 0, ()
-            for term in form.active_objectives:
-                J, _ = term.residual(data(), p[:, None])
-                WJt = term.weight * J.T
-                H, weighted = H + WJt @ J, (*weighted, WJt)
+            for term, part in zip(form.active_objectives, parts, strict=True):
+                if part is None:
+                    J, _ = term.residual(data(), column)
+                    WJt = term.weight * J.T
+                    part = (WJt, WJt @ J)
+                H, weighted = H + part[1], (*weighted, part[0])
             return H, weighted
 
         H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
@@ -759,14 +816,47 @@ class WalkingPatternGenerator:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
         self._seen.put(key, True)
-        column = p[:, None]
+        # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
+        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
+        parts = (self._term_costs.lookup(costs_key) if moved else None) or (None,) * len(weighted)
         g = 0
-        for term, WJt in zip(form.active_objectives, weighted, strict=True):
-            g = g - WJt @ term.residual(data(), column)[1][:, 0]
-        pieces = [c.bounds(data(), column) for c in form.constraints if not (relax and c.relaxable)]
+        for term, WJt, part in zip(form.active_objectives, weighted, parts, strict=True):
+            if part is None:
+                g = g - WJt @ term.residual(data(), column)[1][:, 0]
+            else:
+                R, cols = part[2:]
+                g = g - WJt @ (R @ p[cols])
+        constraints, pieces = self._constraints(relax), []
+        kept_key = (form.key, relax, tick.structure_without_zmp)
+        kept = self._constraint_maps.lookup(kept_key) if moved else None
+        if moved and kept is None:  # for the next ticks of this structure
+            self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
+        for c, part in zip(constraints, kept or (None,) * len(constraints), strict=True):
+            if part is None:
+                C, lower, upper = c.bounds(data(), column)
+                pieces.append((C, lower[:, 0], upper[:, 0]))
+            else:
+                C, B, cols = part
+                bounds = B @ p[cols]
+                pieces.append((C, bounds[: len(C)], bounds[len(C) :]))
         C = np.vstack([b[0] for b in pieces])
-        lower, upper = (np.concatenate([b[i][:, 0] for b in pieces]) for i in (1, 2))
+        lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
+
+    @staticmethod
+    def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:
+        """Of each constraint that does not read the ZMP (else None), on data without it: (C, B, cols) with
+        ``[lower; upper] = B P[cols]``."""
+        identity = np.eye(data.params.size)
+        parts = []
+        for c in constraints:
+            if c.reads_zmp:
+                parts.append(None)
+            else:
+                C, lower, upper = c.bounds(data, identity)
+                C.setflags(write=False)
+                parts.append((C, *_trimmed(np.vstack([lower, upper]))))
+        return tuple(parts)
 
     def _parametric_maps(self, data: TickData, weighted: tuple[np.ndarray, ...], relax: bool) -> _Maps:
         """The terms evaluated on the identity: ``g = G P`` and ``[lower; upper] = B P`` for every tick of this
@@ -775,7 +865,7 @@ class WalkingPatternGenerator:
         G = 0
         for term, WJt in zip(self.formulation.active_objectives, weighted, strict=True):
             G = G - WJt @ term.residual(data, identity)[1]
-        pieces = [c.bounds(data, identity) for c in self.formulation.constraints if not (relax and c.relaxable)]
+        pieces = [c.bounds(data, identity) for c in self._constraints(relax)]
         C = np.vstack([b[0] for b in pieces])  # (stays writable: daqp takes writable buffers, never writes)
         C.setflags(write=True)
         B = np.vstack([*(b[1] for b in pieces), *(b[2] for b in pieces)])
@@ -802,7 +892,7 @@ class WalkingPatternGenerator:
                 )
             )
             last[step.side] = target
-        kinematics = self._kinematics_of(tick)
+        kinematics = self._motion_of(tick)
         J, S = kinematics.sample_states
         states = np.empty((N + 1, 2, 3))
         states[0] = state
@@ -815,7 +905,6 @@ class WalkingPatternGenerator:
             if layout.wrench_torque:
                 wrench[:, 3], wrench[:, 4] = x[layout.torque_axis(0)], x[layout.torque_axis(1)]
             zmp_offset = self.config.model.zmp_terms(wrench)[1]
-        trajectory = self.formulation.trajectory
         return Plan(
             t0=tick.t0,
             period=self.config.period,
@@ -830,7 +919,7 @@ class WalkingPatternGenerator:
             model=self.config.model,
             formulation=self.formulation.name,
             wrench_reference=wrench if layout.wrench_force else None,
-            com_reference=None if trajectory is None else trajectory.sample(tick.t0 + self._times),
+            com_reference=tick.com_reference,
             solution=solution,
             sample_states=states,
         )
