@@ -11,7 +11,6 @@ import pytest
 from rerun.chunk import RrdReader
 from test_cli import cowalk
 
-from sim.assets import scene_path
 from sim.config import compose_run
 from sim.loop import Loop
 from sim.metrics import run_metrics
@@ -20,7 +19,6 @@ from sim.plant import make_plant
 from sim.recording import Recorder
 from sim.world import World
 from wholebody.hands import HandAdmittance, HandGains, distribute
-from wholebody.model import RobotModel
 from wpg.trajectory import ComTrajectory
 
 
@@ -109,30 +107,6 @@ def test_admittance_on_floats_is_the_law_in_numpy(yaw):
 
 # --------------------------------------------------------------------------------------------------
 # The table and the partner in MuJoCo, without the controller (the servos hold the stand pose).
-def test_table_loads_each_hand_with_a_quarter_of_its_weight():
-    table = TableSpec(mass=6.0, length=1.2, width=0.6)
-    path = ComTrajectory(np.array([[0.0, 0.0], [0.0, 0.0]]), 1.0, start_time=100.0)  # a grip that holds still
-    spec = SpringPartnerSpec(1000.0, 100.0, path, table=table)
-    world = World(extend=lambda scene, data: add_partner(scene, data, spec))
-    partner = MujocoPartner(spec, world)
-    partner.start(world.data)
-    m, d = world.model, world.data
-    for _ in range(300):  # 1.5 s
-        partner.update(d.time, 0.005, m, d)
-        world.step(5)
-    robot = RobotModel(scene_path("hrp4like"))
-    robot.update(d.qpos[: robot.mj_model.nq])
-    from wholebody.estimation import HandWrenchEstimator
-
-    wrench = HandWrenchEstimator(robot).estimate(world.sensor_readings)
-    weight = table.mass * 9.81
-    # the partner holds half the weight at the far end, the hands the other half (the hinge of two connects)
-    assert wrench.force[2] == pytest.approx(-weight / 2.0, rel=0.03)
-    assert partner.force[2] == pytest.approx(weight / 2.0, rel=0.03)
-    tilt = math.degrees(math.acos(d.xmat[world.body_id("table")][8]))
-    assert tilt < 1.0
-
-
 @pytest.mark.parametrize("kind", ["spring", "follower"])
 def test_partner_period_log_gives_its_force_and_grip_at_every_step(kind):
     """MujocoPartner.logged (the rows' interaction force and grip, computed for a period at its end) is its force and

@@ -5,13 +5,14 @@ b (g' - p'), and the wrist force/torque sensors measure it (MuJoCo's force senso
 from __future__ import annotations
 
 import copy
+import math
 
 import mujoco
 import numpy as np
 import pytest
 
 from sim.assets import scene_path
-from sim.partner import GRIP_MASS, HANDS, MujocoPartner, SpringPartnerSpec, add_partner
+from sim.partner import GRIP_MASS, HANDS, MujocoPartner, SpringPartnerSpec, TableSpec, add_partner
 from sim.world import World
 from wholebody.estimation import HandWrenchEstimator
 from wholebody.model import RobotModel
@@ -28,6 +29,18 @@ def held_robot(path: ComTrajectory) -> tuple[World, MujocoPartner]:
     world.set_joint_targets(world.keyframe_ctrl())
     partner.start(world.data)
     return world, partner
+
+
+def hold(world: World, partner: MujocoPartner, seconds: float) -> HandWrenchEstimator:
+    """Run the world with its partner for ``seconds`` [s] (control steps of 5 ms); the wrist sensors' estimator on
+    the robot's final configuration."""
+    m, d = world.model, world.data
+    for _ in range(round(seconds / 0.005)):
+        partner.update(d.time, 0.005, m, d)
+        world.step(5)
+    robot = RobotModel(scene_path("hrp4like"))
+    robot.update(d.qpos[: robot.mj_model.nq])
+    return HandWrenchEstimator(robot)
 
 
 def site_kinematics(world: World) -> tuple[np.ndarray, np.ndarray]:
@@ -99,13 +112,8 @@ def test_the_wrist_sensors_measure_the_partners_force():
     """A grip held 3 cm forward and 2 cm to the left of the hands: once still, each wrist sensor's environment
     force (its hand's weight removed) is k (g + o - p) + b (0 - p') on that hand, per axis with its own gains."""
     world, partner = held_robot(ComTrajectory(np.array([[0.0, 0.0], [0.03, 0.02]]), 0.5, start_time=0.1))
-    m, d = world.model, world.data
-    for _ in range(400):  # 2 s
-        partner.update(d.time, 0.005, m, d)
-        world.step(5)
-    robot = RobotModel(scene_path("hrp4like"))
-    robot.update(d.qpos[: robot.mj_model.nq])
-    sensors = HandWrenchEstimator(robot).sensors
+    sensors = hold(world, partner, 2.0).sensors
+    d = world.data
     measured = np.array([s.environment_wrench(world.sensor_readings)[0] for s in sensors])
     expected = law(partner, *site_kinematics(world))
     assert np.abs(expected[:, 0]).min() > 5.0 and np.abs(expected[:, 1]).min() > 1.0  # forward and lateral pulls
@@ -114,3 +122,20 @@ def test_the_wrist_sensors_measure_the_partners_force():
     rows = np.flatnonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
     assert len(rows) == 6
     assert -d.efc_force[rows].reshape(2, 3) == pytest.approx(expected, rel=0.02, abs=0.05)
+
+
+def test_a_carried_table_loads_the_hands_with_half_its_weight():
+    """A 6 kg table held still by the partner at its far end: the partner holds half its weight, the two hands the
+    other half (a hinge of two connects), and it stays level."""
+    table = TableSpec(mass=6.0, length=1.2, width=0.6)
+    path = ComTrajectory(np.array([[0.0, 0.0], [0.0, 0.0]]), 1.0, start_time=100.0)  # a grip that holds still
+    spec = SpringPartnerSpec(1000.0, 100.0, path, table=table)
+    world = World(extend=lambda scene, data: add_partner(scene, data, spec))
+    partner = MujocoPartner(spec, world)
+    partner.start(world.data)
+    wrench = hold(world, partner, 1.5).estimate(world.sensor_readings)
+    weight = table.mass * 9.81
+    assert wrench.force[2] == pytest.approx(-weight / 2.0, rel=0.03)
+    assert partner.force[2] == pytest.approx(weight / 2.0, rel=0.03)
+    tilt = math.degrees(math.acos(world.data.xmat[world.body_id("table")][8]))
+    assert tilt < 1.0
