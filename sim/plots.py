@@ -120,14 +120,26 @@ def plot_collaboration(rows: Rows, path: Path, title: str, impedance=None, switc
         ax_x.plot(t[leader], ref[:, 0], color="tab:blue", ls="--", lw=1, label="leader reference")
         ax_v.plot(t[leader], np.gradient(ref[:, 0], t[leader]), color="tab:blue", ls="--", lw=1, label="reference")
         ax_y.plot(t[leader], ref[:, 1], color="tab:blue", ls="--", lw=1, label="leader reference")
-    for i, name in ((0, "f^x"), (1, "f^y"), (3, "n^x"), (4, "n^y")):
-        ax_w.plot(t, rows.wrench_reference[:, i], label=name)
+    if np.isfinite(rows.wrench_reference).any():
+        for i, name in ((0, "f^x"), (1, "f^y"), (3, "n^x"), (4, "n^y")):
+            ax_w.plot(t, rows.wrench_reference[:, i], label=name)
+    else:  # a follower (or the standard WPG) plans no wrench: say so instead of an empty panel
+        ax_w.text(
+            0.5,
+            0.5,
+            "no wrench reference (the wrench is measured, not planned)",
+            ha="center",
+            va="center",
+            transform=ax_w.transAxes,
+            color="0.4",
+        )
     for ax, unit in zip(axes, ("force [N]", "x [m]", "x' [m/s]", "y [m]", "wrench ref. [N, N m]"), strict=True):
         if switch_time is not None:
             ax.axvline(switch_time, color="0.4", ls=":", lw=1)
         ax.set_ylabel(unit)
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=7)
     ax_w.set_xlabel("time [s]")
     fig.suptitle(f"{title}: interaction" + ("" if switch_time is None else f" (switch at {switch_time:.1f} s)"))
     fig.tight_layout()
