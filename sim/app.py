@@ -352,10 +352,13 @@ def user_message(exc: BaseException) -> str:
         found = re.search(r"Could not find '([^']+)'", text)
         options = list(exc.options or [])
         if found and "/" in found.group(1):
-            group, name = found.group(1).rsplit("/", 1)
+            group, name = found.group(1).split("/", 1)  # the group is the first part: a name may be a path
             if not options:
                 options = re.findall(r"^\t(\S+)$", text, flags=re.M)
-            return f"unknown {group} '{name}'; valid {group}s: {', '.join(options)}"
+            hint = ""
+            if group == "scenario" and ("/" in name or name.endswith((".yaml", ".yml"))):
+                hint = "; a file of your own: --config-dir DIR with DIR/scenario/NAME.yaml, then scenario=NAME"
+            return f"unknown {group} '{name}'; valid {group}s: {', '.join(options)}{hint}"
         return _first_line(text)
     bare = re.search(r"Error parsing override '([^'=]+)'", text)
     if bare:

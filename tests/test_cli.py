@@ -82,6 +82,11 @@ def test_walk_writes_recording_and_plots(walk_run):
     "args, message",
     [
         (["scenario=nope"], f"unknown scenario 'nope'; valid scenarios: {SCENARIOS}"),
+        (
+            ["scenario=/tmp/my_push.yaml"],
+            f"unknown scenario '/tmp/my_push.yaml'; valid scenarios: {SCENARIOS}; a file of your own: "
+            "--config-dir DIR with DIR/scenario/NAME.yaml, then scenario=NAME",
+        ),
         (["plant=foo"], "unknown plant 'foo'; valid plants: lipm, mujoco, mujoco_realistic"),
         (["nosuchkey=1"], "unknown key 'nosuchkey'; valid keys in the config: robot, wpg, sim, viz, plant, scenario"),
         (
