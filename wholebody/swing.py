@@ -377,8 +377,7 @@ class RetargetedSwing:
         p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
         for t_from, dp, dyaw, *split in self._corrections:
-            tau = _unit((times - t_from) / (t_touch - t_from))
-            s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            s = _min_jerk(_unit((times - t_from) / (t_touch - t_from)))
             if split:
                 first, second, end, start = split[0]
                 p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
