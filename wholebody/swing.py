@@ -157,6 +157,12 @@ def _min_jerk_inverse(s: float) -> float:
     return 0.5 * (lo + hi)
 
 
+def _stance_axes(yaw: float) -> np.ndarray:
+    """(2, 2) rows: the x and y axes in the world of a frame turned by yaw [rad] (the stance sole's)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, s], [-s, c]])
+
+
 class AroundSwing(SwingTrajectory):
     """A swing that goes around the stance sole instead of over it, one axis of the stance sole's frame after the other.
 
@@ -181,8 +187,7 @@ class AroundSwing(SwingTrajectory):
         super().__init__(*args, height=height)
         if not 0.0 < lead < 1.0:
             raise WholeBodyError(f"lead must be in (0, 1), got {lead}")
-        c, s = math.cos(stance_yaw), math.sin(stance_yaw)
-        axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's x and y in the world
+        axes = _stance_axes(stance_yaw)
         start = axes @ (self.p_lift[:2] - np.asarray(stance_position, dtype=float))
         travel = axes @ self._dp[:2]  # in the stance frame
         goal = start + travel
@@ -252,8 +257,7 @@ def swing_path(
     would pass within ``clearance`` [m] of the stance sole (both soles (2,) ``sole_half_size`` [m], their yaws taken
     as the stance sole's), then the :class:`AroundSwing`."""
     half = np.asarray(sole_half_size, dtype=float)
-    c, s = math.cos(stance_yaw), math.sin(stance_yaw)
-    axes = np.array([[c, s], [-s, c]])
+    axes = _stance_axes(stance_yaw)
     base = np.asarray(stance_position, dtype=float)
     a = axes @ (np.asarray(p_lift, dtype=float)[:2] - base)
     b = axes @ (np.asarray(p_touch, dtype=float)[:2] - base)
@@ -350,8 +354,7 @@ class RetargetedSwing:
         t_from, dp, dyaw = entry
         grid = np.linspace(t_from, self.swing.t_touch, 41)
         base = self._sample_on_clock(grid)[0]
-        c, s = math.cos(yaw), math.sin(yaw)
-        axes = np.array([[c, s], [-s, c]])  # rows: the stance frame's axes in the world
+        axes = _stance_axes(yaw)
         centre, clear = np.asarray(centre, dtype=float), np.asarray(clear, dtype=float)
 
         def local(path):
