@@ -178,6 +178,15 @@ class WrenchSensor:
         return f, n, p
 
 
+def _sensor_rows(sensors) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sites (k,), bodies (k,) and readings' indices (k, 6) (force, torque) in the sensor vector of k sensors, to
+    read them all at once with ``take``."""
+    sites = np.array([w.site for w in sensors])
+    bodies = np.array([w.body for w in sensors])
+    readings = np.array([[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in sensors])
+    return sites, bodies, readings
+
+
 class ZmpEstimator:
     """Measured ZMP from the sole force/torque sensors.
 
@@ -203,9 +212,7 @@ class ZmpEstimator:
         # Both feet at once: the computation of WrenchSensor.environment_wrench, on Python floats.
         pair = (self.left, self.right)
         self._model = model
-        self._sites = np.array([w.site for w in pair])
-        self._bodies = np.array([w.body for w in pair])
-        self._readings = np.array([[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in pair])
+        self._sites, self._bodies, self._readings = _sensor_rows(pair)
         mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
         self._weight = (mass[:, None] * model.gravity).tolist()  # (2, 3) [N]
 
@@ -285,11 +292,7 @@ class HandWrenchEstimator:
         self.sensors = [WrenchSensor(model, f, n, compensate_hand_weight) for f, n in sensors]
         # All sensors at once: WrenchSensor.environment_wrench's operations on (k, 3) rows (the same bits).
         m = model.mj_model
-        self._sites = np.array([w.site for w in self.sensors])
-        self._bodies = np.array([w.body for w in self.sensors])
-        self._readings = np.array(
-            [[*range(w._f.start, w._f.stop), *range(w._n.start, w._n.stop)] for w in self.sensors]
-        )
+        self._sites, self._bodies, self._readings = _sensor_rows(self.sensors)
         self._weight = m.body_subtreemass[self._bodies][:, None] * model.gravity if compensate_hand_weight else None
         k = len(self.sensors)  # buffers of environment_forces (the controller's, every control step)
         self._rot = np.zeros((k, 9))
