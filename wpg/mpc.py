@@ -788,10 +788,10 @@ class WalkingPatternGenerator:
             for term in form.active_objectives:
                 if term.reads_zmp:
                     parts.append(None)
-                else:
-                    J, _ = term.residual(data(False), column)
+                else:  # on the identity: J (the structure's) and the residual's map at once
+                    J, R = term.residual(data(False), identity)
                     WJt = term.weight * J.T
-                    parts.append((WJt, WJt @ J, *_trimmed(term.residual(data(False), identity)[1])))
+                    parts.append((WJt, WJt @ J, *_trimmed(R)))
             return tuple(parts)
 
         costs_key = (form.key, tick.motion_key, tick.params.key)
