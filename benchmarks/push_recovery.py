@@ -43,6 +43,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 from report import emit, parser
 
+from sim.metrics import distance_outside, support_polygon
 from wpg.errors import QpError, WpgError
 from wpg.gait import GaitTiming, rotation
 from wpg.lipm_plant import LipmPlant
@@ -54,44 +55,11 @@ SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
 MUJOCO_CASES, MUJOCO_CEILING = ("fixed", "adaptive"), 160.0
 
 
-def _turn(o, a, b) -> float:
-    """z of (a - o) x (b - o): > 0 for a left turn."""
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-def _hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (Andrew's monotone chain) of points (n, 2)."""
-    pts = sorted(map(tuple, points))
-    lower: list = []
-    upper: list = []
-    for chain, seq in ((lower, pts), (upper, pts[::-1])):
-        for p in seq:
-            while len(chain) >= 2 and _turn(chain[-2], chain[-1], p) <= 0.0:
-                chain.pop()
-            chain.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def outside(point: np.ndarray, hull: np.ndarray) -> float:
-    """Distance [m] from ``point`` to the convex polygon ``hull`` (counter-clockwise), 0 inside."""
-    edges = np.roll(hull, -1, axis=0) - hull
-    rel = point - hull
-    if np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= 0.0):
-        return 0.0
-    s = np.clip(np.einsum("ij,ij->i", rel, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
-    return float(np.min(np.linalg.norm(rel - s[:, None] * edges, axis=1)))
-
-
 def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
-    """The soles on the ground at t [s] (footprints) and their hull (full soles)."""
-    corners, feet = [], []
-    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)
-    for side in ("left", "right"):
-        kind, foot = plan.foot(side, t)
-        if kind == "stance":
-            feet.append(foot)
-            corners.append(foot.position + (signs * half) @ rotation(foot.yaw).T)
-    return feet, _hull(np.vstack(corners))
+    """The soles on the ground at t [s] (footprints) and their hull (:func:`sim.metrics.support_polygon`)."""
+    feet = [foot for kind, foot in (plan.foot(side, t) for side in ("left", "right")) if kind == "stance"]
+    poses = np.array([[*foot.position, foot.yaw] for foot in feet]).reshape(-1, 3)
+    return feet, support_polygon(poses, np.ones(len(feet), dtype=bool), half)
 
 
 def reachable(plan, t: float, com: np.ndarray, limit: np.ndarray) -> bool:
@@ -135,7 +103,7 @@ def survives(case: str, force: float, direction: str, onset: float, reach: bool 
             com = plant.state[:, 0]
             if min(np.linalg.norm(foot.position - com) for foot in feet) > 1.0:
                 return False
-            if not onset <= tau < onset + T and outside(plant.zmp(wrench), hull) > 0.01:
+            if not onset <= tau < onset + T and distance_outside(plant.zmp(wrench), hull) > 0.01:
                 return False
             plant.advance(jerk, T / substeps)
     return True
