@@ -28,6 +28,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .cache import BoundedCache
 from .errors import ConfigError, require_nonnegative_fields
 
 SIDES = ("left", "right")
@@ -410,8 +411,6 @@ class SupportSchedule:
     """
 
     def __init__(self, timing: GaitTiming, period: float, horizon: int, start_time: float = 0.0):
-        from .cache import BoundedCache
-
         self.timing, self.period, self.horizon, self.start_time = timing, period, horizon, start_time
         self._first = round(timing.first_ds / period)
         self._step = round(timing.step_period / period)

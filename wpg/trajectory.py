@@ -48,10 +48,6 @@ class ComTrajectory:
         """The same path starting at ``start_time`` [s] from ``origin`` (2,) [m]."""
         return ComTrajectory(self.waypoints, self.duration, start_time, origin)
 
-    @property
-    def end_time(self) -> float:
-        return self.start_time + self.duration
-
     def sample(self, times) -> np.ndarray:
         """CoM reference (n, 2, 3) ``[[x, x', x''], [y, y', y'']]`` at the times (n,) [s]."""
         t = np.clip(np.asarray(times, dtype=float).reshape(-1) - self.start_time, 0.0, self.duration)
