@@ -194,9 +194,30 @@ def test_cached_maps_give_the_qp_of_a_wpg_that_caches_nothing_at_every_tick(name
     problems = []
     original = fresh.solver.solve
     fresh.solver.solve = lambda problem, warm=None: problems.append(problem) or original(problem, warm)
+    # every tick, the relaxed QP too: asked twice, so that the second answer comes from the structure's maps
+    # (a turning walk meets each structure once: its maps would never be used), against the terms at P
+    reference = WalkingPatternGenerator(cached.config, s["form"], cache_size=0)
+    assemble, from_maps = cached._problem, []
+
+    def checked(tick, relax=False):
+        answer = assemble(tick, relax)
+        for relaxed in (relax, not relax):
+            assemble(tick, relaxed)
+            a, b = assemble(tick, relaxed), reference._problem(tick, relaxed)
+            from_maps.append(any(a.C is maps.C for maps in cached._maps._entries.values()))
+            for name in ("H", "g", "C", "lower", "upper"):
+                u, v = getattr(a, name), getattr(b, name)
+                finite = np.isfinite(v)
+                np.testing.assert_array_equal(np.isfinite(u), finite, err_msg=name)
+                scale = max(1.0, float(np.abs(v[finite]).max(initial=0.0)))
+                np.testing.assert_allclose(u[finite], v[finite], rtol=0, atol=1e-12 * scale, err_msg=name)
+        return answer
+
+    cached._problem = checked
     log = run_lipm(cached, 6.0, s["cmd"], wrench_at)
     run_lipm(fresh, 6.0, s["cmd"], wrench_at)
     assert log.failures == 0 and len(problems) == 60
+    assert len(from_maps) == 120 and all(from_maps)
     # (the solver's kept workspace and a fresh solve differ by ~1e-11: the walks are equal to 1e-9, not bitwise)
     np.testing.assert_allclose(cached.plan.jerk, fresh.plan.jerk, rtol=0, atol=1e-9)
     # the last tick's QP, from cached maps on one side, built afresh on the other
