@@ -293,12 +293,16 @@ class WalkingPatternGenerator:
             landing = self.start_time + timing.landing_time(self.steps_done)
             if landing > t + 1e-9:
                 break
-            step = next((s for s in (self.plan.steps if self.plan else ()) if s.index == self.steps_done), None)
+            step = self._planned(self.steps_done)
             if step is None:
                 raise ModelError(f"step {self.steps_done} landed at {landing:.3f} s but no plan holds it")
             self.feet[step.side] = step.target
             self.landed.append(step)
             self.steps_done += 1
+
+    def _planned(self, j: int) -> PlannedStep | None:
+        """Step j as the last plan holds it, or None."""
+        return next((s for s in (self.plan.steps if self.plan else ()) if s.index == j), None)
 
     def _shifted_history(self, state: np.ndarray) -> np.ndarray:
         """The CoM history (w, 2) shifted by one tick, ending with the current position."""
@@ -648,7 +652,7 @@ class WalkingPatternGenerator:
         lift, land = timing.liftoff_time(j), timing.landing_time(j)
         rot = rotation(yaw)
         centres = [(self._known(j, timing).position, v * (land - lift))]
-        planned = next((s for s in (self.plan.steps if self.plan else ()) if s.index == j), None)
+        planned = self._planned(j)
         if planned is not None and lift < now - 1e-9 and planned.side == timing.swing_side(j):
             centres.append((planned.target.position, v * max(land - now, 0.0)))
         lower, upper = box
