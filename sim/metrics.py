@@ -149,6 +149,32 @@ def viability_metrics(outcome: Outcome) -> dict:
     return {"nonviable": int(outcome.nonviable), "retimings": int(outcome.retimings)}
 
 
+def cost_metrics(outcome: Outcome) -> dict:
+    """What the episode cost (tick durations, real-time factor, QP failures and relaxations) and
+    :func:`viability_metrics`: keys of metrics.json shared by the in-memory and the streamed metrics."""
+    return {
+        "wpg_tick_ms": outcome.wpg_tick_ms.summary() or {"median": 0.0, "p99": 0.0},
+        "ik_tick_ms": outcome.ik_ms.summary(),
+        "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
+        "qp_failures": int(outcome.qp_failures),
+        "qp_relaxed": int(outcome.qp_relaxed),
+        **viability_metrics(outcome),
+    }
+
+
+def model_metrics(model) -> dict:
+    """The LIPM's mass, CoM height and gravity (keys of metrics.json shared by the in-memory and the streamed
+    metrics)."""
+    return {"mass_kg": float(model.mass), "com_height_m": float(model.com_height), "gravity": float(model.gravity)}
+
+
+def impedance_matrix(impedance) -> np.ndarray:
+    """(3, 3) the augmented system [[A, B], [0, 0]] of m x'' + b x' + k x = f (state [x, x', f]), whose matrix
+    exponential over an interval steps the response to a force held over it (:func:`impedance_response`)."""
+    m, b, k = impedance.mass, impedance.b, impedance.stiffness
+    return np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, 1.0 / m], [0.0, 0.0, 0.0]])
+
+
 def episode_metrics(
     rows: Rows, outcome: Outcome, *, scenario: str, formulation: str, plant: str, model, sole_half: np.ndarray
 ) -> dict:
@@ -177,17 +203,10 @@ def episode_metrics(
         "com_zmp_offset_m": [float(v) for v in offset],
         "max_zmp_violation_m": violation,
         "flight_time_s": flight_time,
-        "wpg_tick_ms": outcome.wpg_tick_ms.summary() or {"median": 0.0, "p99": 0.0},
-        "ik_tick_ms": outcome.ik_ms.summary(),
-        "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
-        "qp_failures": int(outcome.qp_failures),
-        "qp_relaxed": int(outcome.qp_relaxed),
-        **viability_metrics(outcome),
+        **cost_metrics(outcome),
         "estimator_drift_m": estimator_drift(rows),
         "stance_slip_m": stance_slip(rows),
-        "mass_kg": float(model.mass),
-        "com_height_m": float(model.com_height),
-        "gravity": float(model.gravity),
+        **model_metrics(model),
     }
 
 
@@ -207,8 +226,7 @@ def impedance_response(t: np.ndarray, force: np.ndarray, impedance) -> tuple[np.
     """
     from scipy.linalg import expm
 
-    m, b, k = impedance.mass, impedance.b, impedance.stiffness
-    augmented = np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, 1.0 / m], [0.0, 0.0, 0.0]])
+    augmented = impedance_matrix(impedance)
     force = np.asarray(force, dtype=float)
     state = np.zeros((2, force.shape[1]))
     x, v = np.zeros_like(force), np.zeros_like(force)

@@ -14,9 +14,11 @@ from .metrics import (
     LAST_SECONDS,
     OBJECT_HOLD,
     Outcome,
+    cost_metrics,
     estimator_drift,
+    impedance_matrix,
+    model_metrics,
     outcome_metrics,
-    viability_metrics,
     zmp_violation,
 )
 from .plant import Rows
@@ -139,9 +141,7 @@ class EpisodeStats:
             return
         t, force = rows.t[at], rows.wrench[at, :2]
         com = rows.com[at, :2] - self.first_com
-        imp = self.impedance
-        m, b, k = imp.mass, imp.b, imp.stiffness
-        augmented = np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, 1.0 / m], [0.0, 0.0, 0.0]])
+        augmented = impedance_matrix(self.impedance)
         x = np.zeros_like(force)
         for i in range(len(t)):
             if self._t_prev is not None:
@@ -184,17 +184,10 @@ class EpisodeStats:
             "com_zmp_offset_m": (np.array(self.com_last.value()) - self.zmp_last.value()).tolist() if n else [0.0, 0.0],
             "max_zmp_violation_m": float(self.violation),
             "flight_time_s": float(self.flight_rows) * self.dt,
-            "wpg_tick_ms": outcome.wpg_tick_ms.summary() or {"median": 0.0, "p99": 0.0},
-            "ik_tick_ms": outcome.ik_ms.summary(),
-            "real_time_factor": float(outcome.duration / outcome.wall_time) if outcome.wall_time > 0 else None,
-            "qp_failures": int(outcome.qp_failures),
-            "qp_relaxed": int(outcome.qp_relaxed),
-            **viability_metrics(outcome),
+            **cost_metrics(outcome),
             "estimator_drift_m": {"final": self.drift_final, "max": self.drift_max},
             "stance_slip_m": float(self.slip.max()),
-            "mass_kg": float(model.mass),
-            "com_height_m": float(model.com_height),
-            "gravity": float(model.gravity),
+            **model_metrics(model),
             "com_displacement_m": (self.last_com - self.first_com).tolist() if n else None,
             "impedance_rms_rel": None,
             "trajectory_error_m": None,
