@@ -283,15 +283,7 @@ class Recorder:
         points("sim/zmp_measured", np.hstack([rows.zmp_measured, ground]))
         points("wpg/zmp_planned", np.hstack([rows.zmp_planned, ground]))
         self._send_support_polygons(rows)
-        vectors = np.stack([rows.wrench[:, :3] * FORCE_SCALE, rows.wrench[:, 3:] * TORQUE_SCALE], axis=1)
-        origins = np.repeat(rows.com[:, None, :], 2, axis=1)
-        send(
-            "sim/wrench",
-            indexes=index,
-            columns=rr.Arrows3D.columns(vectors=vectors.reshape(-1, 3), origins=origins.reshape(-1, 3)).partition(
-                np.full(n, 2)
-            ),
-        )
+        send("sim/wrench", indexes=index, columns=_wrench_arrows(rows.wrench, rows.com))
         for name, (attr, col, _) in SERIES.items():
             send(
                 f"plots/{name}",
@@ -338,10 +330,7 @@ class Recorder:
                 positions = np.hstack([values[at], np.full((k, 1), self.com_height)])
                 send(entity, indexes=index, columns=rr.Points3D.columns(positions=positions))
             else:
-                vectors = np.stack([values[at, :3] * FORCE_SCALE, values[at, 3:] * TORQUE_SCALE], axis=1)
-                origins = np.repeat(rows.com[at, None, :], 2, axis=1)
-                columns = rr.Arrows3D.columns(vectors=vectors.reshape(-1, 3), origins=origins.reshape(-1, 3))
-                send(entity, indexes=index, columns=columns.partition(np.full(k, 2)))
+                send(entity, indexes=index, columns=_wrench_arrows(values[at], rows.com[at]))
             for name, (series_attr, col, _) in REFERENCE_SERIES.items():
                 if series_attr == attr:
                     send(f"plots/{name}", indexes=index, columns=rr.Scalars.columns(scalars=values[at, col]))
@@ -402,3 +391,12 @@ class Recorder:
         """Stop serving (live mode)."""
         if self.rec is not None:
             self.rec.disconnect()
+
+
+def _wrench_arrows(wrench: np.ndarray, com: np.ndarray):
+    """The arrows of wrenches (n, 6) at the CoMs (n, 3): per row, the force (FORCE_SCALE) and the torque
+    (TORQUE_SCALE), both from the CoM, as ``send_columns`` columns of two arrows a row."""
+    vectors = np.stack([wrench[:, :3] * FORCE_SCALE, wrench[:, 3:] * TORQUE_SCALE], axis=1)
+    origins = np.repeat(com[:, None, :], 2, axis=1)
+    columns = rr.Arrows3D.columns(vectors=vectors.reshape(-1, 3), origins=origins.reshape(-1, 3))
+    return columns.partition(np.full(len(wrench), 2))
