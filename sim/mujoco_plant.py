@@ -251,7 +251,7 @@ class MujocoPlant(Plant):
         estimate_zmp = controller.zmp_estimator.estimate
         partner = self.partner
         if partner is not None:
-            partner.record(n)
+            partner.record(n, rows.t - self.dt, self.dt)  # the steps' start times (as t_next - dt below)
             hand_wrench, interaction = rows.hand_wrench, rows.interaction
             hands = controller.hand_estimator  # the hand wrench rows: at the end, from each row's poses and readings
             k = len(hands.sensors)
@@ -260,7 +260,7 @@ class MujocoPlant(Plant):
         m = self.world.model
         for i, t_next in enumerate(rows.t.tolist()):
             if partner is not None:
-                partner.update(t_next - self.dt, self.dt, m, d)
+                partner.update(t_next - self.dt, self.dt, m, d, i)
             q = control(i)
             ik_ms[i] = controller.ik_ms
             if self._actuation is not None:

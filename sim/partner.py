@@ -252,6 +252,7 @@ class MujocoPartner:
         self.path = spec.path
         self.following = spec.kind == "follower"
         self.release_time: float | None = None
+        self._path_end = self._path_start = np.zeros((0, 2, 3))  # the path over a period (:meth:`record`)
 
     def start(self, data) -> None:
         """At t = 0 (the world just reset): the grip where the handles are, its path from there."""
@@ -285,8 +286,9 @@ class MujocoPartner:
         f += self._push[:, :3]
         return f.sum(axis=0)
 
-    def update(self, t: float, dt: float, m, d) -> None:
-        """Move the grip over one control step of ``dt`` [s] from t [s] (explicit Euler when it follows)."""
+    def update(self, t: float, dt: float, m, d, i: int | None = None) -> None:
+        """Move the grip over one control step of ``dt`` [s] from t [s] (explicit Euler when it follows); ``i``:
+        step i of the period :meth:`record` sampled the path for (its ``starts[i]`` is t), None: sample it here."""
         spec = self.spec
         if self.release_time is None and spec.release is not None:
             force = self.force
@@ -295,7 +297,7 @@ class MujocoPartner:
         if self.release_time is not None and t >= self.release_time:
             self.following = True
         if not self.following:
-            state = self.path.sample(np.array([t + dt]))[0]
+            state = self.path.sample(np.array([t + dt]))[0] if i is None else self._path_end[i]
             self.grip[:], self.grip_velocity[:] = state[:, 0], state[:, 1]
             self._hold()
             return
@@ -306,7 +308,10 @@ class MujocoPartner:
         px, py = (sum(q[0::3]) + self._mean_offset[0]) / n, (sum(q[1::3]) + self._mean_offset[1]) / n
         vx, vy = sum(v[0::3]) / n, sum(v[1::3]) / n
         stiffness, damping = spec.admittance_stiffness, spec.admittance_damping
-        ox, oy = self.path.sample(np.array([t]))[0][:, 0].tolist() if stiffness > 0.0 else (gx, gy)
+        if stiffness > 0.0:
+            ox, oy = (self.path.sample(np.array([t]))[0] if i is None else self._path_start[i])[:, 0].tolist()
+        else:
+            ox, oy = gx, gy
         velocity = (
             (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
             (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
@@ -314,8 +319,16 @@ class MujocoPartner:
         self._state[:] = gx + dt * velocity[0], gy + dt * velocity[1], 0.0, *velocity
         self._hold()
 
-    def record(self, steps: int) -> None:
-        """Start logging a control period of ``steps`` steps (:meth:`log` after each, :meth:`logged` at its end)."""
+    def record(self, steps: int, starts: np.ndarray | None = None, dt: float = 0.0) -> None:
+        """Start logging a control period of ``steps`` steps (:meth:`log` after each, :meth:`logged` at its end);
+        with ``starts`` (steps,) [s], the steps' start times, and their length ``dt`` [s], the path is sampled for the
+        whole period here (at ``starts + dt``, and at ``starts`` for the admittance's stiffness), for
+        :meth:`update` with ``i``."""
+        if starts is not None:
+            starts = np.asarray(starts, dtype=float)
+            self._path_end = self.path.sample(starts + dt)
+            if self.spec.admittance_stiffness > 0.0:
+                self._path_start = self.path.sample(starts)
         if len(self._log_q) != steps:
             self._log_q, self._log_v = np.zeros((steps, self._log_q.shape[1])), np.zeros((steps, self._log_v.shape[1]))
             self._log_state = np.zeros((steps, 5))

@@ -137,6 +137,34 @@ def test_partner_period_log_gives_its_force_and_grip_at_every_step(kind):
         assert 0.0 < forces[-1, 0] < 1.0 and grips[-1, 0] > grips[0, 0]
 
 
+@pytest.mark.parametrize("kind", ["spring", "follower"])
+def test_partner_path_sampled_for_the_period_moves_the_grip_as_sampled_step_by_step(kind):
+    """MujocoPartner.record(steps, starts, dt) samples the grip's path for the whole period (what the plant does);
+    update(..., i) then moves the grip bit for bit as update without i, which samples it at each step."""
+    path = ComTrajectory(np.array([[0.0, 0.0], [0.2, 0.05]]), 1.0, start_time=0.05)
+    spec = SpringPartnerSpec(
+        800.0, 60.0, path, kind=kind, admittance_damping=40.0, admittance_stiffness=30.0, lateral_stiffness=300.0
+    )
+    runs = []
+    for presampled in (False, True):
+        world = World(extend=lambda scene, data: add_partner(scene, data, spec))
+        partner = MujocoPartner(spec, world)
+        partner.start(world.data)
+        m, d = world.model, world.data
+        grips = []
+        for period in range(2):
+            starts = 0.005 * np.arange(20 * period, 20 * period + 20)
+            partner.record(len(starts), starts if presampled else None, 0.005)
+            for i, t in enumerate(starts.tolist()):
+                partner.update(t, 0.005, m, d, i if presampled else None)
+                world.step(5)
+                grips.append(np.concatenate([partner.grip, partner.grip_velocity, d.qpos]))
+        runs.append(np.array(grips))
+        moved = np.abs(runs[-1][-1, :2] - runs[-1][0, :2]).max()
+        assert moved > 1e-5  # the grip moved (along its path; a follower yielding to the hands: 6e-5 m)
+    assert np.array_equal(runs[0], runs[1])
+
+
 # --------------------------------------------------------------------------------------------------
 # Scenarios (headless episodes).
 @pytest.fixture(scope="module")
