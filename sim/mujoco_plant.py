@@ -125,12 +125,13 @@ class MujocoPlant(Plant):
         )
         self.partner = None if spec is None else MujocoPartner(spec, self.world)
         self._table = None if table is None else self.world.body_id("table")
+        # the table's handles then the hands they hold (object_gap: their distances, for the period at its end)
         self._handles = (
             None
             if table is None
-            else (
-                np.array([self.world.site_id(f"table_{h}") for h in ("left_hand", "right_hand")]),
-                np.array([self.world.site_id(h) for h in ("left_hand", "right_hand")]),
+            else np.array(
+                [self.world.site_id(f"table_{h}") for h in ("left_hand", "right_hand")]
+                + [self.world.site_id(h) for h in ("left_hand", "right_hand")]
             )
         )
         hands = None
@@ -257,6 +258,8 @@ class MujocoPlant(Plant):
             k = len(hands.sensors)
             hand_rot, hand_pos, hand_beyond = np.zeros((n, k, 9)), np.zeros((n, k, 3)), np.zeros((n, k, 3))
             hand_readings = np.zeros((n, k, 6))
+            if self._table is not None:
+                handle_xpos = np.zeros((n, 4, 3))  # the table's handles, the hands (self._handles)
         m = self.world.model
         for i, t_next in enumerate(rows.t.tolist()):
             if partner is not None:
@@ -285,8 +288,7 @@ class MujocoPlant(Plant):
                 partner.log(i)
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
-                    handles, hand_sites = self._handles
-                    rows.object_gap[i] = np.linalg.norm(site_xpos[handles] - site_xpos[hand_sites], axis=1).max()
+                    site_xpos.take(self._handles, axis=0, out=handle_xpos[i])
             site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
             site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
             contact[i] = true.left_contact, true.right_contact
@@ -297,6 +299,8 @@ class MujocoPlant(Plant):
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench
             interaction[:], grips = partner.logged()
+            if self._table is not None:
+                rows.object_gap[:] = np.linalg.norm(handle_xpos[:, :2] - handle_xpos[:, 2:], axis=2).max(axis=1)
         feet = rows.feet
         feet[:, :, :2] = sole_xpos[:, :, :2]
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
