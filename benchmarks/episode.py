@@ -80,6 +80,7 @@ def run(scenario: str, duration: float, record: bool) -> tuple:
                 "file",
                 sole_half=[feet.sole_half_length, feet.sole_half_width],
                 com_height=cfg.wpg.model.com_height,
+                rate=cfg.viz.rate,  # what a user's run records (viz.rate)
             )
         episode = Loop(plant, cfg.wpg, cfg.scenario, recorder).run()
         if recorder is not None:
