@@ -291,11 +291,6 @@ class Rates:
             )
 
     @property
-    def controls_per_tick(self) -> int:
-        """Control steps per WPG period."""
-        return round(self.wpg_period / self.control_dt)
-
-    @property
     def physics_per_control(self) -> int:
         """Physics steps per control step."""
         return round(self.control_dt / self.physics_dt)

@@ -196,7 +196,3 @@ class WrenchSchedule:
             total[3:] += np.cross(r, w[i, :3])
         return total
 
-
-def schedule_from_config(items: Sequence[Mapping[str, object]] | None) -> WrenchSchedule:
-    """Schedule from a scenario file's ``wrenches`` list (None or empty: no wrench)."""
-    return WrenchSchedule(items or ())
