@@ -178,6 +178,11 @@ def test_fig2_follower_with_hands_follows_its_impedance():
     assert m["impedance_rms_rel"] <= 0.15
     # the equilibrium of the impedance and the partner's spring: 50 x = 200 (0.4 - x), x = 0.32 m
     assert m["com_displacement_m"][0] == pytest.approx(0.32, abs=0.02)
+    # the final CoM sways about it (0.32-0.34 m under +-1 % of the partner's gains), the hold's mean does not
+    # (0.321-0.327 m from 2 s after the grip stopped)
+    rows = ep.rows
+    hold = rows.t >= 7.0
+    assert rows.com[hold, 0].mean() - rows.com[0, 0] == pytest.approx(0.32, abs=0.01)
     assert m["interaction_force_rms_n"] > 10.0 and m["wrench_tracking_rms"] is None
 
 
