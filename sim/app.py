@@ -165,6 +165,7 @@ def run_episode(run: RunConfig, out: Path, provenance: dict | None = None) -> tu
             sole_half=sole_half,
             com_height=run.wpg.model.com_height,
             rate=run.viz.rate,
+            wrench_reference=run.scenario.plans_wrench,
         )
         if recorder.uri:
             print(f"cowalk: serving the recording on {recorder.uri}", flush=True)

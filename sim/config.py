@@ -329,6 +329,13 @@ class Scenario:
     partner: SpringPartnerSpec | None = None
     damping_command: float | None = None
 
+    @property
+    def plans_wrench(self) -> bool:
+        """The WPG plans a wrench for the hands to realise: a leader (or a follower that switches to one) with its
+        wrench as a QP variable (eq. 27-30)."""
+        leads = self.formulation == "leader" or self.switch_force is not None
+        return leads and self.wrench_bounds is not None
+
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -579,8 +586,7 @@ def build_scenario(sc: Any, model: LipmModel, period: float | None = None) -> Sc
 def _refuse_on_mujoco(scenario: Scenario) -> None:
     """A leader whose wrench is a QP variable (eq. 27-30) plans with a wrench its hands must get from someone: on
     MuJoCo, without a partner, nobody applies it (the robot fell at 1.8 s in fig3_leader)."""
-    leads = scenario.formulation == "leader" or scenario.switch_force is not None
-    if leads and scenario.wrench_bounds is not None and scenario.partner is None:
+    if scenario.plans_wrench and scenario.partner is None:
         raise SimError(
             "a leader with scenario.wrench_variable needs a partner to apply its wrench on plant=mujoco "
             f"(valid: scenario.partner.kind {' or '.join(PARTNER_KINDS)}, e.g. scenario=fig3_leader_hands; "

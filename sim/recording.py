@@ -75,9 +75,10 @@ EYE_POSITION = (2.4, -2.4, 1.6)  # [m] the 3-D view's eye, from the robot's star
 EYE_TARGET = (0.0, 0.0, 0.5)  # [m] and the wrench arrows in view; the eye then follows the CoM
 
 
-def default_blueprint() -> rrb.Blueprint:
+def default_blueprint(wrench_reference: bool = True) -> rrb.Blueprint:
     """3-D view on the left, framing the whole robot, its footsteps and the wrench arrows (EYE_POSITION, following
-    the CoM); x, y and wrench time series on the right."""
+    the CoM); x, y and wrench time series on the right, and the planned wrench reference's if
+    ``wrench_reference`` (a WPG that plans none leaves that view empty)."""
 
     def series(name: str, keys: list[str]) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(name=name, origin="/plots", contents=[f"/plots/{k}" for k in keys])
@@ -97,7 +98,11 @@ def default_blueprint() -> rrb.Blueprint:
                 series("y [m]", ["com_y", "zmp_measured_y", "zmp_planned_y", "com_reference_y"]),
                 series("force [N]", ["force_x", "force_y", "force_z"]),
                 series("torque [N m]", ["torque_x", "torque_y", "torque_z"]),
-                series("wrench reference [N, N m]", [k for k in REFERENCE_SERIES if k.startswith("wrench")]),
+                *(
+                    [series("wrench reference [N, N m]", [k for k in REFERENCE_SERIES if k.startswith("wrench")])]
+                    if wrench_reference
+                    else []
+                ),
             ),
             column_shares=[3, 2],
         ),
@@ -158,6 +163,7 @@ class Recorder:
         com_height: CoM height drawn for the planned CoM [m].
         rate: rows per simulated second sent [Hz] (the first row of each 1 / rate interval); None: every row.
             The recording grows by about 1.7 kB per row on MuJoCo (the body transforms).
+        wrench_reference: the blueprint has a view of the planned wrench reference (the WPG plans one).
     """
 
     def __init__(
@@ -170,6 +176,7 @@ class Recorder:
         sole_half=(0.112, 0.065),
         com_height: float = 0.72,
         rate: float | None = None,
+        wrench_reference: bool = True,
     ) -> None:
         self.mode = mode
         self.rate = rate
@@ -193,7 +200,7 @@ class Recorder:
             server = rr.GrpcServerSink(bind_ip=host, port=port)
             self.uri = server.uri
             sinks.append(server)
-        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint())
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint(wrench_reference))
         for name, (_, _, colour) in {**SERIES, **REFERENCE_SERIES}.items():
             self.rec.log(f"plots/{name}", rr.SeriesLines(colors=[colour], names=[name]), static=True)
         for entity, (radius, colour) in POINTS.items():  # the styles, once; the positions come per row

@@ -195,4 +195,3 @@ class WrenchSchedule:
             r = np.asarray(positions[point], dtype=float) - c
             total[3:] += np.cross(r, w[i, :3])
         return total
-

@@ -9,7 +9,7 @@ from rerun.chunk import RrdReader
 from sim.config import compose_run
 from sim.loop import Loop
 from sim.plant import make_plant
-from sim.recording import SERIES, Recorder, Shape
+from sim.recording import SERIES, Recorder, Shape, default_blueprint
 
 ENTITIES = {
     "/sim/com",
@@ -187,3 +187,13 @@ def test_support_polygon_is_logged_where_it_changes(tmp_path):
         recorder.flush()
     recorder.close()
     np.testing.assert_allclose(_times(tmp_path / "p.rrd", "/sim/support_polygon"), [0.0, 0.05, 0.125])
+
+
+@pytest.mark.parametrize(
+    "scenario, plans", [("fig1a", False), ("fig2_follower", False), ("fig3_leader", True), ("fig5_switch", True)]
+)
+def test_wrench_reference_view_only_for_a_wpg_that_plans_a_wrench(scenario, plans):
+    run = compose_run(["plant=lipm", f"scenario={scenario}"])
+    assert run.scenario.plans_wrench is plans
+    views = [view.name for view in default_blueprint(run.scenario.plans_wrench).root_container.contents[1].contents]
+    assert views == ["x [m]", "y [m]", "force [N]", "torque [N m]", *(["wrench reference [N, N m]"] if plans else [])]
