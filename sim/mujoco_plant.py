@@ -249,7 +249,8 @@ class MujocoPlant(Plant):
         # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
         site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
-        estimate_zmp = controller.zmp_estimator.estimate
+        zmps = controller.zmp_estimator  # the true ZMP rows: at the end, from each row's sole poses and readings
+        sole_rot, sole_pos, sole_beyond, sole_readings = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3)), np.zeros((n, 2, 6))
         partner = self.partner
         if partner is not None:
             partner.record(n, rows.t - self.dt, self.dt)  # the steps' start times (as t_next - dt below)
@@ -276,8 +277,8 @@ class MujocoPlant(Plant):
             true_com, true_vel = world.com_state()  # also refreshes the kinematics read below
             com[i] = true_com
             vel[i] = true_vel[:2]
-            true = estimate_zmp(truth, d)
-            zmp[i] = true.zmp
+            zmps.poses(d, sole_rot[i], sole_pos[i], sole_beyond[i])
+            zmps.readings(truth, sole_readings[i])
             estimated_zmp[i] = est.zmp
             base_error[i] = qpos[0] - d.qpos[0], qpos[1] - d.qpos[1]
             if log_wrench:
@@ -288,13 +289,13 @@ class MujocoPlant(Plant):
                 partner.log(i)
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
-                    site_xpos.take(self._handles, axis=0, out=handle_xpos[i])
-            site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
-            site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
-            contact[i] = true.left_contact, true.right_contact
-            xpos.take(bodies, axis=0, out=translation[i])
-            xquat.take(bodies, axis=0, out=body_quat[i])
+                    site_xpos.take(self._handles, 0, handle_xpos[i], "clip")
+            site_xpos.take(sole_sites, 0, sole_xpos[i], "clip")
+            site_xmat.take(sole_sites, 0, sole_xmat[i], "clip")
+            xpos.take(bodies, 0, translation[i], "clip")
+            xquat.take(bodies, 0, body_quat[i], "clip")
         self._cause = self.world.fall_cause()
+        zmp[:], contact[:] = zmps.estimate_many(sole_rot, sole_pos, sole_beyond, sole_readings)
         if partner is not None:
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench

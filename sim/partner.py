@@ -252,7 +252,8 @@ class MujocoPartner:
         self.path = spec.path
         self.following = spec.kind == "follower"
         self.release_time: float | None = None
-        self._path_end = self._path_start = np.zeros((0, 2, 3))  # the path over a period (:meth:`record`)
+        self._path_end = self._path_start = None  # the path over a period (:meth:`record`), sampled when needed
+        self._starts, self._dt = np.zeros(0), 0.0  # the period's step start times [s] and step [s] (:meth:`record`)
 
     def start(self, data) -> None:
         """At t = 0 (the world just reset): the grip where the handles are, its path from there."""
@@ -297,7 +298,12 @@ class MujocoPartner:
         if self.release_time is not None and t >= self.release_time:
             self.following = True
         if not self.following:
-            state = self.path.sample(np.array([t + dt]))[0] if i is None else self._path_end[i]
+            if i is None:
+                state = self.path.sample(np.array([t + dt]))[0]
+            else:
+                if self._path_end is None:  # the period's path, at its first leading step
+                    self._path_end = self.path.sample(self._starts + self._dt)
+                state = self._path_end[i]
             self.grip[:], self.grip_velocity[:] = state[:, 0], state[:, 1]
             self._hold()
             return
@@ -309,7 +315,12 @@ class MujocoPartner:
         vx, vy = sum(v[0::3]) / n, sum(v[1::3]) / n
         stiffness, damping = spec.admittance_stiffness, spec.admittance_damping
         if stiffness > 0.0:
-            ox, oy = (self.path.sample(np.array([t]))[0] if i is None else self._path_start[i])[:, 0].tolist()
+            if i is None:
+                ox, oy = self.path.sample(np.array([t]))[0, :, 0].tolist()
+            else:
+                if self._path_start is None:  # the period's path, at its first following step
+                    self._path_start = self.path.sample(self._starts)
+                ox, oy = self._path_start[i, :, 0].tolist()
         else:
             ox, oy = gx, gy
         velocity = (
@@ -322,13 +333,12 @@ class MujocoPartner:
     def record(self, steps: int, starts: np.ndarray | None = None, dt: float = 0.0) -> None:
         """Start logging a control period of ``steps`` steps (:meth:`log` after each, :meth:`logged` at its end);
         with ``starts`` (steps,) [s], the steps' start times, and their length ``dt`` [s], the path is sampled for the
-        whole period here (at ``starts + dt``, and at ``starts`` for the admittance's stiffness), for
-        :meth:`update` with ``i``."""
+        whole period at once, for :meth:`update` with ``i`` (at ``starts + dt`` at the first step that leads, at
+        ``starts`` at the first that follows with the admittance's stiffness; a partner that only follows without
+        it never samples its path)."""
         if starts is not None:
-            starts = np.asarray(starts, dtype=float)
-            self._path_end = self.path.sample(starts + dt)
-            if self.spec.admittance_stiffness > 0.0:
-                self._path_start = self.path.sample(starts)
+            self._starts, self._dt = np.asarray(starts, dtype=float), dt
+            self._path_end = self._path_start = None
         if len(self._log_q) != steps:
             self._log_q, self._log_v = np.zeros((steps, self._log_q.shape[1])), np.zeros((steps, self._log_v.shape[1]))
             self._log_state = np.zeros((steps, 5))

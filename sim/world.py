@@ -373,9 +373,9 @@ class World:
         if out is None:
             out = Sensors(self.model.nu)
         d, nu = self.data, self.model.nu
-        d.qpos.take(self._qadr, out=out.q)  # the methods: np.take adds a Python wrapper
-        d.qvel.take(self._dadr, out=out.dq)
-        self.sensor_readings.take(self._sensor_adr, out=out.buffer[2 * nu :])
+        d.qpos.take(self._qadr, None, out.q, "clip")  # the methods: np.take adds a Python wrapper
+        d.qvel.take(self._dadr, None, out.dq, "clip")
+        self.sensor_readings.take(self._sensor_adr, None, out.buffer[2 * nu :], "clip")
         out.time = float(d.time)
         return out
 

@@ -215,6 +215,7 @@ class ZmpEstimator:
         self._sites, self._bodies, self._readings = _sensor_rows(pair)
         mass = model.mj_model.body_subtreemass[self._bodies] * compensate_foot_weight
         self._weight = (mass[:, None] * model.gravity).tolist()  # (2, 3) [N]
+        self._weight_rows = [np.array([self._weight[0][j], self._weight[1][j]]) for j in range(3)]  # per axis (2,)
 
     def estimate(self, sensordata: np.ndarray, poses: mujoco.MjData | None = None) -> ZmpEstimate:
         """ZMP on z = 0 from the current sensor vector, the sensors placed where ``poses`` has them.
@@ -244,6 +245,39 @@ class ZmpEstimator:
             ny = -(r3 * snx + r4 * sny + r5 * snz) - (rz * wx - rx * wz) + (pz * fx - px * fz)
             wrenches += [(fx, fy, fz), (nx, ny, 0.0)]  # n^z does not enter the ZMP
         return zmp_from_foot_wrenches(*wrenches, self.min_normal_force)
+
+    def poses(self, poses: mujoco.MjData, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray) -> None:
+        """Copy the (left, right) sensors' poses in ``poses`` (as :meth:`estimate` reads them) into (2, 9) site
+        rotations, (2, 3) site positions [m] and (2, 3) CoMs of what lies below each sensor [m], for
+        :meth:`estimate_many`."""
+        poses.site_xmat.take(self._sites, 0, rotations, "clip")
+        poses.site_xpos.take(self._sites, 0, positions, "clip")
+        poses.subtree_com.take(self._bodies, 0, beyond, "clip")
+
+    def readings(self, sensordata: np.ndarray, out: np.ndarray) -> None:
+        """Copy the (left, right) sensors' readings (2, 6) [N, N m] (force, torque) out of a sensor vector."""
+        sensordata.take(self._readings, None, out, "clip")
+
+    def estimate_many(
+        self, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray, readings: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`estimate` of n instants at once from their :meth:`poses` (n, 2, ...) and :meth:`readings` (n, 2, 6):
+        the ZMPs (n, 2) [m] (NaN without contact) and the contact flags (n, 2) (left, right). The same operations in
+        the same order on arrays (elementwise: the same bits as the Python floats of :meth:`estimate`)."""
+        r = [rotations[..., j] for j in range(9)]
+        s = [readings[..., j] for j in range(6)]
+        p, c, w = [positions[..., j] for j in range(3)], [beyond[..., j] for j in range(3)], self._weight_rows
+        rel = [c[j] - p[j] for j in range(3)]
+        f = [-(r[3 * j] * s[0] + r[3 * j + 1] * s[1] + r[3 * j + 2] * s[2]) - w[j] for j in range(3)]
+        nx = -(r[0] * s[3] + r[1] * s[4] + r[2] * s[5]) - (rel[1] * w[2] - rel[2] * w[1]) + (p[1] * f[2] - p[2] * f[1])
+        ny = -(r[3] * s[3] + r[4] * s[4] + r[5] * s[5]) - (rel[2] * w[0] - rel[0] * w[2]) + (p[2] * f[0] - p[0] * f[2])
+        fz = f[2][:, 0] + f[2][:, 1]
+        contact = f[2] > self.min_normal_force
+        valid = fz > self.min_normal_force
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zmp = np.stack([-(ny[:, 0] + ny[:, 1]) / fz, (nx[:, 0] + nx[:, 1]) / fz], axis=1)
+        zmp[~valid] = math.nan
+        return zmp, contact
 
 
 @dataclass(frozen=True)
@@ -308,13 +342,13 @@ class HandWrenchEstimator:
         """Copy the sensors' poses in the model's current configuration into (k, 9) site rotations, (k, 3) site
         positions [m] and (k, 3) CoMs of what lies beyond each sensor [m] (for :meth:`estimate_many`)."""
         d = self.model.mj_data
-        d.site_xmat.take(self._sites, axis=0, out=rotations)
-        d.site_xpos.take(self._sites, axis=0, out=positions)
-        d.subtree_com.take(self._bodies, axis=0, out=beyond)
+        d.site_xmat.take(self._sites, 0, rotations, "clip")
+        d.site_xpos.take(self._sites, 0, positions, "clip")
+        d.subtree_com.take(self._bodies, 0, beyond, "clip")
 
     def readings(self, sensordata: np.ndarray, out: np.ndarray) -> None:
         """Copy the sensors' readings (k, 6) [N, N m] (force, torque) out of a sensor vector."""
-        sensordata.take(self._readings, out=out)
+        sensordata.take(self._readings, None, out, "clip")
 
     def _environment(self, rotations, positions, beyond, readings) -> tuple[np.ndarray, np.ndarray]:
         """WrenchSensor.environment_wrench on rows (..., k): forces and torques about the sites (..., k, 3)."""
@@ -339,8 +373,8 @@ class HandWrenchEstimator:
         """The forces (k, 3) [N] of :meth:`environment_wrenches` alone, the same numbers (the same operations on
         the same layout), into a buffer overwritten at the next call; no torques (the hands' admittance reads the
         forces only, every control step)."""
-        self.model.mj_data.site_xmat.take(self._sites, 0, self._rot)
-        sensordata.take(self._readings, out=self._read)
+        self.model.mj_data.site_xmat.take(self._sites, 0, self._rot, "clip")
+        sensordata.take(self._readings, None, self._read, "clip")
         np.matmul(self._rot33, self._read_force, self._force)
         return np.subtract(self._negative_weight, self._force_rows, self._force_rows)
 
