@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -62,6 +63,7 @@ _least = np.minimum.reduce  # ndarray.min() goes through a Python wrapper
 _INF = 1e30
 _FRAMES = ("pelvis", "torso", "left_sole", "right_sole", "left_hand", "right_hand")  # direct path order
 _PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, _LEFT_HAND, _RIGHT_HAND = range(len(_FRAMES))
+_pack_yaws = struct.Struct("3d").pack  # three yaws [rad] as bytes: equal bytes, equal bits
 _FRAME_ROWS = 6  # residual rows of a frame task: its body twist error (v [m], omega [rad])
 _COM_ROWS = 3  # residual rows of the CoM task
 
@@ -450,6 +452,11 @@ class WholeBodyIK:
         self._lower = np.full(m.nv, -_INF)
         self._bounds_active = False  # at the last tick's answer (daqp's)
         self._upper = np.full(m.nv, _INF)
+        self._lim_range = np.stack([self._lim_lo, self._lim_hi])  # (2, limited) [rad or m]
+        self._lim_step = np.zeros_like(self._lim_range)  # g (limit - q), written each tick
+        self._lim_step_lo, self._lim_step_hi = self._lim_step
+        d = self._lim_dadr
+        self._lim_views = (self._lower[d], self._upper[d]) if isinstance(d, slice) else None
         self._empty_a = np.zeros((0, m.nv))
         self.velocity_limit = velocity_limit
         joint_names = [m.joint(j).name for j in range(m.njnt)]
@@ -482,6 +489,7 @@ class WholeBodyIK:
         self._target_quat = [self._target[k, :4] for k in range(n_frames)]
         self._target_pos = [self._target[k, 4:] for k in range(n_frames)]
         self._target_xyz = self._target[:, 4:]
+        self._target_yaws = b""  # the (torso, left sole, right sole) yaws [rad] in the quaternions (_pack_yaws)
         self.com_task.set_target(np.zeros(3))
         d = self.configuration.data
         self._data, self._qpos, self._subtree_com = d, d.qpos, d.subtree_com[1]
@@ -525,16 +533,14 @@ class WholeBodyIK:
         frame_cost = np.array([t.cost for t in self._frame_tasks])  # (n_frames, _FRAME_ROWS)
         com_cost = np.broadcast_to(self.com_task.cost, (_COM_ROWS,))
         w_act, e_act = np.zeros((n_rows, nv)), np.zeros(n_rows)
-        self._rows = {}  # hand frames in use -> weighted selection of the rows (k, n_rows), its buffers
+        self._rows = {}  # hand frames in use -> the rows (k,) to gather, their weights (k, 1), negated (k,), buffers
         hand_sets = ((), (_LEFT_HAND,), (_RIGHT_HAND,), (_LEFT_HAND, _RIGHT_HAND))
         for hands in hand_sets:
             order = (_LEFT_SOLE, _RIGHT_SOLE, _PELVIS, _TORSO, *hands)  # mink's task order
             sel = [np.arange(frame_rows, n_rows), *(_FRAME_ROWS * k + np.flatnonzero(frame_cost[k]) for k in order)]
             rows = np.concatenate(sel)
             weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[_COM_ROWS:]]])
-            select = np.zeros((len(rows), n_rows))
-            select[np.arange(len(rows)), rows] = weight  # one weight a row: S W is the weighted gather, exactly
-            self._rows[hands] = select, -select, w_act[: len(rows)], e_act[: len(rows)]
+            self._rows[hands] = rows, weight[:, None].copy(), -weight, w_act[: len(rows)], e_act[: len(rows)]
         self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE)  # frames with a task this tick (in _FRAMES)
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
@@ -581,11 +587,15 @@ class WholeBodyIK:
             self.com_task.set_target(np.asarray(targets.com, dtype=float))  # mink's shape error
         self.com_task.target_com[:] = targets.com
         quat, pos = self._target_quat, self._target_pos
-        _set_yaw(quat[_PELVIS], targets.torso_yaw)  # pelvis and torso: their positions are unused
-        _set_yaw(quat[_TORSO], targets.torso_yaw)
-        _set_yaw(quat[_LEFT_SOLE], targets.left_sole.yaw)
+        # the quaternions rewritten only when a yaw changed (mostly constant), compared bit for bit (-0.0 != 0.0)
+        yaws = _pack_yaws(targets.torso_yaw, targets.left_sole.yaw, targets.right_sole.yaw)
+        if yaws != self._target_yaws:
+            self._target_yaws = yaws
+            _set_yaw(quat[_PELVIS], targets.torso_yaw)  # pelvis and torso: their positions are unused
+            _set_yaw(quat[_TORSO], targets.torso_yaw)
+            _set_yaw(quat[_LEFT_SOLE], targets.left_sole.yaw)
+            _set_yaw(quat[_RIGHT_SOLE], targets.right_sole.yaw)
         pos[_LEFT_SOLE][:] = targets.left_sole.position
-        _set_yaw(quat[_RIGHT_SOLE], targets.right_sole.yaw)
         if _lie is None:  # the numpy kernels read rotation matrices
             rot = self._frame_errors.target_rot
             _set_yaw_matrix(rot[_PELVIS], targets.torso_yaw)
@@ -651,11 +661,14 @@ class WholeBodyIK:
         np.matmul(jlog, self._jac_body6, self._w_frames)
         mujoco.mj_jacSubtreeCom(m, d, self._w_com, 1)
         np.subtract(self.com_task.target_com, self._subtree_com, self._e_com)
-        select, select_negated, w_act, e_act = self._rows[self._active[4:]]
-        # The weighted rows of this tick's tasks (the rows of inactive hands are multiplied by 0: kept finite).
-        np.matmul(select, self._w, w_act)
+        rows, weight, weight_negated, w_act, e_act = self._rows[self._active[4:]]
+        # The weighted rows of this tick's tasks: gathered, then one product each (a row-selection matrix of one
+        # weight a row gave the same numbers through a matrix product).
+        self._w.take(rows, 0, w_act, "clip")
+        w_act *= weight
         w_act[:, self._held] = 0.0  # no task moves the held dofs
-        np.matmul(select_negated, self._e, e_act)  # negated weights: the gradient comes out with its sign
+        self._e.take(rows, None, e_act, "clip")
+        e_act *= weight_negated  # negated weights: the gradient comes out with its sign
         hess, grad = self._hess, self._grad
         np.matmul(w_act.T, w_act, hess)
         np.matmul(e_act, w_act, grad)  # -(weighted errors) W
@@ -688,17 +701,22 @@ class WholeBodyIK:
         cfg = self.configuration
         if self.solver == "daqp":
             hess, grad = self._objective()
-            q = self._qpos[self._lim_qadr]
-            g = self._limit_gain
             lo, hi = self._lower, self._upper
-            lo_j, hi_j = g * (self._lim_lo - q), g * (self._lim_hi - q)
+            # g (limit - q) for both limits in one buffer (lo_j, hi_j: its rows)
+            lim = np.subtract(self._lim_range, self._qpos[self._lim_qadr], out=self._lim_step)
+            lim *= self._limit_gain
+            lo_j, hi_j = self._lim_step_lo, self._lim_step_hi
             if self.velocity_limit is not None:
                 step = self.velocity_limit * dt
                 np.maximum(lo_j, -step, out=lo_j)
                 np.minimum(hi_j, step, out=hi_j)
             # Inside the limits by construction; clip for robustness against drift.
-            lo[self._lim_dadr] = np.minimum(lo_j, 0.0)
-            hi[self._lim_dadr] = np.maximum(hi_j, 0.0)
+            if self._lim_views is not None:  # the limited dofs contiguous: straight into the bounds
+                np.minimum(lo_j, 0.0, out=self._lim_views[0])
+                np.maximum(hi_j, 0.0, out=self._lim_views[1])
+            else:
+                lo[self._lim_dadr] = np.minimum(lo_j, 0.0)
+                hi[self._lim_dadr] = np.maximum(hi_j, 0.0)
             t1 = time.perf_counter()
             # While no bound is active, the unconstrained minimiser (a Cholesky solve) is the answer; daqp
             # otherwise, and at the next tick again, as long as its answer has active bounds (they tend to stay).
