@@ -95,6 +95,7 @@ class HandAdmittance:
         self._lever = self.lever[1:].tolist()  # s, h [m]
         self._nominal = self.offsets.tolist()
         self._yaw = math.nan  # the heading of the rotated nominal offsets below (recomputed when it changes)
+        self._heading = (1.0, 0.0)  # its cos and sin
         self._rotated = self._nominal
         self._offset = [0.0] * 6  # the admittance's offsets [m], world frame: left x, y, z, then right
 
@@ -118,7 +119,11 @@ class HandAdmittance:
                 nominal place).
         """
         g = self.gains
-        cy, sy = math.cos(yaw), math.sin(yaw)
+        if yaw != self._yaw:  # the heading's cos and sin, and the nominal offsets turned by it
+            self._yaw = yaw
+            self._heading = cy, sy = math.cos(yaw), math.sin(yaw)
+            self._rotated = [(cy * a - sy * b, sy * a + cy * b, c) for a, b, c in self._nominal]
+        cy, sy = self._heading
         if wrench is None:
             scale = max(0.0, 1.0 - dt / g.release_time)
             offset = [o * scale for o in self._offset]
@@ -131,13 +136,21 @@ class HandAdmittance:
             hx, hy, pair = _shares(wrench, *self._lever, cy, sy)
             lz, rz = lz - pair, rz - -pair
             mean = (lz + rz) / 2  # vertically, the difference between the hands only
-            error = (lx - hx, ly - hy, lz - mean, rx - hx, ry - hy, rz - mean)
-            gain, limit = dt / g.damping, g.offset_limit
-            offset = [min(max(o + gain * e, -limit), limit) for o, e in zip(self._offset, error, strict=True)]
+            gain, hi = dt / g.damping, g.offset_limit
+            lo = -hi
+            o0, o1, o2, o3, o4, o5 = self._offset
+            # o + gain * error, clamped to [lo, hi] (min(max(v, lo), hi), unrolled)
+            v0, v1, v2 = o0 + gain * (lx - hx), o1 + gain * (ly - hy), o2 + gain * (lz - mean)
+            v3, v4, v5 = o3 + gain * (rx - hx), o4 + gain * (ry - hy), o5 + gain * (rz - mean)
+            offset = [
+                lo if lo > v0 else hi if hi < v0 else v0,
+                lo if lo > v1 else hi if hi < v1 else v1,
+                lo if lo > v2 else hi if hi < v2 else v2,
+                lo if lo > v3 else hi if hi < v3 else v3,
+                lo if lo > v4 else hi if hi < v4 else v4,
+                lo if lo > v5 else hi if hi < v5 else v5,
+            ]
         self._offset = offset
-        if yaw != self._yaw:
-            self._yaw = yaw
-            self._rotated = [(cy * a - sy * b, sy * a + cy * b, c) for a, b, c in self._nominal]
         cx, cy_, cz = com
         (ax, ay, az), (bx, by, bz) = self._rotated
         return (
