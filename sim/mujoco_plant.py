@@ -245,7 +245,8 @@ class MujocoPlant(Plant):
         d = self.world.data
         truth = self.world.sensor_readings  # the sensors' noise-free period means (view)
         estimated_zmp, base_error = rows.zmp_estimated, rows.base_error
-        qpos = controller.qpos  # the controller's estimated configuration (view)
+        # the base errors at the end: the estimated and the true base x, y of each row (views of both configurations)
+        qpos_xy, d_qpos_xy, estimated_xy, true_xy = controller.qpos[:2], d.qpos[:2], np.zeros((n, 2)), np.zeros((n, 2))
         # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
         site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
@@ -280,7 +281,8 @@ class MujocoPlant(Plant):
             zmps.poses(d, sole_rot[i], sole_pos[i], sole_beyond[i])
             zmps.readings(truth, sole_readings[i])
             estimated_zmp[i] = est.zmp
-            base_error[i] = qpos[0] - d.qpos[0], qpos[1] - d.qpos[1]
+            estimated_xy[i] = qpos_xy
+            true_xy[i] = d_qpos_xy
             if log_wrench:
                 wrench[i] = world.scheduled_wrench_at_com(t_next)
             if partner is not None:
@@ -296,6 +298,7 @@ class MujocoPlant(Plant):
             xquat.take(bodies, 0, body_quat[i], "clip")
         self._cause = self.world.fall_cause()
         zmp[:], contact[:] = zmps.estimate_many(sole_rot, sole_pos, sole_beyond, sole_readings)
+        np.subtract(estimated_xy, true_xy, out=base_error)
         if partner is not None:
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench

@@ -156,7 +156,7 @@ class World:
             extend(spec, plain)
             self.model = spec.compile()
         self.model.opt.timestep = float(timestep)
-        self.data = mujoco.MjData(self.model)
+        self.data = mujoco.MjData(self.model)  # (its arrays keep their memory for its life: views stay valid)
         self._rk4 = int(self.model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4)
         m = self.model
         self.site_names = _names(m, mujoco.mjtObj.mjOBJ_SITE, m.nsite)
@@ -185,6 +185,7 @@ class World:
             ft.extend(range(m.sensor_adr[sid], m.sensor_adr[sid] + m.sensor_dim[sid]))
         self._ft_adr = _fast_index(np.array(ft, dtype=int))
         self._ft_sum = np.zeros(len(ft))
+        self._ft_view = self.data.sensordata[self._ft_adr] if isinstance(self._ft_adr, slice) else None
         self.sensor_readings = np.zeros(m.nsensordata)
         """Sensor vector (nsensordata,) in the model's layout after the last :meth:`step`: ``sensordata`` with the
         force/torque sensors averaged over that call's physics steps [N, N m]."""
@@ -318,13 +319,14 @@ class World:
             return
         m, d = self.model, self.data
         total, ft, sensordata = self._ft_sum, self._ft_adr, d.sensordata
+        reading = self._ft_view if isinstance(ft, slice) else None  # the F/T part of sensordata (a view)
         total[:] = 0.0
         try:
             if not self._targets and not self._rk4:
                 d.qfrc_applied[:] = 0.0
                 for _ in range(n):
                     mujoco.mj_step(m, d)
-                    total += sensordata[ft]
+                    total += sensordata[ft] if reading is None else reading
             else:
                 for _ in range(n):
                     mujoco.mj_step1(m, d)
@@ -332,7 +334,7 @@ class World:
                     if self._targets:
                         self._apply_wrenches(m, d)
                     mujoco.mj_step2(m, d)
-                    total += sensordata[ft]
+                    total += sensordata[ft] if reading is None else reading
         finally:
             self._gt_fresh = False
         readings = self.sensor_readings

@@ -164,6 +164,8 @@ class WalkingController:
         self._feet0: dict[str, Footprint] = {}
         self._period: tuple = ()
         self._target_com = np.array([0.0, 0.0, com_height])
+        left, right = SoleTarget(np.zeros(3)), SoleTarget(np.zeros(3))
+        self._targets = (IKTargets(self._target_com, left, right), left, right)  # the IK's targets (step)
         self.ik_ms = 0.0  # the last IK step's duration [ms]
 
     # ---- estimation -----------------------------------------------------------------------------------
@@ -304,12 +306,10 @@ class WalkingController:
             measured_com = self.robot.mj_data.subtree_com[1].tolist()  # of the estimated configuration
             target_com[:2] = self.stabilizer.step(self.dt, (x, y), (vx, vy), (zx, zy), measured_com, self._zmp_measured)
         left_yaw, right_yaw = yaws[i]
-        targets = IKTargets(
-            target_com,
-            SoleTarget(soles[i, 0], left_yaw),
-            SoleTarget(soles[i, 1], right_yaw),
-            torso_yaw=left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau),
-        )
+        targets, left, right = self._targets  # (the same objects every step, rewritten)
+        left.position, left.yaw = soles[i, 0], left_yaw
+        right.position, right.yaw = soles[i, 1], right_yaw
+        targets.torso_yaw = left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau)
         if self.hands is not None:
             targets.left_hand, targets.right_hand = self.hands.step(
                 self.dt,
