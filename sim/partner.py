@@ -327,7 +327,8 @@ class MujocoPartner:
             (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
             (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
         )
-        self._state[:] = gx + dt * velocity[0], gy + dt * velocity[1], 0.0, *velocity
+        state = self._state
+        state[0], state[1], state[3], state[4] = gx + dt * velocity[0], gy + dt * velocity[1], *velocity
         self._hold()
 
     def record(self, steps: int, starts: np.ndarray | None = None, dt: float = 0.0) -> None:

@@ -278,3 +278,36 @@ def test_zmp_estimator_per_foot_cops_equal_the_wrench_sensor_path(robot):
         np.testing.assert_allclose(est.zmp, expected, atol=1e-12)
         assert est.normal_force == pytest.approx(f_tot[2], abs=1e-9)
     assert seen == {True, False}  # loaded and unloaded soles both met
+
+
+@needs_model
+def test_zmp_estimator_many_instants_equal_one_at_a_time_bit_for_bit(robot):
+    """estimate_many (the plant's true-ZMP rows, once a period) against estimate at each instant: the same ZMP bits
+    and contact flags, on states of a robot shaken by noisy joint targets (single, double and no support met)."""
+    from sim.world import World
+    from wholebody.estimation import ZmpEstimator
+
+    world = World()
+    world.reset("stand")
+    estimator = ZmpEstimator(robot)
+    rng = np.random.default_rng(5)
+    d = world.data
+    n = 40
+    rot, pos, below, readings = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3)), np.zeros((n, 2, 6))
+    expected = []
+    for i in range(n):
+        d.ctrl[:] = world.keyframe_ctrl() + rng.normal(0.0, 0.04, world.model.nu)
+        world.step(10)
+        data = d.sensordata.copy()
+        if i % 7 == 3:  # a sole lifted off (its sensor unloaded), or both
+            data[robot.sensor_slice("left_sole_force", 3)] = 0.0
+            if i % 2:
+                data[robot.sensor_slice("right_sole_force", 3)] = 0.0
+        robot.update(d.qpos)
+        expected.append(estimator.estimate(data))
+        estimator.poses(robot.mj_data, rot[i], pos[i], below[i])
+        estimator.readings(data, readings[i])
+    zmp, contact = estimator.estimate_many(rot, pos, below, readings)
+    assert zmp.tobytes() == np.array([e.zmp for e in expected]).tobytes()
+    assert contact.tolist() == [[e.left_contact, e.right_contact] for e in expected]
+    assert {tuple(c) for c in contact.tolist()} >= {(True, True), (False, True), (False, False)}
