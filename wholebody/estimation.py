@@ -274,9 +274,9 @@ class ZmpEstimator:
         fz = f[2][:, 0] + f[2][:, 1]
         contact = f[2] > self.min_normal_force
         valid = fz > self.min_normal_force
-        with np.errstate(divide="ignore", invalid="ignore"):
-            zmp = np.stack([-(ny[:, 0] + ny[:, 1]) / fz, (nx[:, 0] + nx[:, 1]) / fz], axis=1)
-        zmp[~valid] = math.nan
+        zmp = np.full((len(fz), 2), math.nan)  # divided where valid only (no warning, no errstate: it costs 5 us)
+        np.divide(-(ny[:, 0] + ny[:, 1]), fz, out=zmp[:, 0], where=valid)
+        np.divide(nx[:, 0] + nx[:, 1], fz, out=zmp[:, 1], where=valid)
         return zmp, contact
 
 
