@@ -656,9 +656,11 @@ class WholeBodyIK:
             frames.update()
             np.copyto(err, frames.log)
             jlog = frames.jlog
-        # Body-frame Jacobians [R^T 0; 0 R^T] J, then jlog times them: mink's operations, in mink's row order.
-        np.matmul(self._rot_t, self._jac_split, self._jac_body)
-        np.matmul(jlog, self._jac_body6, self._w_frames)
+        # Body-frame Jacobians [R^T 0; 0 R^T] J, then jlog times them: mink's operations, in mink's row order; for
+        # the frames up to the last active one (_FRAMES order: the hands last), each frame's product on its own.
+        f = self._active[-1] + 1
+        np.matmul(self._rot_t[:f], self._jac_split[:f], self._jac_body[:f])
+        np.matmul(jlog[:f], self._jac_body6[:f], self._w_frames[:f])
         mujoco.mj_jacSubtreeCom(m, d, self._w_com, 1)
         np.subtract(self.com_task.target_com, self._subtree_com, self._e_com)
         rows, weight, weight_negated, w_act, e_act = self._rows[self._active[4:]]
