@@ -224,8 +224,8 @@ class MujocoPlant(Plant):
 
         Per control step: the controller's joint targets (``actuation_delay`` late), ``substeps`` physics steps,
         the controller's sensing, and the log, in the simulator's frame (true CoM, true sole poses, the ZMP of the
-        noise-free sensor means on the true soles). What is derived from the sole poses (their yaws) is computed
-        once for the whole period.
+        noise-free sensor means on the true soles). What is derived from the logged poses and readings (the soles'
+        yaws, the true ZMP and contacts, the base errors) is computed once for the whole period, the same numbers.
         """
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
@@ -247,11 +247,13 @@ class MujocoPlant(Plant):
         estimated_zmp, base_error = rows.zmp_estimated, rows.base_error
         # the base errors at the end: the estimated and the true base x, y of each row (views of both configurations)
         qpos_xy, d_qpos_xy, estimated_xy, true_xy = controller.qpos[:2], d.qpos[:2], np.zeros((n, 2)), np.zeros((n, 2))
-        # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
+        # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once; their rows are
+        # copied with take in mode "clip" (the indices are valid; mode "raise" with out= copies through a temporary).
         site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
         zmps = controller.zmp_estimator  # the true ZMP rows: at the end, from each row's sole poses and readings
-        sole_rot, sole_pos, sole_beyond, sole_readings = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3)), np.zeros((n, 2, 6))
+        sole_rot, sole_pos, sole_beyond = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
+        sole_readings = np.zeros((n, 2, 6))
         partner = self.partner
         if partner is not None:
             partner.record(n, rows.t - self.dt, self.dt)  # the steps' start times (as t_next - dt below)

@@ -319,7 +319,7 @@ class World:
             return
         m, d = self.model, self.data
         total, ft, sensordata = self._ft_sum, self._ft_adr, d.sensordata
-        reading = self._ft_view if isinstance(ft, slice) else None  # the F/T part of sensordata (a view)
+        reading = self._ft_view  # the F/T part of sensordata (a view; None if not contiguous)
         total[:] = 0.0
         try:
             if not self._targets and not self._rk4:
@@ -375,7 +375,8 @@ class World:
         if out is None:
             out = Sensors(self.model.nu)
         d, nu = self.data, self.model.nu
-        d.qpos.take(self._qadr, None, out.q, "clip")  # the methods: np.take adds a Python wrapper
+        # the methods (np.take adds a Python wrapper), mode "clip" (valid indices; "raise" copies through a temporary)
+        d.qpos.take(self._qadr, None, out.q, "clip")
         d.qvel.take(self._dadr, None, out.dq, "clip")
         self.sensor_readings.take(self._sensor_adr, None, out.buffer[2 * nu :], "clip")
         out.time = float(d.time)
