@@ -238,7 +238,8 @@ class MujocoPartner:
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
         self._push = world.data.xfrc_applied[self.bodies]  # (view) the constant force on each grip body [N]
-        self._push_xy, self._damping_xy = self._push[:, :2], self._damping[:, :2].copy()
+        self._damping_xy = self._damping[:, :2].copy()
+        self._hold_gains = list(zip(self._rest.tolist(), self._damping_xy.tolist(), strict=True))  # (_hold)
         self._qpos, self._qvel = world.data.qpos[self._q], world.data.qvel[self._v]  # (views) the grips' joints
         self._state = np.zeros(5)  # g (x, y, 0) [m], g' (x, y) [m/s]: :attr:`grip`, :attr:`grip_velocity` are views
         self._log_q, self._log_v, self._log_state = np.zeros((0, 3 * n)), np.zeros((0, 3 * n)), np.zeros((0, 5))
@@ -265,6 +266,7 @@ class MujocoPartner:
         self.following = self.spec.kind == "follower"
         self.release_time = None
         np.subtract(self.offsets, self._base, out=self._rest)
+        self._hold_gains = list(zip(self._rest.tolist(), self._damping_xy.tolist(), strict=True))  # (_hold)
         self._mean_offset = (-self._rest[:, :2].sum(axis=0)).tolist()  # sum of (base - offset): P = mean(base + q - o)
         self.height = float(self.offsets[:, 2].mean())  # the grip's height [m]
         self._push[:] = 0.0
@@ -273,9 +275,12 @@ class MujocoPartner:
 
     def _hold(self) -> None:
         """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (the support is
-        written at :meth:`start`)."""
-        np.add(self._rest, self._state[:3], out=self._spring)
-        np.multiply(self._damping_xy, self.grip_velocity, out=self._push_xy)
+        written at :meth:`start`); on Python floats (two numpy calls on (n, 3) rows cost twice the item writes)."""
+        gx, gy, gz, vx, vy = self._state.tolist()
+        spring, push = self._spring, self._push
+        for k, ((rx, ry, rz), (bx, by)) in enumerate(self._hold_gains):
+            spring[k, 0], spring[k, 1], spring[k, 2] = rx + gx, ry + gy, rz + gz
+            push[k, 0], push[k, 1] = bx * vx, by * vy
 
     @property
     def force(self) -> np.ndarray:

@@ -542,6 +542,11 @@ class WholeBodyIK:
             weight = np.concatenate([com_cost, -frame_cost.ravel()[rows[_COM_ROWS:]]])
             self._rows[hands] = rows, weight[:, None].copy(), -weight, w_act[: len(rows)], e_act[: len(rows)]
         self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE)  # frames with a task this tick (in _FRAMES)
+        self._active_sets = {  # (left hand task, right hand task) -> the frames with a task
+            (left, right): (*self._active, *(k for k, used in ((_LEFT_HAND, left), (_RIGHT_HAND, right)) if used))
+            for left in (False, True)
+            for right in (False, True)
+        }
         self._hess, self._grad = np.zeros((nv, nv)), np.zeros(nv)
         self._hess_diag = np.lib.stride_tricks.as_strided(self._hess, (nv,), ((nv + 1) * self._hess.itemsize,))
         # The joints after the free root (hinges and slides): qpos[7:], dofs 6: (views, fixed for the data's life).
@@ -603,12 +608,12 @@ class WholeBodyIK:
             _set_yaw_matrix(rot[_LEFT_SOLE], targets.left_sole.yaw)
             _set_yaw_matrix(rot[_RIGHT_SOLE], targets.right_sole.yaw)
         pos[_RIGHT_SOLE][:] = targets.right_sole.position
-        hands = []
-        for k, target in ((_LEFT_HAND, targets.left_hand), (_RIGHT_HAND, targets.right_hand)):
-            if target is not None:
-                pos[k][:] = target  # identity orientation (zero cost)
-                hands.append(k)
-        self._active = (_PELVIS, _TORSO, _LEFT_SOLE, _RIGHT_SOLE, *hands)
+        left, right = targets.left_hand, targets.right_hand  # identity orientations (zero cost)
+        if left is not None:
+            pos[_LEFT_HAND][:] = left
+        if right is not None:
+            pos[_RIGHT_HAND][:] = right
+        self._active = self._active_sets[left is not None, right is not None]
 
     def _mink_tasks(self) -> list[mink.Task]:
         """mink's tasks of this tick (after :meth:`_tasks`), in the order of the direct path's rows."""
