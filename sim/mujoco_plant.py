@@ -224,8 +224,8 @@ class MujocoPlant(Plant):
 
         Per control step: the controller's joint targets (``actuation_delay`` late), ``substeps`` physics steps,
         the controller's sensing, and the log, in the simulator's frame (true CoM, true sole poses, the ZMP of the
-        noise-free sensor means on the true soles). What is derived from the sole poses (their yaws) is computed
-        once for the whole period.
+        noise-free sensor means on the true soles). What is derived from the logged poses and readings (the soles'
+        yaws, the true ZMP and contacts, the base errors) is computed once for the whole period, the same numbers.
         """
         n = max(1, round((t1 - t0) / self.dt))
         t = t0 + self.dt * np.arange(n)
@@ -245,11 +245,15 @@ class MujocoPlant(Plant):
         d = self.world.data
         truth = self.world.sensor_readings  # the sensors' noise-free period means (view)
         estimated_zmp, base_error = rows.zmp_estimated, rows.base_error
-        qpos = controller.qpos  # the controller's estimated configuration (view)
-        # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once.
+        # the base errors at the end: the estimated and the true base x, y of each row (views of both configurations)
+        qpos_xy, d_qpos_xy, estimated_xy, true_xy = controller.qpos[:2], d.qpos[:2], np.zeros((n, 2)), np.zeros((n, 2))
+        # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once; their rows are
+        # copied with take in mode "clip" (the indices are valid; mode "raise" with out= copies through a temporary).
         site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
-        estimate_zmp = controller.zmp_estimator.estimate
+        zmps = controller.zmp_estimator  # the true ZMP rows: at the end, from each row's sole poses and readings
+        sole_rot, sole_pos, sole_beyond = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
+        sole_readings = np.zeros((n, 2, 6))
         partner = self.partner
         if partner is not None:
             partner.record(n, rows.t - self.dt, self.dt)  # the steps' start times (as t_next - dt below)
@@ -276,10 +280,11 @@ class MujocoPlant(Plant):
             true_com, true_vel = world.com_state()  # also refreshes the kinematics read below
             com[i] = true_com
             vel[i] = true_vel[:2]
-            true = estimate_zmp(truth, d)
-            zmp[i] = true.zmp
+            zmps.poses(d, sole_rot[i], sole_pos[i], sole_beyond[i])
+            zmps.readings(truth, sole_readings[i])
             estimated_zmp[i] = est.zmp
-            base_error[i] = qpos[0] - d.qpos[0], qpos[1] - d.qpos[1]
+            estimated_xy[i] = qpos_xy
+            true_xy[i] = d_qpos_xy
             if log_wrench:
                 wrench[i] = world.scheduled_wrench_at_com(t_next)
             if partner is not None:
@@ -288,13 +293,14 @@ class MujocoPlant(Plant):
                 partner.log(i)
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
-                    site_xpos.take(self._handles, axis=0, out=handle_xpos[i])
-            site_xpos.take(sole_sites, axis=0, out=sole_xpos[i])
-            site_xmat.take(sole_sites, axis=0, out=sole_xmat[i])
-            contact[i] = true.left_contact, true.right_contact
-            xpos.take(bodies, axis=0, out=translation[i])
-            xquat.take(bodies, axis=0, out=body_quat[i])
+                    site_xpos.take(self._handles, 0, handle_xpos[i], "clip")
+            site_xpos.take(sole_sites, 0, sole_xpos[i], "clip")
+            site_xmat.take(sole_sites, 0, sole_xmat[i], "clip")
+            xpos.take(bodies, 0, translation[i], "clip")
+            xquat.take(bodies, 0, body_quat[i], "clip")
         self._cause = self.world.fall_cause()
+        zmp[:], contact[:] = zmps.estimate_many(sole_rot, sole_pos, sole_beyond, sole_readings)
+        np.subtract(estimated_xy, true_xy, out=base_error)
         if partner is not None:
             hand_wrench[:] = hands.estimate_many(hand_rot, hand_pos, hand_beyond, hand_readings, com)
             wrench += hand_wrench

@@ -238,7 +238,8 @@ class MujocoPartner:
         self._spring = m.qpos_spring[self._q].reshape(n, 3)  # (view) the joints' rest positions (:meth:`update`)
         self._rest = np.zeros((n, 3))  # the rest positions' offsets from the grip (offsets - base, :meth:`start`)
         self._push = world.data.xfrc_applied[self.bodies]  # (view) the constant force on each grip body [N]
-        self._push_xy, self._damping_xy = self._push[:, :2], self._damping[:, :2].copy()
+        self._damping_xy = self._damping[:, :2].copy()
+        self._hold_gains = list(zip(self._rest.tolist(), self._damping_xy.tolist(), strict=True))  # (_hold)
         self._qpos, self._qvel = world.data.qpos[self._q], world.data.qvel[self._v]  # (views) the grips' joints
         self._state = np.zeros(5)  # g (x, y, 0) [m], g' (x, y) [m/s]: :attr:`grip`, :attr:`grip_velocity` are views
         self._log_q, self._log_v, self._log_state = np.zeros((0, 3 * n)), np.zeros((0, 3 * n)), np.zeros((0, 5))
@@ -252,7 +253,8 @@ class MujocoPartner:
         self.path = spec.path
         self.following = spec.kind == "follower"
         self.release_time: float | None = None
-        self._path_end = self._path_start = np.zeros((0, 2, 3))  # the path over a period (:meth:`record`)
+        self._path_end = self._path_start = None  # the path over a period (:meth:`record`), sampled when needed
+        self._starts, self._dt = np.zeros(0), 0.0  # the period's step start times [s] and step [s] (:meth:`record`)
 
     def start(self, data) -> None:
         """At t = 0 (the world just reset): the grip where the handles are, its path from there."""
@@ -264,6 +266,7 @@ class MujocoPartner:
         self.following = self.spec.kind == "follower"
         self.release_time = None
         np.subtract(self.offsets, self._base, out=self._rest)
+        self._hold_gains = list(zip(self._rest.tolist(), self._damping_xy.tolist(), strict=True))  # (_hold)
         self._mean_offset = (-self._rest[:, :2].sum(axis=0)).tolist()  # sum of (base - offset): P = mean(base + q - o)
         self.height = float(self.offsets[:, 2].mean())  # the grip's height [m]
         self._push[:] = 0.0
@@ -272,9 +275,12 @@ class MujocoPartner:
 
     def _hold(self) -> None:
         """The grip into MuJoCo: the joints' rest positions at ``g + offset`` and the b_p g' force (the support is
-        written at :meth:`start`)."""
-        np.add(self._rest, self._state[:3], out=self._spring)
-        np.multiply(self._damping_xy, self.grip_velocity, out=self._push_xy)
+        written at :meth:`start`); on Python floats (two numpy calls on (n, 3) rows cost twice the item writes)."""
+        gx, gy, gz, vx, vy = self._state.tolist()
+        spring, push = self._spring, self._push
+        for k, ((rx, ry, rz), (bx, by)) in enumerate(self._hold_gains):
+            spring[k, 0], spring[k, 1], spring[k, 2] = rx + gx, ry + gy, rz + gz
+            push[k, 0], push[k, 1] = bx * vx, by * vy
 
     @property
     def force(self) -> np.ndarray:
@@ -297,7 +303,12 @@ class MujocoPartner:
         if self.release_time is not None and t >= self.release_time:
             self.following = True
         if not self.following:
-            state = self.path.sample(np.array([t + dt]))[0] if i is None else self._path_end[i]
+            if i is None:
+                state = self.path.sample(np.array([t + dt]))[0]
+            else:
+                if self._path_end is None:  # the period's path, at its first leading step
+                    self._path_end = self.path.sample(self._starts + self._dt)
+                state = self._path_end[i]
             self.grip[:], self.grip_velocity[:] = state[:, 0], state[:, 1]
             self._hold()
             return
@@ -309,26 +320,31 @@ class MujocoPartner:
         vx, vy = sum(v[0::3]) / n, sum(v[1::3]) / n
         stiffness, damping = spec.admittance_stiffness, spec.admittance_damping
         if stiffness > 0.0:
-            ox, oy = (self.path.sample(np.array([t]))[0] if i is None else self._path_start[i])[:, 0].tolist()
+            if i is None:
+                ox, oy = self.path.sample(np.array([t]))[0, :, 0].tolist()
+            else:
+                if self._path_start is None:  # the period's path, at its first following step
+                    self._path_start = self.path.sample(self._starts)
+                ox, oy = self._path_start[i, :, 0].tolist()
         else:
             ox, oy = gx, gy
         velocity = (
             (-kx * (gx - px) + bx * vx + stiffness * (ox - gx)) / (damping + bx),
             (-ky * (gy - py) + by * vy + stiffness * (oy - gy)) / (damping + by),
         )
-        self._state[:] = gx + dt * velocity[0], gy + dt * velocity[1], 0.0, *velocity
+        state = self._state
+        state[0], state[1], state[3], state[4] = gx + dt * velocity[0], gy + dt * velocity[1], *velocity
         self._hold()
 
     def record(self, steps: int, starts: np.ndarray | None = None, dt: float = 0.0) -> None:
         """Start logging a control period of ``steps`` steps (:meth:`log` after each, :meth:`logged` at its end);
         with ``starts`` (steps,) [s], the steps' start times, and their length ``dt`` [s], the path is sampled for the
-        whole period here (at ``starts + dt``, and at ``starts`` for the admittance's stiffness), for
-        :meth:`update` with ``i``."""
+        whole period at once, for :meth:`update` with ``i`` (at ``starts + dt`` at the first step that leads, at
+        ``starts`` at the first that follows with the admittance's stiffness; a partner that only follows without
+        it never samples its path)."""
         if starts is not None:
-            starts = np.asarray(starts, dtype=float)
-            self._path_end = self.path.sample(starts + dt)
-            if self.spec.admittance_stiffness > 0.0:
-                self._path_start = self.path.sample(starts)
+            self._starts, self._dt = np.asarray(starts, dtype=float), dt
+            self._path_end = self._path_start = None
         if len(self._log_q) != steps:
             self._log_q, self._log_v = np.zeros((steps, self._log_q.shape[1])), np.zeros((steps, self._log_v.shape[1]))
             self._log_state = np.zeros((steps, 5))
