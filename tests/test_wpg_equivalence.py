@@ -201,10 +201,12 @@ def test_cached_maps_give_the_qp_of_a_wpg_that_caches_nothing_at_every_tick(name
 
     def checked(tick, relax=False):
         answer = assemble(tick, relax)
+        # heights that differ from the last plan's (a changing f^z) are used once: nothing is kept under them
+        moved = cached.plan is not None and not np.array_equal(tick.zmp_height, cached.plan.zmp_height)
         for relaxed in (relax, not relax):
             assemble(tick, relaxed)
             a, b = assemble(tick, relaxed), reference._problem(tick, relaxed)
-            from_maps.append(any(a.C is maps.C for maps in cached._maps._entries.values()))
+            from_maps.append((moved, any(a.C is maps.C for maps in cached._maps._entries.values())))
             for name in ("H", "g", "C", "lower", "upper"):
                 u, v = getattr(a, name), getattr(b, name)
                 finite = np.isfinite(v)
@@ -217,7 +219,11 @@ def test_cached_maps_give_the_qp_of_a_wpg_that_caches_nothing_at_every_tick(name
     log = run_lipm(cached, 6.0, s["cmd"], wrench_at)
     run_lipm(fresh, 6.0, s["cmd"], wrench_at)
     assert log.failures == 0 and len(problems) == 60
-    assert len(from_maps) == 120 and all(from_maps)
+    assert len(from_maps) == 120
+    assert all(used != moved for moved, used in from_maps)
+    moved = sum(moved for moved, _ in from_maps) // 2
+    # f^z ramps in from 1 s to 4 s there: 30 ticks, and the first after it (its linear prediction still slopes)
+    assert moved == (31 if name == "finite_linear" else 0)
     # (the solver's kept workspace and a fresh solve differ by ~1e-11: the walks are equal to 1e-9, not bitwise)
     np.testing.assert_allclose(cached.plan.jerk, fresh.plan.jerk, rtol=0, atol=1e-9)
     # the last tick's QP, from cached maps on one side, built afresh on the other

@@ -68,3 +68,44 @@ def test_importing_wpg_loads_neither_mujoco_mink_nor_rerun():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def leader_problem():
+    """A leader's QP (100 variables: the wrench over the horizon, +-20 N, +-20 N m), its bounds active."""
+    from wpg.formulations import Weights, make_formulation
+    from wpg.terms import WrenchBox
+    from wpg.trajectory import ComTrajectory
+
+    trajectory = ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 4.0, start_time=0.5)
+    form = make_formulation(
+        "leader", Weights(jerk=10.0, wrench=1e-4), trajectory=trajectory, wrench_bounds=WrenchBox(20.0, 20.0)
+    )
+    wpg = WalkingPatternGenerator(WpgConfig(), form)
+    run_lipm(wpg, 2.0, (0.0, 0.0, 0.0), lambda t: np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0]))
+    return wpg.last_problem
+
+
+def test_daqp_least_distance_path_answers_like_daqps_own_setup():
+    from wpg.solver import DaqpBackend
+
+    problem = leader_problem()
+    assert problem.size[0] >= DaqpBackend().factorise_from  # the path under test
+    x, y, _ = DaqpBackend().solve(problem, None)
+    x_own, y_own, _ = DaqpBackend(factorise_from=10**9).solve(problem, None)
+    assert np.count_nonzero(y) > 10  # a problem with many active rows, the wrench box's among them
+    np.testing.assert_allclose(x, x_own, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(y, y_own, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x, exact(problem, y_own), rtol=0, atol=1e-6)
+    # a random problem with finite and infinite bounds, warm-started from its own active set
+    rng = np.random.default_rng(4)
+    n, m = 70, 90
+    A = rng.normal(size=(n, n))
+    C = rng.normal(size=(m, n))
+    lower, upper = -rng.uniform(0.1, 1.0, m), rng.uniform(0.1, 1.0, m)
+    lower[::3], upper[1::3] = -np.inf, np.inf
+    random = QpProblem(A @ A.T + np.eye(n), 10.0 * rng.normal(size=n), C, lower, upper)
+    x, y, _ = DaqpBackend().solve(random, None)
+    x_own, y_own, _ = DaqpBackend(factorise_from=10**9).solve(random, None)
+    assert np.count_nonzero(y) > 5
+    np.testing.assert_allclose(x, x_own, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(y, y_own, rtol=0, atol=1e-9)

@@ -247,6 +247,7 @@ class WalkingPatternGenerator:
         self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
         self._motion: BoundedCache[Kinematics] = BoundedCache(cache_size)  # without the ZMP
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
+        self._zmp_base: BoundedCache[np.ndarray] = BoundedCache(cache_size)  # the ZMP's Jacobian at h = 0
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
@@ -700,31 +701,46 @@ class WalkingPatternGenerator:
 
         return self._motion.get(tick.motion_key, build)
 
-    def _kinematics_of(self, tick: _Tick) -> Kinematics:
-        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached)."""
+    def _kinematics_of(self, tick: _Tick, keep: bool = True) -> Kinematics:
+        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached when ``keep``).
+        The pair is affine in the heights h (``O_u = pos_u - h acc_u``, ``c^z / (m g - f^z) = h / m``): from the
+        motion's Jacobians, row-scaled by h, with the same float operations as assembling O_u, O_x afresh."""
 
         def build() -> Kinematics:
             layout, N, motion = tick.layout, tick.layout.horizon, self._motion_of(tick)
-            Ox, Ou = self.preview.zmp_matrices(tick.zmp_height)
-            J_zmp = _per_axis(layout, Ou)
-            centre_var = tick.pattern.centre_var
-            rows = np.flatnonzero(centre_var >= 0)
-            J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
-            J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
-            J_force, S_force = motion.force
-            # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
-            cz_load = np.tile(tick.zmp_height / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
-            J_zmp += cz_load * J_force
-            S_zmp = np.kron(np.eye(2), Ox) + cz_load * S_force
+            base = self._zmp_base.get(tick.motion_key, lambda: self._zmp_base_of(tick, motion))
+            h = tick.zmp_height
+            h2 = np.tile(h, 2)[:, None]
+            J_zmp = base - h2 * motion.acceleration[0]  # O_u on the jerks, -1 on the support centres' steps
+            S_zmp = motion.position[1] - h2 * motion.acceleration[1]  # O_x
+            if tick.motion_key[2]:  # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
+                J_force, S_force = motion.force
+                cz_load = np.tile(h / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
+                J_zmp += cz_load * J_force
+                S_zmp += cz_load * S_force
             if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
-                inverse_load = tick.zmp_height / (self.config.model.mass * self.config.model.com_height)
+                inverse_load = h / (self.config.model.mass * self.config.model.com_height)
                 J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
                 J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
             J_zmp.setflags(write=False)
             S_zmp.setflags(write=False)
-            return dataclasses.replace(motion, zmp=(J_zmp, S_zmp))
+            return Kinematics(motion.position, motion.velocity, motion.acceleration, (J_zmp, S_zmp), motion.force)
 
-        return self._kinematics.get(tick.kinematics_key, build)
+        if keep:
+            return self._kinematics.get(tick.kinematics_key, build)
+        return self._kinematics.lookup(tick.kinematics_key) or build()
+
+    @staticmethod
+    def _zmp_base_of(tick: _Tick, motion: Kinematics) -> np.ndarray:
+        """The ZMP's Jacobian at h = 0: the CoM position's, -1 on the step that centres each sample's support."""
+        layout, N = tick.layout, tick.layout.horizon
+        base = motion.position[0].copy()
+        centre_var = tick.pattern.centre_var
+        rows = np.flatnonzero(centre_var >= 0)
+        base[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
+        base[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
+        base.setflags(write=False)
+        return base
 
     def _force_model(self) -> tuple:
         """What the horizontal force over the horizon depends on, besides the parameters: nothing (a predicted
@@ -750,13 +766,14 @@ class WalkingPatternGenerator:
                 S[axis * N : (axis + 1) * N, 3 * axis + 1] += b
         return J, S
 
-    def _data(self, tick: _Tick, zmp: bool = True) -> TickData:
-        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see."""
+    def _data(self, tick: _Tick, zmp: bool = True, keep: bool = True) -> TickData:
+        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see
+        (``keep``: the kinematics with the ZMP are cached)."""
         return TickData(
             layout=tick.layout,
             params=tick.params,
             period=self.config.period,
-            kinematics=self._kinematics_of(tick) if zmp else self._motion_of(tick),
+            kinematics=self._kinematics_of(tick, keep) if zmp else self._motion_of(tick),
             region_yaw=tick.region_yaw,
             steps=tick.steps,
             contact_sample=tick.pattern.contact_sample,
@@ -776,13 +793,16 @@ class WalkingPatternGenerator:
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
         evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
         differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
-        and ``g`` and their rows come from what is kept for the structure without the heights."""
+        and ``g`` and their rows come from what is kept for the structure without the heights. Nothing is kept under
+        such a tick's heights (the next tick brings others): its ZMP pieces are built and used once."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
+        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
         built: dict[bool, TickData] = {}
+        residuals: dict[int, np.ndarray] = {}  # of the objectives reading the ZMP, evaluated at P for H
 
         def data(zmp: bool = True) -> TickData:  # built at most once each, and only when something is missing
             if zmp not in built:
-                built[zmp] = self._data(tick, zmp)
+                built[zmp] = self._data(tick, zmp, keep=not moved)
             return built[zmp]
 
         def term_costs() -> tuple:
@@ -803,15 +823,18 @@ class WalkingPatternGenerator:
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
             parts = self._term_costs.get(costs_key, term_costs)
             H, weighted = 0, ()
-            for term, part in zip(form.active_objectives, parts, strict=True):
+            for i, (term, part) in enumerate(zip(form.active_objectives, parts, strict=True)):
                 if part is None:
-                    J, _ = term.residual(data(), column)
+                    J, residuals[i] = term.residual(data(), column)
                     WJt = term.weight * J.T
                     part = (WJt, WJt @ J)
                 H, weighted = H + part[1], (*weighted, part[0])
             return H, weighted
 
-        H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
+        if moved:  # (looked up all the same: the heights may come back)
+            H, weighted = self._costs.lookup((form.key, tick.kinematics_key, tick.params.key)) or hessian()
+        else:
+            H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
         key = (form.key, relax, tick.structure)
         maps = self._maps.lookup(key)
         if maps is None and key in self._seen:
@@ -819,14 +842,15 @@ class WalkingPatternGenerator:
         if maps is not None:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
-        self._seen.put(key, True)
+        if not moved:
+            self._seen.put(key, True)
         # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
-        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
         parts = (self._term_costs.lookup(costs_key) if moved else None) or (None,) * len(weighted)
         g = 0
-        for term, WJt, part in zip(form.active_objectives, weighted, parts, strict=True):
+        for i, (term, WJt, part) in enumerate(zip(form.active_objectives, weighted, parts, strict=True)):
             if part is None:
-                g = g - WJt @ term.residual(data(), column)[1][:, 0]
+                r = residuals[i] if i in residuals else term.residual(data(), column)[1]
+                g = g - WJt @ r[:, 0]
             else:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])

@@ -151,16 +151,33 @@ class DaqpBackend(QpBackend):
     tick), a workspace (``daqp.Model``) is kept for the pair and only g and the bounds are updated:
     the same computation as a fresh ``daqp.solve``, without the factorisation. H and C must
     therefore not be modified in place.
+
+    DAQP's own setup is unblocked C, O(n^2 m): 0.48 ms of a 0.53 ms one-off solve of the leader's QP
+    (98 variables, 134 rows; its H and C change every tick with a measured f^z). A one-off problem of
+    ``factorise_from`` variables or more is therefore handed to DAQP already as the least-distance problem
+    DAQP reduces every QP to, factorised by LAPACK: ``H = R^T R``, ``u = R x + R^{-T} g``,
+    ``min 1/2 |u|^2  s.t.  lower + M v <= M u <= upper + M v`` with ``M = C R^{-1}``, ``v = R^{-T} g``
+    (``H = None`` tells DAQP the Hessian is the identity); x = R^{-1} (u - v), and the multipliers are
+    those of C's rows unchanged (``H x + g + C^T y = R^T (u + M^T y)``). Below that size DAQP's setup is
+    the faster (the standard WPG's 34 x 70: 39 us against 72 us).
     """
 
     name = "daqp"
 
-    def __init__(self, primal_tol: float = 1e-10, max_models: int = 32):
+    def __init__(self, primal_tol: float = 1e-10, max_models: int = 32, factorise_from: int = 64):
         import daqp
+        from scipy.linalg import blas, lapack
 
-        self._daqp = daqp
+        self._daqp, self._blas, self._lapack = daqp, blas, lapack
+        try:  # the factorisation is too small for BLAS threads: on 2 busy cores they made it 10-50x slower
+            from threadpoolctl import ThreadpoolController
+
+            self._blas_threads = ThreadpoolController().select(user_api="blas")
+        except ImportError:  # the same answers, at the BLAS's own thread count
+            self._blas_threads = None
         self.primal_tol = primal_tol
         self.max_models = max_models
+        self.factorise_from = factorise_from
         self._models: dict[tuple[int, int], tuple] = {}  # (id H, id C) -> (H, C, model or None, last data)
 
     def solve(self, problem, warm_start):
@@ -189,6 +206,8 @@ class DaqpBackend(QpBackend):
             self._models.pop(next(iter(self._models)))
         if model is not None:
             x, _, flag, info = model.solve()
+        elif problem.size[0] >= self.factorise_from:
+            x, flag, info = self._least_distance(problem, upper, lower, sense)
         else:
             x, _, flag, info = self._daqp.solve(
                 problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
@@ -197,6 +216,30 @@ class DaqpBackend(QpBackend):
             self._models.pop(key, None)  # set up afresh next time
             raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
         return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
+
+
+    def _least_distance(self, problem, upper, lower, sense):
+        """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
+        if self._blas_threads is None:
+            return self._reduced(problem, upper, lower, sense)
+        with self._blas_threads.limit(limits=1):
+            return self._reduced(problem, upper, lower, sense)
+
+    def _reduced(self, problem, upper, lower, sense):
+        R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
+        if failed:  # not positive definite: DAQP's own setup says how it fails
+            x, _, flag, info = self._daqp.solve(
+                problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+            )
+            return x, flag, info
+        M = self._blas.dtrsm(1.0, R, problem.C.T, trans_a=1).T  # (C R^{-1}), C-ordered: R^{-T} C^T transposed
+        v = self._lapack.dtrtrs(R, problem.g, trans=1)[0]
+        shift = M @ v
+        u, _, flag, info = self._daqp.solve(
+            None, None, M, upper + shift, lower + shift, sense, primal_tol=self.primal_tol, eps_prox=0.0
+        )
+        u -= v
+        return self._lapack.dtrtrs(R, u)[0], flag, info
 
 
 BACKENDS = {cls.name: cls for cls in (ProxsuiteBackend, DaqpBackend)}
