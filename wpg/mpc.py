@@ -31,6 +31,7 @@ and ticks again at the next period.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import time
@@ -718,10 +719,11 @@ class WalkingPatternGenerator:
                 cz_load = np.tile(h / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
                 J_zmp += cz_load * J_force
                 S_zmp += cz_load * S_force
-            if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
+            if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y (entries 0 until now)
                 inverse_load = h / (self.config.model.mass * self.config.model.com_height)
-                J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
-                J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
+                x_rows, y_rows = self._torque_entries(layout)
+                J_zmp[x_rows] = inverse_load
+                J_zmp[y_rows] = -inverse_load
             J_zmp.setflags(write=False)
             S_zmp.setflags(write=False)
             return Kinematics(motion.position, motion.velocity, motion.acceleration, (J_zmp, S_zmp), motion.force)
@@ -729,6 +731,13 @@ class WalkingPatternGenerator:
         if keep:
             return self._kinematics.get(tick.kinematics_key, build)
         return self._kinematics.lookup(tick.kinematics_key) or build()
+
+    @staticmethod
+    @functools.lru_cache(maxsize=8)
+    def _torque_entries(layout: Layout) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """(rows, columns) of the ZMP's x rows on n^y and of its y rows on n^x, sample by sample."""
+        N, k = layout.horizon, np.arange(layout.horizon)
+        return (k, layout.torque_axis(1).start + k), (N + k, layout.torque_axis(0).start + k)
 
     @staticmethod
     def _zmp_base_of(tick: _Tick, motion: Kinematics) -> np.ndarray:
@@ -796,7 +805,7 @@ class WalkingPatternGenerator:
         and ``g`` and their rows come from what is kept for the structure without the heights. Nothing is kept under
         such a tick's heights (the next tick brings others): its ZMP pieces are built and used once."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
-        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
+        moved = self.plan is not None and bool((tick.zmp_height != self.plan.zmp_height).any())
         built: dict[bool, TickData] = {}
         residuals: dict[int, np.ndarray] = {}  # of the objectives reading the ZMP, evaluated at P for H
 
@@ -807,7 +816,8 @@ class WalkingPatternGenerator:
 
         def term_costs() -> tuple:
             """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
-            ``r = R P[cols]`` as (R, cols)."""
+            ``r = R P[cols]`` as (R, cols); then the sum of the W J^T J before the first objective reading the ZMP,
+            and how many they are."""
             parts, identity = [], np.eye(tick.params.size)
             for term in form.active_objectives:
                 if term.reads_zmp:
@@ -816,14 +826,20 @@ class WalkingPatternGenerator:
                     J, R = term.residual(data(False), identity)
                     WJt = term.weight * J.T
                     parts.append((WJt, WJt @ J, *_trimmed(R)))
-            return tuple(parts)
+            leading = next((i for i, part in enumerate(parts) if part is None), len(parts))
+            prefix = 0
+            for part in parts[:leading]:  # (summed in the objectives' order, as below)
+                prefix = prefix + part[1]
+            return tuple(parts), prefix, leading
 
         costs_key = (form.key, tick.motion_key, tick.params.key)
 
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
-            parts = self._term_costs.get(costs_key, term_costs)
-            H, weighted = 0, ()
+            parts, H, leading = self._term_costs.get(costs_key, term_costs)
+            weighted = tuple(part[0] for part in parts[:leading])
             for i, (term, part) in enumerate(zip(form.active_objectives, parts, strict=True)):
+                if i < leading:
+                    continue
                 if part is None:
                     J, residuals[i] = term.residual(data(), column)
                     WJt = term.weight * J.T
@@ -845,7 +861,8 @@ class WalkingPatternGenerator:
         if not moved:
             self._seen.put(key, True)
         # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
-        parts = (self._term_costs.lookup(costs_key) if moved else None) or (None,) * len(weighted)
+        kept = self._term_costs.lookup(costs_key) if moved else None
+        parts = kept[0] if kept is not None else (None,) * len(weighted)
         g = 0
         for i, (term, WJt, part) in enumerate(zip(form.active_objectives, weighted, parts, strict=True)):
             if part is None:
