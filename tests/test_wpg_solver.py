@@ -109,3 +109,17 @@ def test_daqp_least_distance_path_answers_like_daqps_own_setup():
     assert np.count_nonzero(y) > 5
     np.testing.assert_allclose(x, x_own, rtol=0, atol=1e-9)
     np.testing.assert_allclose(y, y_own, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("factorise_from", [64, 10**9], ids=["least_distance", "daqp_setup"])
+def test_a_warm_start_from_the_answer_needs_no_iteration(factorise_from):
+    """Rows active at their lower bound (y < 0) must start there: marked active at the upper one, DAQP first
+    has to drop and re-add each (23 iterations on this problem, 27 from no active set)."""
+    from wpg.solver import DaqpBackend
+
+    problem = leader_problem()
+    x, y, _ = DaqpBackend(factorise_from=factorise_from).solve(problem, None)
+    assert np.count_nonzero(y < 0) > 3 and np.count_nonzero(y > 0) > 3
+    again = DaqpBackend(factorise_from=factorise_from).solve(problem, (x, y))
+    np.testing.assert_allclose(again[0], x, rtol=0, atol=1e-9)
+    assert again[2] <= 1

@@ -185,7 +185,8 @@ class DaqpBackend(QpBackend):
         upper = np.where(np.isfinite(problem.upper), problem.upper, 1e30)
         m = problem.size[1]
         if warm_start is not None and warm_start[1].shape == (m,):
-            sense = (warm_start[1] != 0.0).astype(np.int32)  # start from the previous active set
+            # start from the previous active set, each row at the bound it held: DAQP's ACTIVE (1) | LOWER (2)
+            sense = np.where(warm_start[1] > 0.0, 1, np.where(warm_start[1] < 0.0, 3, 0)).astype(np.int32)
         else:
             sense = np.zeros(m, dtype=np.int32)
         key = (id(problem.H), id(problem.C))
