@@ -26,12 +26,12 @@ def uncached(wpg: WalkingPatternGenerator) -> WalkingPatternGenerator:
     return fresh
 
 
-def leader(viability: bool = False) -> WalkingPatternGenerator:
+def leader(viability: bool = False, prediction: str = "constant") -> WalkingPatternGenerator:
     trajectory = ComTrajectory([[0.0, 0.0], [1.0, 0.0]], 10.0, start_time=1.0)
     form = make_formulation(
         "leader", Weights(jerk=10.0, wrench=1e-4), trajectory=trajectory, wrench_bounds=WrenchBox(20.0, 20.0)
     )
-    return WalkingPatternGenerator(WpgConfig(viability=viability), form)
+    return WalkingPatternGenerator(WpgConfig(viability=viability, prediction=prediction), form)
 
 
 def assert_same_qp(a, b):
@@ -44,15 +44,21 @@ def assert_same_qp(a, b):
         np.testing.assert_allclose(x[finite], y[finite], rtol=0, atol=1e-12 * scale, err_msg=name)
 
 
-@pytest.mark.parametrize("viability", [False, True], ids=["paper", "viability"])
-def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_keeps_the_rest(viability):
-    wpg = leader(viability)
+@pytest.mark.parametrize(
+    "viability, prediction",
+    [(False, "constant"), (True, "constant"), (False, "linear")],
+    ids=["paper", "viability", "linear"],
+)
+def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_keeps_the_rest(viability, prediction):
+    """(With the linear prediction the heights differ from sample to sample too: each row at its own.)"""
+    wpg = leader(viability, prediction)
     plant = LipmPlant(wpg.config.model, np.zeros((2, 3)))
     rng = np.random.default_rng(3)
     for i in range(60):
         t = i * wpg.config.period
         wrench = np.zeros(6) if wpg.plan is None else wpg.plan.sample_wrench(t)[0].copy()
-        wrench[2] = rng.uniform(-30.0, 30.0)  # the hands' measured vertical force [N]
+        # the hands' measured vertical force [N]; its change extrapolated over 1.6 s stays below m g
+        wrench[2] = rng.uniform(-30.0, 30.0) if prediction == "constant" else -10.0 + 5.0 * np.sin(t) + rng.normal()
         fresh = uncached(wpg)
         plan = wpg.tick(t, plant.state, wrench)
         fresh.tick(t, plant.state, wrench)
@@ -63,7 +69,7 @@ def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_keeps
     # and nothing is kept under them: what is kept is the first tick's (no plan before it to differ from)
     assert len(wpg._kinematics) == len(wpg._costs) == len(wpg._seen) == 1
     # what does not read the ZMP is kept: the structures of a straight walk come back every step
-    for cache in (wpg._motion, wpg._term_costs, wpg._constraint_maps):
+    for cache in (wpg._motion, wpg._term_costs, wpg._constraint_maps, wpg._zmp_pieces):
         assert cache.hits > 0.5 * (cache.hits + cache.misses), (cache.hits, cache.misses)
 
 

@@ -252,6 +252,7 @@ class WalkingPatternGenerator:
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
+        self._zmp_pieces: BoundedCache[tuple] = BoundedCache(cache_size)  # of those reading it row by row
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -814,6 +815,12 @@ class WalkingPatternGenerator:
                 built[zmp] = self._data(tick, zmp, keep=not moved)
             return built[zmp]
 
+        if moved:  # the pieces of the terms reading the ZMP row by row, at h = 0 and 1 (wpg.terms.zmp_rows)
+            affine_objectives, affine_constraints = self._zmp_affine(tick, relax)
+            h = tick.zmp_height
+        else:
+            affine_objectives = affine_constraints = None
+
         def term_costs() -> tuple:
             """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
             ``r = R P[cols]`` as (R, cols); then the sum of the W J^T J before the first objective reading the ZMP,
@@ -841,7 +848,13 @@ class WalkingPatternGenerator:
                 if i < leading:
                     continue
                 if part is None:
-                    J, residuals[i] = term.residual(data(), column)
+                    if affine_objectives and affine_objectives[i] is not None:
+                        J0, J1, R0, R1, cols, rows = affine_objectives[i]
+                        hr = h[rows]
+                        J = J0 + hr[:, None] * J1
+                        residuals[i] = (R0 @ p[cols] + hr * (R1 @ p[cols]))[:, None]
+                    else:
+                        J, residuals[i] = term.residual(data(), column)
                     WJt = term.weight * J.T
                     part = (WJt, WJt @ J)
                 H, weighted = H + part[1], (*weighted, part[0])
@@ -876,8 +889,14 @@ class WalkingPatternGenerator:
         kept = self._constraint_maps.lookup(kept_key) if moved else None
         if moved and kept is None:  # for the next ticks of this structure
             self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
-        for c, part in zip(constraints, kept or (None,) * len(constraints), strict=True):
-            if part is None:
+        for j, (c, part) in enumerate(zip(constraints, kept or (None,) * len(constraints), strict=True)):
+            if part is None and affine_constraints and affine_constraints[j] is not None:
+                C0, C1, B0, B1, cols, rows = affine_constraints[j]
+                hr = h[rows]
+                C = C0 + hr[:, None] * C1
+                bounds = B0 @ p[cols] + np.concatenate([hr, hr]) * (B1 @ p[cols])
+                pieces.append((C, bounds[: len(C)], bounds[len(C) :]))
+            elif part is None:
                 C, lower, upper = c.bounds(data(), column)
                 pieces.append((C, lower[:, 0], upper[:, 0]))
             else:
@@ -887,6 +906,50 @@ class WalkingPatternGenerator:
         C = np.vstack([b[0] for b in pieces])
         lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
+
+    def _zmp_affine(self, tick: _Tick, relax: bool) -> tuple[tuple | None, tuple | None]:
+        """Of each active objective and each constraint reading the ZMP row by row (``zmp_rows``; else None), on the
+        identity: ``(J0, J1, R0, R1, cols, rows)``, ``J = J0 + diag(h[rows]) J1`` and ``r = (R0 + diag(h[rows]) R1)
+        P[cols]``; ``(C0, C1, B0, B1, cols, rows)``, likewise for C and ``[lower; upper]``. From the terms at ZMP
+        heights 0 and 1, cached under the structure without the heights; (None, None) for a WPG that caches nothing
+        (its terms are evaluated at the tick's heights)."""
+        form = self.formulation
+        if self._zmp_pieces.capacity == 0:
+            return None, None
+
+        def build() -> tuple[tuple, tuple]:
+            N, identity = tick.layout.horizon, np.eye(tick.params.size)
+            at = []
+            for value in (0.0, 1.0):
+                heights = np.full(N, value)
+                at.append(
+                    self._data(
+                        dataclasses.replace(tick, zmp_height=heights, kinematics_key=(tick.motion_key, heights.tobytes())),
+                        keep=False,
+                    )
+                )
+            objectives = []
+            for term in form.active_objectives:
+                rows = term.zmp_rows(at[0]) if term.reads_zmp else None
+                if rows is None:
+                    objectives.append(None)
+                    continue
+                (J0, R0), (J1, R1) = (term.residual(d, identity) for d in at)
+                R, cols = _trimmed(np.vstack([R0, R1 - R0]))
+                objectives.append((J0, J1 - J0, R[: len(R0)], R[len(R0) :], cols, rows))
+            constraints = []
+            for c in self._constraints(relax):
+                rows = c.zmp_rows(at[0]) if c.reads_zmp else None
+                if rows is None:
+                    constraints.append(None)
+                    continue
+                (C0, lo0, up0), (C1, lo1, up1) = (c.bounds(d, identity) for d in at)
+                B0, B1 = np.vstack([lo0, up0]), np.vstack([lo1, up1])
+                B, cols = _trimmed(np.vstack([B0, B1 - B0]))
+                constraints.append((C0, C1 - C0, B[: len(B0)], B[len(B0) :], cols, rows))
+            return tuple(objectives), tuple(constraints)
+
+        return self._zmp_pieces.get((form.key, relax, tick.structure_without_zmp), build)
 
     @staticmethod
     def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:

@@ -172,9 +172,9 @@ class DaqpBackend(QpBackend):
         try:  # the factorisation is too small for BLAS threads: on 2 busy cores they made it 10-50x slower
             from threadpoolctl import ThreadpoolController
 
-            self._blas_threads = ThreadpoolController().select(user_api="blas")
+            self._blas_libraries = ThreadpoolController().select(user_api="blas").lib_controllers
         except ImportError:  # the same answers, at the BLAS's own thread count
-            self._blas_threads = None
+            self._blas_libraries = []
         self.primal_tol = primal_tol
         self.max_models = max_models
         self.factorise_from = factorise_from
@@ -221,10 +221,14 @@ class DaqpBackend(QpBackend):
 
     def _least_distance(self, problem, upper, lower, sense):
         """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
-        if self._blas_threads is None:
+        threads = [library.get_num_threads() for library in self._blas_libraries]
+        for library in self._blas_libraries:  # (threadpoolctl's limit() does this, and collects their info: 11 us)
+            library.set_num_threads(1)
+        try:
             return self._reduced(problem, upper, lower, sense)
-        with self._blas_threads.limit(limits=1):
-            return self._reduced(problem, upper, lower, sense)
+        finally:
+            for library, count in zip(self._blas_libraries, threads, strict=True):
+                library.set_num_threads(count)
 
     def _reduced(self, problem, upper, lower, sense):
         R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)

@@ -256,10 +256,27 @@ class Term:
         """(J, r): J depends on the tick's structure only, r (rows, k) is linear in ``p`` (len(P), k)."""
         raise NotImplementedError
 
+    def zmp_rows(self, data: TickData) -> np.ndarray | None:
+        """See :func:`zmp_rows`."""
+        return None
+
     def evaluate(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(J, r) at one tick's parameters ``p`` (len(P),)."""
         J, r = self.residual(data, p[:, None])
         return J, r[:, 0]
+
+
+def zmp_rows(data: TickData) -> np.ndarray:
+    """The sample of each of the 2N ZMP rows, x rows then y rows: what a term or constraint that reads the ZMP only
+    row by row (each of its rows a linear function of sample k's x and y ZMP rows, the two rows of that sample
+    mixed by a rotation at most, plus what does not read the ZMP) returns from its ``zmp_rows``.
+
+    The ZMP's Jacobian and state map are affine in each sample's height h_k = m c^z / (m g - f^z_k) (eq. 6, 9:
+    ``pos - h_k acc``, plus the wrench's ``h_k / m`` and ``h_k / (m c^z)`` terms), rows k and N + k in h_k; so is
+    then every row of such a term: the WPG keeps its pieces at h = 0 and h = 1 and scales their difference by the
+    rows' heights when the heights change (a measured f^z, every tick). None (the default): not so (e.g. a
+    square root of h)."""
+    return np.tile(np.arange(data.layout.horizon), 2)
 
 
 @lru_cache(maxsize=8)
@@ -325,6 +342,9 @@ class ZmpCentring(Term):
     def residual(self, data, p):
         zmp = data.zmp_from_centre
         return zmp.J, -zmp.at(p)
+
+    def zmp_rows(self, data):
+        return zmp_rows(data)
 
 
 @dataclass(frozen=True)
@@ -454,6 +474,10 @@ class Constraint:
         ``p`` (len(P), k)."""
         raise NotImplementedError
 
+    def zmp_rows(self, data: TickData) -> np.ndarray | None:
+        """See :func:`zmp_rows`."""
+        return None
+
     def evaluate(self, data: TickData, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(C, lower, upper) at one tick's parameters ``p`` (len(P),)."""
         C, lower, upper = self.bounds(data, p[:, None])
@@ -479,6 +503,9 @@ class ZmpSupport(Constraint):
         offset = _rotated(data.region_yaw, offset[:N], offset[N:])
         half = p[data.params.half_size]
         return _rotated(data.region_yaw, zmp.J[:N], zmp.J[N:]), -half - offset, half - offset
+
+    def zmp_rows(self, data):
+        return zmp_rows(data)
 
 
 @dataclass(frozen=True)
