@@ -78,22 +78,27 @@ class LipmModel:
         require_positive("com_height", np.min(c_z))
         return self.mass * c_z / self.support_force(f_z)
 
-    def zmp_terms(self, wrench, com_height=None) -> tuple[np.ndarray, np.ndarray]:
+    def zmp_terms(self, wrench, com_height=None, checked: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Both wrench-dependent parts of eq. (6), the one place they are written.
 
         Args:
             wrench: (..., 6) ``[f^x, f^y, f^z, n^x, n^y, n^z]`` at the CoM.
             com_height: c^z [m], scalar or (...,); the model's by default.
+            checked: refuse a non-finite wrench, f^z >= m g, c^z <= 0 (False: the caller knows they hold, e.g. the
+                WPG evaluating its own answer's wrench, whose f^z it checked).
 
         Returns:
             h (...,) = ``m c^z / (m g^z - f^z)`` [m] and the offset (..., 2) =
             ``[(n^y + c^z f^x), (-n^x + c^z f^y)] / (m g^z - f^z)`` = ``G_k f_k`` of eq. (8) [m].
         """
         w = np.asarray(wrench, dtype=float)
-        load = self.support_force(w[..., 2])  # validates f^z and finiteness of that column
-        require_finite("wrench", w)
         c_z = self.com_height if com_height is None else np.asarray(com_height, dtype=float)
-        require_positive("com_height", np.min(c_z))
+        if checked:
+            load = self.support_force(w[..., 2])  # validates f^z and finiteness of that column
+            require_finite("wrench", w)
+            require_positive("com_height", np.min(c_z))
+        else:
+            load = self.weight - w[..., 2]
         offset = np.empty((*w.shape[:-1], 2))
         offset[..., 0] = (w[..., 4] + c_z * w[..., 0]) / load
         offset[..., 1] = (c_z * w[..., 1] - w[..., 3]) / load

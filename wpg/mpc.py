@@ -58,6 +58,7 @@ from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
 from .solver import QpProblem, QpSolver, softened
+from .threads import BLAS_THREADS_FROM, ONE_BLAS_THREAD
 from .terms import FreeStep, Kinematics, Layout, LegReach, ParamLayout, TerminalCapturePoint, TickData
 
 # The least-bad plan's penalty on each violation [1/m, 1/m^2 in cost units]: above any multiplier of the
@@ -329,6 +330,13 @@ class WalkingPatternGenerator:
             QpError: the QP failed or its answer did not verify; ``self.plan`` is the previous one.
             ModelError: invalid input (NaN, f^z >= m g, ...).
         """
+        if self.last_problem is not None and self.last_problem.size[0] < BLAS_THREADS_FROM:
+            return self._tick(t, com_state, wrench, command)
+        with ONE_BLAS_THREAD:  # (its matrices are too small for BLAS threads: wpg.threads)
+            return self._tick(t, com_state, wrench, command)
+
+    def _tick(self, t: float, com_state, wrench, command) -> Plan:
+        """:meth:`tick`."""
         build_start = time.perf_counter()
         state = check_state(com_state)
         wrench = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
@@ -1012,7 +1020,7 @@ class WalkingPatternGenerator:
             wrench[:, :2] += (J_force @ x + S_force @ state.reshape(-1)).reshape(2, N).T
             if layout.wrench_torque:
                 wrench[:, 3], wrench[:, 4] = x[layout.torque_axis(0)], x[layout.torque_axis(1)]
-            zmp_offset = self.config.model.zmp_terms(wrench)[1]
+            zmp_offset = self.config.model.zmp_terms(wrench, checked=False)[1]  # (f^z checked in _numbers)
         return Plan(
             t0=tick.t0,
             period=self.config.period,

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError, QpError
+from .threads import ONE_BLAS_THREAD
 
 
 @dataclass
@@ -169,12 +170,6 @@ class DaqpBackend(QpBackend):
         from scipy.linalg import blas, lapack
 
         self._daqp, self._blas, self._lapack = daqp, blas, lapack
-        try:  # the factorisation is too small for BLAS threads: on 2 busy cores they made it 10-50x slower
-            from threadpoolctl import ThreadpoolController
-
-            self._blas_libraries = ThreadpoolController().select(user_api="blas").lib_controllers
-        except ImportError:  # the same answers, at the BLAS's own thread count
-            self._blas_libraries = []
         self.primal_tol = primal_tol
         self.max_models = max_models
         self.factorise_from = factorise_from
@@ -221,14 +216,8 @@ class DaqpBackend(QpBackend):
 
     def _least_distance(self, problem, upper, lower, sense):
         """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
-        threads = [library.get_num_threads() for library in self._blas_libraries]
-        for library in self._blas_libraries:  # (threadpoolctl's limit() does this, and collects their info: 11 us)
-            library.set_num_threads(1)
-        try:
+        with ONE_BLAS_THREAD:  # (threaded, this factorisation took 1-15 ms instead of 0.15 ms: wpg.threads)
             return self._reduced(problem, upper, lower, sense)
-        finally:
-            for library, count in zip(self._blas_libraries, threads, strict=True):
-                library.set_num_threads(count)
 
     def _reduced(self, problem, upper, lower, sense):
         R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
