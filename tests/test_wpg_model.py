@@ -71,10 +71,37 @@ def test_condensed_preview_equals_step_by_step_rollout_with_time_varying_fz():
         state = A @ state + B @ jerk[k]
         fz, cz = wrench[k, 2], heights[k]
         rollout.append(MODEL.D(fz, cz) @ state + MODEL.G(fz, cz) @ reduced_wrench(wrench[k]))
-    Ox, Ou = preview.zmp_matrices(MODEL.zmp_height(wrench[:, 2], heights))
+    h = MODEL.zmp_height(wrench[:, 2], heights)[:, None]
+    Ox, Ou = preview.pos_x - h * preview.acc_x, preview.pos_u - h * preview.acc_u  # eq. (9)'s ZMP rows
     offset = MODEL.zmp_offset(wrench, heights)
     condensed = np.stack([Ox @ x0[a] + Ou @ jerk[:, a] + offset[:, a] for a in (0, 1)], axis=1)
     np.testing.assert_allclose(condensed, np.array(rollout), atol=1e-10)
     # and the state rows of eq. (9)
     pos = np.stack([preview.pos_x @ x0[a] + preview.pos_u @ jerk[:, a] for a in (0, 1)], axis=1)
     np.testing.assert_allclose(pos[-1], state.reshape(2, 3)[:, 0], atol=1e-10)
+
+
+def test_the_wpgs_zmp_rows_follow_a_rollout_with_heights_that_change_along_the_horizon():
+    """The WPG's ZMP Jacobian and state map (built from the motion's, row-scaled by the heights) against eq. (6)
+    on a step-by-step rollout: ``z_k = c_k - h_k c''_k`` with h_k from a f^z predicted to change (linear
+    prediction of a measured f^z that moved), at every sample."""
+    from wpg.mpc import WalkingPatternGenerator, WpgConfig
+
+    wpg = WalkingPatternGenerator(WpgConfig(model=MODEL, prediction="linear"))
+    state = np.array([[0.01, 0.1, 0.3], [-0.02, 0.05, -0.2]])
+    wpg.tick(0.0, state, np.array([0.0, 0.0, -20.0, 0.0, 0.0, 0.0]))
+    _, data = wpg.build(0.1, state, np.array([0.0, 0.0, -17.0, 0.0, 0.0, 0.0]))
+    heights = data.zmp_height
+    assert np.ptp(heights) > 0.1 * heights[0]  # f^z from -17 N up by 3 N a sample: h up 13 %
+    J, S = data.kinematics.zmp
+    layout, N = data.layout, data.layout.horizon
+    jerk = np.random.default_rng(3).normal(size=(N, 2))
+    X = np.zeros(layout.size)
+    X[layout.jerk_axis(0)], X[layout.jerk_axis(1)] = jerk[:, 0], jerk[:, 1]  # the steps' columns at 0
+    A, B = discrete_matrices(0.1)
+    x, rollout = state.reshape(-1), []
+    for k in range(N):
+        x = A @ x + B @ jerk[k]
+        c = x.reshape(2, 3)
+        rollout.append(c[:, 0] - heights[k] * c[:, 2])
+    np.testing.assert_allclose((J @ X + S @ state.reshape(-1)).reshape(2, N).T, np.array(rollout), atol=1e-12)

@@ -53,8 +53,3 @@ class Preview:
     def times(self) -> np.ndarray:
         """Sample times after the tick, ``T, 2T, .., N T`` [s]."""
         return self.period * np.arange(1, self.horizon + 1)
-
-    def zmp_matrices(self, zmp_height) -> tuple[np.ndarray, np.ndarray]:
-        """O_x (N, 3) and O_u (N, N) of eq. (9) for per-sample heights ``m c^z_k / (m g - f^z_k)`` [m]."""
-        h = np.broadcast_to(np.asarray(zmp_height, dtype=float), (self.horizon,))
-        return self.pos_x - h[:, None] * self.acc_x, self.pos_u - h[:, None] * self.acc_u
