@@ -58,8 +58,8 @@ from .plan import Plan, PlannedStep
 from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
 from .solver import QpProblem, QpSolver, softened
-from .threads import BLAS_THREADS_FROM, ONE_BLAS_THREAD
 from .terms import FreeStep, Kinematics, Layout, LegReach, ParamLayout, TerminalCapturePoint, TickData
+from .threads import BLAS_THREADS_FROM, ONE_BLAS_THREAD
 
 # The least-bad plan's penalty on each violation [1/m, 1/m^2 in cost units]: above any multiplier of the
 # rows it softens in the walks measured (their largest is ~1e1), so a row that can hold does.
@@ -717,7 +717,7 @@ class WalkingPatternGenerator:
         motion's Jacobians, row-scaled by h, with the same float operations as assembling O_u, O_x afresh."""
 
         def build() -> Kinematics:
-            layout, N, motion = tick.layout, tick.layout.horizon, self._motion_of(tick)
+            layout, motion = tick.layout, self._motion_of(tick)
             base = self._zmp_base.get(tick.motion_key, lambda: self._zmp_base_of(tick, motion))
             h = tick.zmp_height
             h2 = np.tile(h, 2)[:, None]
@@ -929,13 +929,9 @@ class WalkingPatternGenerator:
             N, identity = tick.layout.horizon, np.eye(tick.params.size)
             at = []
             for value in (0.0, 1.0):
-                heights = np.full(N, value)
-                at.append(
-                    self._data(
-                        dataclasses.replace(tick, zmp_height=heights, kinematics_key=(tick.motion_key, heights.tobytes())),
-                        keep=False,
-                    )
-                )
+                h = np.full(N, value)
+                at_h = dataclasses.replace(tick, zmp_height=h, kinematics_key=(tick.motion_key, h.tobytes()))
+                at.append(self._data(at_h, keep=False))
             objectives = []
             for term in form.active_objectives:
                 rows = term.zmp_rows(at[0]) if term.reads_zmp else None

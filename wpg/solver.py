@@ -154,7 +154,7 @@ class DaqpBackend(QpBackend):
     therefore not be modified in place.
 
     DAQP's own setup is unblocked C, O(n^2 m): 0.48 ms of a 0.53 ms one-off solve of the leader's QP
-    (98 variables, 134 rows; its H and C change every tick with a measured f^z). A one-off problem of
+    (~100 variables, ~136 rows; its H and C change every tick with a measured f^z). A one-off problem of
     ``factorise_from`` variables or more is therefore handed to DAQP already as the least-distance problem
     DAQP reduces every QP to, factorised by LAPACK: ``H = R^T R``, ``u = R x + R^{-T} g``,
     ``min 1/2 |u|^2  s.t.  lower + M v <= M u <= upper + M v`` with ``M = C R^{-1}``, ``v = R^{-T} g``
@@ -213,27 +213,23 @@ class DaqpBackend(QpBackend):
             raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
         return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
 
-
     def _least_distance(self, problem, upper, lower, sense):
         """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
         with ONE_BLAS_THREAD:  # (threaded, this factorisation took 1-15 ms instead of 0.15 ms: wpg.threads)
-            return self._reduced(problem, upper, lower, sense)
-
-    def _reduced(self, problem, upper, lower, sense):
-        R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
-        if failed:  # not positive definite: DAQP's own setup says how it fails
-            x, _, flag, info = self._daqp.solve(
-                problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+            R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
+            if failed:  # not positive definite: DAQP's own setup says how it fails
+                x, _, flag, info = self._daqp.solve(
+                    problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+                )
+                return x, flag, info
+            M = self._blas.dtrsm(1.0, R, problem.C.T, trans_a=1).T  # C R^{-1}, C-ordered: (R^{-T} C^T)^T
+            v = self._lapack.dtrtrs(R, problem.g, trans=1)[0]
+            shift = M @ v
+            u, _, flag, info = self._daqp.solve(  # (H and f None: the identity Hessian, no linear term)
+                None, None, M, upper + shift, lower + shift, sense, primal_tol=self.primal_tol, eps_prox=0.0
             )
-            return x, flag, info
-        M = self._blas.dtrsm(1.0, R, problem.C.T, trans_a=1).T  # (C R^{-1}), C-ordered: R^{-T} C^T transposed
-        v = self._lapack.dtrtrs(R, problem.g, trans=1)[0]
-        shift = M @ v
-        u, _, flag, info = self._daqp.solve(
-            None, None, M, upper + shift, lower + shift, sense, primal_tol=self.primal_tol, eps_prox=0.0
-        )
-        u -= v
-        return self._lapack.dtrtrs(R, u)[0], flag, info
+            u -= v
+            return self._lapack.dtrtrs(R, u)[0], flag, info
 
 
 BACKENDS = {cls.name: cls for cls in (ProxsuiteBackend, DaqpBackend)}
