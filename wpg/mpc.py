@@ -254,6 +254,7 @@ class WalkingPatternGenerator:
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
         self._zmp_pieces: BoundedCache[tuple] = BoundedCache(cache_size)  # of those reading it row by row
+        self._met_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)  # (their maps the second time)
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -823,11 +824,15 @@ class WalkingPatternGenerator:
                 built[zmp] = self._data(tick, zmp, keep=not moved)
             return built[zmp]
 
-        if moved:  # the pieces of the terms reading the ZMP row by row, at h = 0 and 1 (wpg.terms.zmp_rows)
-            affine_objectives, affine_constraints = self._zmp_affine(tick, relax)
-            h = tick.zmp_height
-        else:
-            affine_objectives = affine_constraints = None
+        affine_objectives = affine_constraints = None
+        if moved:
+            # what is kept for the structure without the heights is built the second time it is met (on MuJoCo,
+            # of 26 structures in fig3_leader_hands 18 are met once, 8 twelve or thirteen times)
+            kept_key = (form.key, relax, tick.structure_without_zmp)
+            again = kept_key in self._met_without_zmp
+            self._met_without_zmp.put(kept_key, True)
+            h = tick.zmp_height  # the pieces of the terms reading the ZMP row by row (wpg.terms.zmp_rows)
+            affine_objectives, affine_constraints = self._zmp_affine(tick, relax, again)
 
         def term_costs() -> tuple:
             """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
@@ -893,10 +898,9 @@ class WalkingPatternGenerator:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])
         constraints, pieces = self._constraints(relax), []
-        kept_key = (form.key, relax, tick.structure_without_zmp)
         kept = self._constraint_maps.lookup(kept_key) if moved else None
-        if moved and kept is None:  # for the next ticks of this structure
-            self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
+        if moved and kept is None and again:  # for the next ticks of this structure
+            kept = self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
         for j, (c, part) in enumerate(zip(constraints, kept or (None,) * len(constraints), strict=True)):
             if part is None and affine_constraints and affine_constraints[j] is not None:
                 C0, C1, B0, B1, cols, rows = affine_constraints[j]
@@ -915,14 +919,18 @@ class WalkingPatternGenerator:
         lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
 
-    def _zmp_affine(self, tick: _Tick, relax: bool) -> tuple[tuple | None, tuple | None]:
+    def _zmp_affine(self, tick: _Tick, relax: bool, build_now: bool) -> tuple[tuple | None, tuple | None]:
         """Of each active objective and each constraint reading the ZMP row by row (``zmp_rows``; else None), on the
         identity: ``(J0, J1, R0, R1, cols, rows)``, ``J = J0 + diag(h[rows]) J1`` and ``r = (R0 + diag(h[rows]) R1)
         P[cols]``; ``(C0, C1, B0, B1, cols, rows)``, likewise for C and ``[lower; upper]``. From the terms at ZMP
-        heights 0 and 1, cached under the structure without the heights; (None, None) for a WPG that caches nothing
-        (its terms are evaluated at the tick's heights)."""
+        heights 0 and 1, cached under the structure without the heights (built if absent and ``build_now``);
+        (None, None) when absent, and for a WPG that caches nothing (its terms are evaluated at the tick's heights)."""
         form = self.formulation
-        if self._zmp_pieces.capacity == 0:
+        key = (form.key, relax, tick.structure_without_zmp)
+        pieces = self._zmp_pieces.lookup(key)
+        if pieces is not None:
+            return pieces
+        if self._zmp_pieces.capacity == 0 or not build_now:
             return None, None
 
         def build() -> tuple[tuple, tuple]:
@@ -953,7 +961,7 @@ class WalkingPatternGenerator:
                 constraints.append((C0, C1 - C0, B[: len(B0)], B[len(B0) :], cols, rows))
             return tuple(objectives), tuple(constraints)
 
-        return self._zmp_pieces.get((form.key, relax, tick.structure_without_zmp), build)
+        return self._zmp_pieces.put(key, build())
 
     @staticmethod
     def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:
