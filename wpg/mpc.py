@@ -9,8 +9,10 @@ A tick has three parts, each its own method:
    (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
    heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, the
    parts of ``H`` and ``g`` of the objectives and the maps of the constraints that do not read the ZMP
-   (``reads_zmp``) are also kept under the structure without them, so that new heights cost the ZMP's pair,
-   and the terms that read it (ZMP centring, support, terminal capture point) evaluated at P;
+   (``reads_zmp``) are also kept under the structure without them, and so are the pieces at heights 0 and 1 of
+   the terms that read the ZMP row by row (ZMP centring and support: their rows are affine in each sample's
+   height, :func:`wpg.terms.zmp_rows`), so that new heights cost a row scaling of those and the terminal capture
+   point evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -812,8 +814,9 @@ class WalkingPatternGenerator:
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
         evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
         differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
-        and ``g`` and their rows come from what is kept for the structure without the heights. Nothing is kept under
-        such a tick's heights (the next tick brings others): its ZMP pieces are built and used once."""
+        and ``g`` and their rows come from what is kept for the structure without the heights, and so do those of the
+        terms that read the ZMP row by row, as their pieces at heights 0 and 1 (:meth:`_zmp_affine`), both from the
+        structure's second such tick on. Nothing is kept under the tick's own heights (the next tick brings others)."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
         moved = self.plan is not None and bool((tick.zmp_height != self.plan.zmp_height).any())
         built: dict[bool, TickData] = {}
