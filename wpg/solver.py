@@ -180,8 +180,8 @@ class DaqpBackend(QpBackend):
         upper = np.where(np.isfinite(problem.upper), problem.upper, 1e30)
         m = problem.size[1]
         if warm_start is not None and warm_start[1].shape == (m,):
-            # start from the previous active set, each row at the bound it held: DAQP's ACTIVE (1) | LOWER (2)
-            sense = np.where(warm_start[1] > 0.0, 1, np.where(warm_start[1] < 0.0, 3, 0)).astype(np.int32)
+            # start from the previous active set, each row at the bound it held (y < 0: the lower one)
+            sense = _DAQP_SENSE[np.sign(warm_start[1]).astype(np.intp) + 1]
         else:
             sense = np.zeros(m, dtype=np.int32)
         key = (id(problem.H), id(problem.C))
@@ -231,6 +231,9 @@ class DaqpBackend(QpBackend):
             u -= v
             return self._lapack.dtrtrs(R, u)[0], flag, info
 
+
+# DAQP's sense of a row whose multiplier is < 0, 0, > 0: ACTIVE (1) | LOWER (2), inactive, ACTIVE
+_DAQP_SENSE = np.array([3, 0, 1], dtype=np.int32)
 
 BACKENDS = {cls.name: cls for cls in (ProxsuiteBackend, DaqpBackend)}
 
