@@ -87,9 +87,10 @@ def leader_problem():
 
 def test_daqp_least_distance_path_answers_like_daqps_own_setup():
     from wpg.solver import DaqpBackend
+    from wpg.threads import ONE_BLAS_THREAD
 
     problem = leader_problem()
-    assert problem.size[0] >= DaqpBackend().factorise_from  # the path under test
+    assert problem.size[0] >= DaqpBackend().factorise_from and ONE_BLAS_THREAD.available  # the path under test
     x, y, _ = DaqpBackend().solve(problem, None)
     x_own, y_own, _ = DaqpBackend(factorise_from=10**9).solve(problem, None)
     assert np.count_nonzero(y) > 10  # a problem with many active rows, the wrench box's among them
@@ -123,3 +124,23 @@ def test_a_warm_start_from_the_answer_needs_no_iteration(factorise_from):
     again = DaqpBackend(factorise_from=factorise_from).solve(problem, (x, y))
     np.testing.assert_allclose(again[0], x, rtol=0, atol=1e-9)
     assert again[2] <= 1
+
+
+def test_without_a_single_thread_blas_the_one_off_solve_is_daqps_own(monkeypatch):
+    """Threaded, the small factorisations are slower than DAQP's own setup (wpg.threads): without threadpoolctl
+    (no library found) a problem of any size takes DAQP's path."""
+    import wpg.solver
+    from wpg.solver import DaqpBackend
+    from wpg.threads import OneBlasThread
+
+    unavailable = OneBlasThread()
+    unavailable._libraries = []
+    monkeypatch.setattr(wpg.solver, "ONE_BLAS_THREAD", unavailable)
+
+    def refused(*args):
+        raise AssertionError("the least-distance path was taken")
+
+    monkeypatch.setattr(DaqpBackend, "_least_distance", refused)
+    problem = leader_problem()
+    x, y, _ = DaqpBackend().solve(problem, None)
+    np.testing.assert_allclose(x, exact(problem, y), rtol=0, atol=1e-6)

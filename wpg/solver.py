@@ -160,7 +160,8 @@ class DaqpBackend(QpBackend):
     ``min 1/2 |u|^2  s.t.  lower + M v <= M u <= upper + M v`` with ``M = C R^{-1}``, ``v = R^{-T} g``
     (``H = None`` tells DAQP the Hessian is the identity); x = R^{-1} (u - v), and the multipliers are
     those of C's rows unchanged (``H x + g + C^T y = R^T (u + M^T y)``). Below that size DAQP's setup is
-    the faster (the standard WPG's 34 x 70: 39 us against 72 us).
+    the faster (the standard WPG's 34 x 70: 39 us against 72 us), and so it is when the BLAS cannot be held at one
+    thread (:mod:`wpg.threads`, without threadpoolctl).
     """
 
     name = "daqp"
@@ -202,7 +203,7 @@ class DaqpBackend(QpBackend):
             self._models.pop(next(iter(self._models)))
         if model is not None:
             x, _, flag, info = model.solve()
-        elif problem.size[0] >= self.factorise_from:
+        elif problem.size[0] >= self.factorise_from and ONE_BLAS_THREAD.available:  # (threaded: slower, wpg.threads)
             x, flag, info = self._least_distance(problem, upper, lower, sense)
         else:
             x, _, flag, info = self._daqp.solve(

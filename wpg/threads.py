@@ -29,6 +29,13 @@ class OneBlasThread:
             return []
         return ThreadpoolController().select(user_api="blas").lib_controllers
 
+    @property
+    def available(self) -> bool:
+        """Whether the BLAS libraries can be held at one thread (threadpoolctl is installed and finds them)."""
+        if self._libraries is None:
+            self._libraries = self._find()
+        return bool(self._libraries)
+
     def __enter__(self) -> OneBlasThread:
         if self._depth == 0:
             if self._libraries is None:
