@@ -9,8 +9,10 @@ A tick has three parts, each its own method:
    (horizon layout, support pattern, ZMP heights, yaws) and formulation, and are cached under both. The ZMP
    heights follow the measured f^z (eq. 6), which can change every tick: the kinematics but the ZMP's, the
    parts of ``H`` and ``g`` of the objectives and the maps of the constraints that do not read the ZMP
-   (``reads_zmp``) are also kept under the structure without them, so that new heights cost the ZMP's pair,
-   and the terms that read it (ZMP centring, support, terminal capture point) evaluated at P;
+   (``reads_zmp``) are also kept under the structure without them, and so are the pieces at heights 0 and 1 of
+   the terms that read the ZMP row by row (ZMP centring and support: their rows are affine in each sample's
+   height, :func:`wpg.terms.zmp_rows`), so that new heights cost a row scaling of those and the terminal capture
+   point evaluated at P;
 3. the solver's verified answer becomes the :class:`Plan`.
 
 Closed-loop policy: when the QP fails or its answer does not verify, the tick is solved again without
@@ -31,6 +33,7 @@ and ticks again at the next period.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import time
@@ -58,6 +61,7 @@ from .prediction import NoWrench, WrenchPredictor, make_predictor
 from .preview import Preview
 from .solver import QpProblem, QpSolver, softened
 from .terms import FreeStep, Kinematics, Layout, LegReach, ParamLayout, TerminalCapturePoint, TickData
+from .threads import BLAS_THREADS_FROM, ONE_BLAS_THREAD
 
 # The least-bad plan's penalty on each violation [1/m, 1/m^2 in cost units]: above any multiplier of the
 # rows it softens in the walks measured (their largest is ~1e1), so a row that can hold does.
@@ -247,9 +251,12 @@ class WalkingPatternGenerator:
         self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
         self._motion: BoundedCache[Kinematics] = BoundedCache(cache_size)  # without the ZMP
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
+        self._zmp_base: BoundedCache[np.ndarray] = BoundedCache(cache_size)  # the ZMP's Jacobian at h = 0
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
         self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
+        self._zmp_pieces: BoundedCache[tuple] = BoundedCache(cache_size)  # of those reading it row by row
+        self._met_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)  # (their maps the second time)
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -326,6 +333,13 @@ class WalkingPatternGenerator:
             QpError: the QP failed or its answer did not verify; ``self.plan`` is the previous one.
             ModelError: invalid input (NaN, f^z >= m g, ...).
         """
+        if self.last_problem is not None and self.last_problem.size[0] < BLAS_THREADS_FROM:
+            return self._tick(t, com_state, wrench, command)
+        with ONE_BLAS_THREAD:  # (its matrices are too small for BLAS threads: wpg.threads)
+            return self._tick(t, com_state, wrench, command)
+
+    def _tick(self, t: float, com_state, wrench, command) -> Plan:
+        """:meth:`tick`."""
         build_start = time.perf_counter()
         state = check_state(com_state)
         wrench = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
@@ -700,31 +714,54 @@ class WalkingPatternGenerator:
 
         return self._motion.get(tick.motion_key, build)
 
-    def _kinematics_of(self, tick: _Tick) -> Kinematics:
-        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached)."""
+    def _kinematics_of(self, tick: _Tick, keep: bool = True) -> Kinematics:
+        """:meth:`_motion_of` with the ZMP's pair (eq. 6, 9) of the tick's ZMP heights (cached when ``keep``).
+        The pair is affine in the heights h (``O_u = pos_u - h acc_u``, ``c^z / (m g - f^z) = h / m``): from the
+        motion's Jacobians, row-scaled by h, with the same float operations as assembling O_u, O_x afresh."""
 
         def build() -> Kinematics:
-            layout, N, motion = tick.layout, tick.layout.horizon, self._motion_of(tick)
-            Ox, Ou = self.preview.zmp_matrices(tick.zmp_height)
-            J_zmp = _per_axis(layout, Ou)
-            centre_var = tick.pattern.centre_var
-            rows = np.flatnonzero(centre_var >= 0)
-            J_zmp[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
-            J_zmp[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
-            J_force, S_force = motion.force
-            # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
-            cz_load = np.tile(tick.zmp_height / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
-            J_zmp += cz_load * J_force
-            S_zmp = np.kron(np.eye(2), Ox) + cz_load * S_force
-            if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y
-                inverse_load = tick.zmp_height / (self.config.model.mass * self.config.model.com_height)
-                J_zmp[np.arange(N), layout.torque_axis(1).start + np.arange(N)] += inverse_load
-                J_zmp[N + np.arange(N), layout.torque_axis(0).start + np.arange(N)] -= inverse_load
+            layout, motion = tick.layout, self._motion_of(tick)
+            base = self._zmp_base.get(tick.motion_key, lambda: self._zmp_base_of(tick, motion))
+            h = tick.zmp_height
+            h2 = np.tile(h, 2)[:, None]
+            J_zmp = base - h2 * motion.acceleration[0]  # O_u on the jerks, -1 on the support centres' steps
+            S_zmp = motion.position[1] - h2 * motion.acceleration[1]  # O_x
+            if tick.motion_key[2]:  # the wrench's ZMP offset (eq. 6), where the wrench depends on X or on the state
+                J_force, S_force = motion.force
+                cz_load = np.tile(h / self.config.model.mass, 2)[:, None]  # c^z / (m g - f^z) [m/N]
+                J_zmp += cz_load * J_force
+                S_zmp += cz_load * S_force
+            if layout.wrench_torque:  # + n^y / (m g - f^z) on x, - n^x / (m g - f^z) on y (entries 0 until now)
+                inverse_load = h / (self.config.model.mass * self.config.model.com_height)
+                x_rows, y_rows = self._torque_entries(layout)
+                J_zmp[x_rows] = inverse_load
+                J_zmp[y_rows] = -inverse_load
             J_zmp.setflags(write=False)
             S_zmp.setflags(write=False)
-            return dataclasses.replace(motion, zmp=(J_zmp, S_zmp))
+            return Kinematics(motion.position, motion.velocity, motion.acceleration, (J_zmp, S_zmp), motion.force)
 
-        return self._kinematics.get(tick.kinematics_key, build)
+        if keep:
+            return self._kinematics.get(tick.kinematics_key, build)
+        return self._kinematics.lookup(tick.kinematics_key) or build()
+
+    @staticmethod
+    @functools.lru_cache(maxsize=8)
+    def _torque_entries(layout: Layout) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """(rows, columns) of the ZMP's x rows on n^y and of its y rows on n^x, sample by sample."""
+        N, k = layout.horizon, np.arange(layout.horizon)
+        return (k, layout.torque_axis(1).start + k), (N + k, layout.torque_axis(0).start + k)
+
+    @staticmethod
+    def _zmp_base_of(tick: _Tick, motion: Kinematics) -> np.ndarray:
+        """The ZMP's Jacobian at h = 0: the CoM position's, -1 on the step that centres each sample's support."""
+        layout, N = tick.layout, tick.layout.horizon
+        base = motion.position[0].copy()
+        centre_var = tick.pattern.centre_var
+        rows = np.flatnonzero(centre_var >= 0)
+        base[rows, layout.step_axis(0).start + centre_var[rows]] = -1.0
+        base[N + rows, layout.step_axis(1).start + centre_var[rows]] = -1.0
+        base.setflags(write=False)
+        return base
 
     def _force_model(self) -> tuple:
         """What the horizontal force over the horizon depends on, besides the parameters: nothing (a predicted
@@ -750,13 +787,14 @@ class WalkingPatternGenerator:
                 S[axis * N : (axis + 1) * N, 3 * axis + 1] += b
         return J, S
 
-    def _data(self, tick: _Tick, zmp: bool = True) -> TickData:
-        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see."""
+    def _data(self, tick: _Tick, zmp: bool = True, keep: bool = True) -> TickData:
+        """The tick's :class:`TickData`; without the ZMP (``zmp`` False), what the terms that do not read it see
+        (``keep``: the kinematics with the ZMP are cached)."""
         return TickData(
             layout=tick.layout,
             params=tick.params,
             period=self.config.period,
-            kinematics=self._kinematics_of(tick) if zmp else self._motion_of(tick),
+            kinematics=self._kinematics_of(tick, keep) if zmp else self._motion_of(tick),
             region_yaw=tick.region_yaw,
             steps=tick.steps,
             contact_sample=tick.pattern.contact_sample,
@@ -776,18 +814,33 @@ class WalkingPatternGenerator:
         a structure met for the first time (every tick of a turning walk: the yaws change) has its terms
         evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
         differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
-        and ``g`` and their rows come from what is kept for the structure without the heights."""
+        and ``g`` and their rows come from what is kept for the structure without the heights, and so do those of the
+        terms that read the ZMP row by row, as their pieces at heights 0 and 1 (:meth:`_zmp_affine`), both from the
+        structure's second such tick on. Nothing is kept under the tick's own heights (the next tick brings others)."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
+        moved = self.plan is not None and bool((tick.zmp_height != self.plan.zmp_height).any())
         built: dict[bool, TickData] = {}
+        residuals: dict[int, np.ndarray] = {}  # of the objectives reading the ZMP, evaluated at P for H
 
         def data(zmp: bool = True) -> TickData:  # built at most once each, and only when something is missing
             if zmp not in built:
-                built[zmp] = self._data(tick, zmp)
+                built[zmp] = self._data(tick, zmp, keep=not moved)
             return built[zmp]
+
+        affine_objectives = affine_constraints = None
+        if moved:
+            # what is kept for the structure without the heights is built the second time it is met (on MuJoCo,
+            # of 26 structures in fig3_leader_hands 18 are met once, 8 twelve or thirteen times)
+            kept_key = (form.key, relax, tick.structure_without_zmp)
+            again = kept_key in self._met_without_zmp
+            self._met_without_zmp.put(kept_key, True)
+            h = tick.zmp_height  # the pieces of the terms reading the ZMP row by row (wpg.terms.zmp_rows)
+            affine_objectives, affine_constraints = self._zmp_affine(tick, relax, again)
 
         def term_costs() -> tuple:
             """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
-            ``r = R P[cols]`` as (R, cols)."""
+            ``r = R P[cols]`` as (R, cols); then the sum of the W J^T J before the first objective reading the ZMP,
+            and how many they are."""
             parts, identity = [], np.eye(tick.params.size)
             for term in form.active_objectives:
                 if term.reads_zmp:
@@ -796,22 +849,37 @@ class WalkingPatternGenerator:
                     J, R = term.residual(data(False), identity)
                     WJt = term.weight * J.T
                     parts.append((WJt, WJt @ J, *_trimmed(R)))
-            return tuple(parts)
+            leading = next((i for i, part in enumerate(parts) if part is None), len(parts))
+            prefix = 0
+            for part in parts[:leading]:  # (summed in the objectives' order, as below)
+                prefix = prefix + part[1]
+            return tuple(parts), prefix, leading
 
         costs_key = (form.key, tick.motion_key, tick.params.key)
 
         def hessian() -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
-            parts = self._term_costs.get(costs_key, term_costs)
-            H, weighted = 0, ()
-            for term, part in zip(form.active_objectives, parts, strict=True):
+            parts, H, leading = self._term_costs.get(costs_key, term_costs)
+            weighted = tuple(part[0] for part in parts[:leading])
+            for i, (term, part) in enumerate(zip(form.active_objectives, parts, strict=True)):
+                if i < leading:
+                    continue
                 if part is None:
-                    J, _ = term.residual(data(), column)
+                    if affine_objectives and affine_objectives[i] is not None:
+                        J0, J1, R0, R1, cols, rows = affine_objectives[i]
+                        hr = h[rows]
+                        J = J0 + hr[:, None] * J1
+                        residuals[i] = (R0 @ p[cols] + hr * (R1 @ p[cols]))[:, None]
+                    else:
+                        J, residuals[i] = term.residual(data(), column)
                     WJt = term.weight * J.T
                     part = (WJt, WJt @ J)
                 H, weighted = H + part[1], (*weighted, part[0])
             return H, weighted
 
-        H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
+        if moved:  # (looked up all the same: the heights may come back)
+            H, weighted = self._costs.lookup((form.key, tick.kinematics_key, tick.params.key)) or hessian()
+        else:
+            H, weighted = self._costs.get((form.key, tick.kinematics_key, tick.params.key), hessian)
         key = (form.key, relax, tick.structure)
         maps = self._maps.lookup(key)
         if maps is None and key in self._seen:
@@ -819,24 +887,31 @@ class WalkingPatternGenerator:
         if maps is not None:
             bounds = maps.B @ p[maps.b_cols]
             return QpProblem(H, maps.G @ p[maps.g_cols], maps.C, bounds[: maps.rows], bounds[maps.rows :])
-        self._seen.put(key, True)
+        if not moved:
+            self._seen.put(key, True)
         # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
-        moved = self.plan is not None and not np.array_equal(tick.zmp_height, self.plan.zmp_height)
-        parts = (self._term_costs.lookup(costs_key) if moved else None) or (None,) * len(weighted)
+        kept = self._term_costs.lookup(costs_key) if moved else None
+        parts = kept[0] if kept is not None else (None,) * len(weighted)
         g = 0
-        for term, WJt, part in zip(form.active_objectives, weighted, parts, strict=True):
+        for i, (term, WJt, part) in enumerate(zip(form.active_objectives, weighted, parts, strict=True)):
             if part is None:
-                g = g - WJt @ term.residual(data(), column)[1][:, 0]
+                r = residuals[i] if i in residuals else term.residual(data(), column)[1]
+                g = g - WJt @ r[:, 0]
             else:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])
         constraints, pieces = self._constraints(relax), []
-        kept_key = (form.key, relax, tick.structure_without_zmp)
         kept = self._constraint_maps.lookup(kept_key) if moved else None
-        if moved and kept is None:  # for the next ticks of this structure
-            self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
-        for c, part in zip(constraints, kept or (None,) * len(constraints), strict=True):
-            if part is None:
+        if moved and kept is None and again:  # for the next ticks of this structure
+            kept = self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
+        for j, (c, part) in enumerate(zip(constraints, kept or (None,) * len(constraints), strict=True)):
+            if part is None and affine_constraints and affine_constraints[j] is not None:
+                C0, C1, B0, B1, cols, rows = affine_constraints[j]
+                hr = h[rows]
+                C = C0 + hr[:, None] * C1
+                bounds = B0 @ p[cols] + np.concatenate([hr, hr]) * (B1 @ p[cols])
+                pieces.append((C, bounds[: len(C)], bounds[len(C) :]))
+            elif part is None:
                 C, lower, upper = c.bounds(data(), column)
                 pieces.append((C, lower[:, 0], upper[:, 0]))
             else:
@@ -846,6 +921,50 @@ class WalkingPatternGenerator:
         C = np.vstack([b[0] for b in pieces])
         lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
+
+    def _zmp_affine(self, tick: _Tick, relax: bool, build_now: bool) -> tuple[tuple | None, tuple | None]:
+        """Of each active objective and each constraint reading the ZMP row by row (``zmp_rows``; else None), on the
+        identity: ``(J0, J1, R0, R1, cols, rows)``, ``J = J0 + diag(h[rows]) J1`` and ``r = (R0 + diag(h[rows]) R1)
+        P[cols]``; ``(C0, C1, B0, B1, cols, rows)``, likewise for C and ``[lower; upper]``. From the terms at ZMP
+        heights 0 and 1, cached under the structure without the heights (built if absent and ``build_now``);
+        (None, None) when absent, and for a WPG that caches nothing (its terms are evaluated at the tick's heights)."""
+        form = self.formulation
+        key = (form.key, relax, tick.structure_without_zmp)
+        pieces = self._zmp_pieces.lookup(key)
+        if pieces is not None:
+            return pieces
+        if self._zmp_pieces.capacity == 0 or not build_now:
+            return None, None
+
+        def build() -> tuple[tuple, tuple]:
+            N, identity = tick.layout.horizon, np.eye(tick.params.size)
+            at = []
+            for value in (0.0, 1.0):
+                h = np.full(N, value)
+                at_h = dataclasses.replace(tick, zmp_height=h, kinematics_key=(tick.motion_key, h.tobytes()))
+                at.append(self._data(at_h, keep=False))
+            objectives = []
+            for term in form.active_objectives:
+                rows = term.zmp_rows(at[0]) if term.reads_zmp else None
+                if rows is None:
+                    objectives.append(None)
+                    continue
+                (J0, R0), (J1, R1) = (term.residual(d, identity) for d in at)
+                R, cols = _trimmed(np.vstack([R0, R1 - R0]))
+                objectives.append((J0, J1 - J0, R[: len(R0)], R[len(R0) :], cols, rows))
+            constraints = []
+            for c in self._constraints(relax):
+                rows = c.zmp_rows(at[0]) if c.reads_zmp else None
+                if rows is None:
+                    constraints.append(None)
+                    continue
+                (C0, lo0, up0), (C1, lo1, up1) = (c.bounds(d, identity) for d in at)
+                B0, B1 = np.vstack([lo0, up0]), np.vstack([lo1, up1])
+                B, cols = _trimmed(np.vstack([B0, B1 - B0]))
+                constraints.append((C0, C1 - C0, B[: len(B0)], B[len(B0) :], cols, rows))
+            return tuple(objectives), tuple(constraints)
+
+        return self._zmp_pieces.put(key, build())
 
     @staticmethod
     def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:
@@ -908,7 +1027,7 @@ class WalkingPatternGenerator:
             wrench[:, :2] += (J_force @ x + S_force @ state.reshape(-1)).reshape(2, N).T
             if layout.wrench_torque:
                 wrench[:, 3], wrench[:, 4] = x[layout.torque_axis(0)], x[layout.torque_axis(1)]
-            zmp_offset = self.config.model.zmp_terms(wrench)[1]
+            zmp_offset = self.config.model.zmp_terms(wrench, checked=False)[1]  # (f^z checked in _numbers)
         return Plan(
             t0=tick.t0,
             period=self.config.period,

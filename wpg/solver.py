@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError, QpError
+from .threads import ONE_BLAS_THREAD
 
 
 @dataclass
@@ -151,16 +152,28 @@ class DaqpBackend(QpBackend):
     tick), a workspace (``daqp.Model``) is kept for the pair and only g and the bounds are updated:
     the same computation as a fresh ``daqp.solve``, without the factorisation. H and C must
     therefore not be modified in place.
+
+    DAQP's own setup is unblocked C, O(n^2 m): 0.48 ms of a 0.53 ms one-off solve of the leader's QP
+    (~100 variables, ~136 rows; its H and C change every tick with a measured f^z). A one-off problem of
+    ``factorise_from`` variables or more is therefore handed to DAQP already as the least-distance problem
+    DAQP reduces every QP to, factorised by LAPACK: ``H = R^T R``, ``u = R x + R^{-T} g``,
+    ``min 1/2 |u|^2  s.t.  lower + M v <= M u <= upper + M v`` with ``M = C R^{-1}``, ``v = R^{-T} g``
+    (``H = None`` tells DAQP the Hessian is the identity); x = R^{-1} (u - v), and the multipliers are
+    those of C's rows unchanged (``H x + g + C^T y = R^T (u + M^T y)``). Below that size DAQP's setup is
+    the faster (the standard WPG's 34 x 70: 39 us against 72 us), and so it is when the BLAS cannot be held at one
+    thread (:mod:`wpg.threads`, without threadpoolctl).
     """
 
     name = "daqp"
 
-    def __init__(self, primal_tol: float = 1e-10, max_models: int = 32):
+    def __init__(self, primal_tol: float = 1e-10, max_models: int = 32, factorise_from: int = 64):
         import daqp
+        from scipy.linalg import blas, lapack
 
-        self._daqp = daqp
+        self._daqp, self._blas, self._lapack = daqp, blas, lapack
         self.primal_tol = primal_tol
         self.max_models = max_models
+        self.factorise_from = factorise_from
         self._models: dict[tuple[int, int], tuple] = {}  # (id H, id C) -> (H, C, model or None, last data)
 
     def solve(self, problem, warm_start):
@@ -168,7 +181,8 @@ class DaqpBackend(QpBackend):
         upper = np.where(np.isfinite(problem.upper), problem.upper, 1e30)
         m = problem.size[1]
         if warm_start is not None and warm_start[1].shape == (m,):
-            sense = (warm_start[1] != 0.0).astype(np.int32)  # start from the previous active set
+            # start from the previous active set, each row at the bound it held (y < 0: the lower one)
+            sense = _DAQP_SENSE[np.sign(warm_start[1]).astype(np.intp) + 1]
         else:
             sense = np.zeros(m, dtype=np.int32)
         key = (id(problem.H), id(problem.C))
@@ -189,6 +203,8 @@ class DaqpBackend(QpBackend):
             self._models.pop(next(iter(self._models)))
         if model is not None:
             x, _, flag, info = model.solve()
+        elif problem.size[0] >= self.factorise_from and ONE_BLAS_THREAD.available:  # (threaded: slower, wpg.threads)
+            x, flag, info = self._least_distance(problem, upper, lower, sense)
         else:
             x, _, flag, info = self._daqp.solve(
                 problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
@@ -198,6 +214,27 @@ class DaqpBackend(QpBackend):
             raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
         return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
 
+    def _least_distance(self, problem, upper, lower, sense):
+        """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
+        with ONE_BLAS_THREAD:  # (threaded, this factorisation took 1-15 ms instead of 0.15 ms: wpg.threads)
+            R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
+            if failed:  # not positive definite: DAQP's own setup says how it fails
+                x, _, flag, info = self._daqp.solve(
+                    problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+                )
+                return x, flag, info
+            M = self._blas.dtrsm(1.0, R, problem.C.T, trans_a=1).T  # C R^{-1}, C-ordered: (R^{-T} C^T)^T
+            v = self._lapack.dtrtrs(R, problem.g, trans=1)[0]
+            shift = M @ v
+            u, _, flag, info = self._daqp.solve(  # (H and f None: the identity Hessian, no linear term)
+                None, None, M, upper + shift, lower + shift, sense, primal_tol=self.primal_tol, eps_prox=0.0
+            )
+            u -= v
+            return self._lapack.dtrtrs(R, u)[0], flag, info
+
+
+# DAQP's sense of a row whose multiplier is < 0, 0, > 0: ACTIVE (1) | LOWER (2), inactive, ACTIVE
+_DAQP_SENSE = np.array([3, 0, 1], dtype=np.int32)
 
 BACKENDS = {cls.name: cls for cls in (ProxsuiteBackend, DaqpBackend)}
 
