@@ -52,7 +52,7 @@ from wpg.mpc import WalkingPatternGenerator, WpgConfig
 CASES = {"fixed": {}, "viable": {"viability": True}, "adaptive": {"viability": True, "gait": GaitTiming(adapt=True)}}
 DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
 SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
-MUJOCO_CASES, MUJOCO_CEILING = ("fixed", "adaptive"), 160.0
+MUJOCO_CASES, MUJOCO_CEILING, MUJOCO_WINDOWS = ("fixed", "adaptive"), 160.0, (4.0, 8.0)
 
 
 def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
@@ -120,12 +120,9 @@ def threshold(case: str, direction: str, onset: float, tolerance: float, reach: 
     return lo
 
 
-def mujoco_episode(
-    case: str, force: float, direction: str, onset: float, swing_speed: float | None = None, feedback=None
-) -> dict:
-    """One MuJoCo episode (see the module docstring): :func:`sim.sweep.episode`'s summary; ``swing_speed`` [m/s]:
-    ``wpg.gait.swing_speed`` of the adaptive gait; ``feedback``: ``plant.state_feedback`` of both (None: the
-    plant's default)."""
+def mujoco_episode(case: str, force: float, direction: str, onset: float, after: float, overrides=()) -> dict:
+    """One MuJoCo episode (see the module docstring), run ``after`` [s] past the onset: :func:`sim.sweep.episode`'s
+    summary; ``overrides``: hydra overrides for both cases (``plant.state_feedback=0.3``, ...)."""
     from sim.sweep import episode
 
     f = force * np.array(DIRECTIONS[direction])
@@ -134,34 +131,47 @@ def mujoco_episode(
         [
             "plant=mujoco",
             "scenario=walk_forward",
-            f"scenario.duration={onset + AFTER:.6g}",
+            f"scenario.duration={onset + after:.6g}",
             f"scenario.command.velocity=[{SPEED},0.0,0.0]",
             f"scenario.wrenches=[{push}]",
             f"wpg.gait.adapt={str(case == 'adaptive').lower()}",
-            *([f"wpg.gait.swing_speed={swing_speed:g}"] if swing_speed and case == "adaptive" else []),
-            *([f"plant.state_feedback={feedback:g}"] if feedback is not None else []),
+            *overrides,
         ]
     )
 
 
 def mujoco_threshold(
-    case: str, direction: str, onset: float, tolerance: float, swing_speed: float | None = None, feedback=None
-) -> tuple[float, str | None]:
-    """Largest surviving F [N] on MuJoCo by bisection in [0, MUJOCO_CEILING], and the fall cause of the smallest
-    push found to fell the robot (None if even the ceiling was survived)."""
-    result = mujoco_episode(case, MUJOCO_CEILING, direction, onset, swing_speed, feedback)
-    if not (result["fell"] or result["error"]):
-        return MUJOCO_CEILING, None
-    cause = result["fall_cause"] or result["error"]
-    lo, hi = 0.0, MUJOCO_CEILING
-    while hi - lo > tolerance:
-        mid = (lo + hi) / 2.0
-        result = mujoco_episode(case, mid, direction, onset, swing_speed, feedback)
-        if result["fell"] or result["error"]:
-            hi, cause = mid, result["fall_cause"] or result["error"]
-        else:
-            lo = mid
-    return lo, f"{hi:g} N: {cause}"
+    case: str, direction: str, onset: float, tolerance: float, windows: tuple[float, ...], overrides=()
+) -> dict[str, tuple[float, str | None]]:
+    """Per survival window w [s] (see the module docstring): the largest F [N] surviving w past the onset on MuJoCo
+    by bisection in [0, MUJOCO_CEILING], and the fall of the smallest push found to fell the robot within w (None
+    if even the ceiling was survived). Each episode runs to the longest window once; the windows' bisections share
+    the episodes (a fall at time t_f fells every window longer than t_f - onset)."""
+    episodes: dict[float, dict] = {}
+
+    def fall(force: float, window: float) -> str | None:
+        if force not in episodes:
+            episodes[force] = mujoco_episode(case, force, direction, onset, max(windows), overrides)
+        r = episodes[force]
+        if r["error"]:
+            return f"{force:g} N: {r['error']}"
+        if r["fell"] and r["fall_time_s"] < onset + window + 1e-9:
+            return f"{force:g} N: {r['fall_cause']} at {r['fall_time_s']:.2f} s"
+        return None
+
+    found = {}
+    for window in windows:
+        cause = fall(MUJOCO_CEILING, window)
+        if cause is None:
+            found[f"{window:g}"] = (MUJOCO_CEILING, None)
+            continue
+        lo, hi = 0.0, MUJOCO_CEILING
+        while hi - lo > tolerance:
+            mid = (lo + hi) / 2.0
+            felled = fall(mid, window)
+            lo, hi, cause = (lo, mid, felled) if felled else (mid, hi, cause)
+        found[f"{window:g}"] = (lo, cause)
+    return found
 
 
 def limits(config: WpgConfig, direction: str) -> dict[str, float]:
@@ -179,10 +189,24 @@ def limits(config: WpgConfig, direction: str) -> dict[str, float]:
     return {"stance_only": round(m * g * b / cz, 1), "reach": round(m * g * (reach + b) / cz, 1)}
 
 
+def summary(values: list[float], onsets: list[float]) -> dict:
+    """Worst / median / best of the thresholds [N] over the onsets, and each onset's."""
+    return {
+        "worst_n": min(values),
+        "median_n": float(np.median(values)),
+        "best_n": max(values),
+        "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
+    }
+
+
 def main() -> None:
     args_parser = parser(__doc__)
     args_parser.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm")
     args_parser.add_argument("--onsets", type=int, default=None, help="onsets over a gait cycle (8 lipm, 4 mujoco)")
+    args_parser.add_argument(
+        "--onset-indices", type=int, nargs="+", default=None, help="run only these onsets k (0 .. onsets - 1)"
+    )
+    args_parser.add_argument("--directions", nargs="+", default=list(DIRECTIONS), choices=list(DIRECTIONS))
     args_parser.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     args_parser.add_argument("--tolerance", type=float, default=None, help="[N] (2.5 lipm, 5 mujoco)")
     args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
@@ -191,6 +215,16 @@ def main() -> None:
         "--swing-speed", type=float, default=None, help="wpg.gait.swing_speed [m/s] of the adaptive gait (mujoco)"
     )
     args_parser.add_argument("--state-feedback", type=float, default=None, help="plant.state_feedback (mujoco)")
+    args_parser.add_argument(
+        "--windows",
+        type=float,
+        nargs="+",
+        default=list(MUJOCO_WINDOWS),
+        help="survival windows past the onset [s] (mujoco)",
+    )
+    args_parser.add_argument(
+        "--set", nargs="+", default=[], metavar="KEY=VALUE", help="hydra overrides for both cases (mujoco)"
+    )
     args = args_parser.parse_args()
     mujoco = args.plant == "mujoco"
     onsets_count = args.onsets or (4 if mujoco else 8)
@@ -199,49 +233,68 @@ def main() -> None:
         args_parser.error(
             f"--plant mujoco runs the cases {list(MUJOCO_CASES)}, not {sorted(set(cases) - set(MUJOCO_CASES))}"
         )
+    indices = args.onset_indices if args.onset_indices is not None else list(range(onsets_count))
+    if not set(indices) <= set(range(onsets_count)):
+        args_parser.error(
+            f"--onset-indices must lie in 0 .. {onsets_count - 1} (--onsets {onsets_count}), got {indices}"
+        )
+    if not all(w > 0.0 for w in args.windows):
+        args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
+    if not all("=" in o for o in args.set):
+        args_parser.error(f"--set takes hydra overrides KEY=VALUE, got {[o for o in args.set if '=' not in o]}")
+    windows = tuple(sorted(set(args.windows)))
     tolerance = args.tolerance or (5.0 if mujoco else 2.5)
     cycle = 2 * WpgConfig().gait.step_period
-    onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in range(onsets_count)]
-    jobs = [(c, d, o) for c in cases for d in DIRECTIONS for o in onsets]
-    causes = [None] * len(jobs)
+    onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in sorted(set(indices))]
+    jobs = [(c, d, o) for c in cases for d in args.directions for o in onsets]
+    shared = [
+        *args.set,
+        *([f"plant.state_feedback={args.state_feedback:g}"] if args.state_feedback is not None else []),
+    ]
+    overrides = {
+        "fixed": tuple(shared),
+        "adaptive": (*shared, *([f"wpg.gait.swing_speed={args.swing_speed:g}"] if args.swing_speed else [])),
+    }
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
-            settings = ([tolerance] * len(jobs), [args.swing_speed] * len(jobs), [args.state_feedback] * len(jobs))
-            answers = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), *settings))
-            found, causes = [a[0] for a in answers], [a[1] for a in answers]
+            settings = ([tolerance] * len(jobs), [windows] * len(jobs), [overrides[c] for c, _, _ in jobs])
+            found = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), *settings))
         else:
             settings = ([tolerance] * len(jobs), [args.reach] * len(jobs))
             found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
     results = []
     for case in cases:
-        for direction in DIRECTIONS:
+        for direction in args.directions:
             picked = [k for k, (c, d, _) in enumerate(jobs) if c == case and d == direction]
-            values = [found[k] for k in picked]
-            result = {
-                "case": case,
-                "plant": args.plant,
-                "direction": direction,
-                "default": case == "fixed",
-                "worst_n": min(values),
-                "median_n": float(np.median(values)),
-                "best_n": max(values),
-                "per_onset_n": dict(zip(map(str, onsets), values, strict=True)),
+            result = {"case": case, "plant": args.plant, "direction": direction, "default": case == "fixed"}
+            if mujoco:  # the longest (honest) window's figures on top, every window's below
+                by_window = {
+                    w: {
+                        **summary([found[k][w][0] for k in picked], onsets),
+                        "first_fall": {str(jobs[k][2]): found[k][w][1] for k in picked},
+                    }
+                    for w in found[picked[0]]
+                }
+                result |= {key: v for key, v in by_window[f"{windows[-1]:g}"].items() if key != "first_fall"}
+                result |= {"windows_s": list(windows), "by_window": by_window, "overrides": list(overrides[case])}
+            else:
+                result |= summary([found[k] for k in picked], onsets)
+            result |= {
                 "limits_n": limits(WpgConfig(), direction),
                 "tolerance_n": tolerance,
                 "reach_criterion": args.reach,
             }
-            if mujoco:
-                result["first_fall"] = {str(jobs[k][2]): causes[k] for k in picked}
-                result["swing_speed"] = args.swing_speed if case == "adaptive" else None
-                result["state_feedback"] = args.state_feedback
             results.append(result)
     emit(
         "push_recovery",
         results,
         args.json,
         lambda r: (
-            f"{r['plant']} {r['case']:>8} {r['direction']}: worst {r['worst_n']:.1f} N, median {r['median_n']:.1f} N, "
-            f"best {r['best_n']:.1f} N"
+            f"{r['plant']} {r['case']:>8} {r['direction']}: "
+            + "; ".join(
+                f"{w} s: worst {v['worst_n']:.1f} N, median {v['median_n']:.1f} N, best {v['best_n']:.1f} N"
+                for w, v in r.get("by_window", {"4": r}).items()
+            )
         ),
     )
 

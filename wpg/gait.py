@@ -72,6 +72,11 @@ class GaitTiming:
             the support foot's frame: the next step to land stays within ``swing_speed`` times its single support
             of the footprint it lifts off from, and once in the air its target moves by at most ``swing_speed``
             times the time left to touch-down from the last plan's; None: no bound (the ideal plant).
+        retarget_speed: with ``adapt``, the largest speed [m/s] at which the plan may move the target of a foot in
+            the air: a plan that moves it further from the last plan's than ``retarget_speed`` times the time left
+            to touch-down lands that step later instead, at the first later landing whose plan ends capturable and
+            moves it less than that (:meth:`wpg.mpc.WalkingPatternGenerator._later`); none: the plan in force.
+            None: no such law.
     """
 
     first_ds: float = 0.3
@@ -83,6 +88,7 @@ class GaitTiming:
     min_single_support: float = 0.3
     max_single_support: float = 1.0
     swing_speed: float | None = None
+    retarget_speed: float | None = None
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
@@ -96,8 +102,10 @@ class GaitTiming:
                 f"gait.single_support = {self.single_support:g} s must lie in [min_single_support, "
                 f"max_single_support] = [{self.min_single_support:g}, {self.max_single_support:g}] s"
             )
-        if self.swing_speed is not None and not (math.isfinite(self.swing_speed) and self.swing_speed > 0.0):
-            raise ConfigError(f"gait.swing_speed must be a finite speed > 0 [m/s] or null, got {self.swing_speed!r}")
+        for name in ("swing_speed", "retarget_speed"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"gait.{name} must be a finite speed > 0 [m/s] or null, got {value!r}")
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):
             raise ConfigError(f"gait.steps must be a non-negative integer or null, got {self.steps!r}")
 

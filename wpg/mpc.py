@@ -377,6 +377,12 @@ class WalkingPatternGenerator:
                 solution = self.solver.solve(problem, None)
                 relaxed = True
                 self.relaxations += 1
+        if viable and not relaxed and self.config.gait.adapt and self.config.gait.retarget_speed is not None:
+            later = self._later(t, state, wrench, command, tick, solution)
+            if later is not None:
+                tick, problem, solution = later
+                self.timeline = tick.timeline
+                self.retimings += 1
         self._warm = (solution.x, solution.y) if not relaxed and viable else None
         plan = self._plan(tick, state, solution)
         plan.relaxed, plan.viable = relaxed, viable
@@ -398,6 +404,39 @@ class WalkingPatternGenerator:
             except QpError:
                 tried.append((tick, problem))
         return None, tried
+
+    def _retarget(self, t0: float, tick: _Tick, solution) -> float:
+        """How much faster [m/s] than ``GaitTiming.retarget_speed`` the tick's answer moves the target of the step in
+        the air from the last plan's, over the time left to its touch-down (<= 0: within; 0 with no step in the air)."""
+        a, last = self.steps_done, self._planned(self.steps_done)
+        in_air = last is not None and last.liftoff_time < t0 - 1e-9 and last.side == tick.timeline.swing_side(a)
+        if a not in tick.free_index or not in_air:
+            return 0.0
+        x, N, M, i = solution.x, tick.layout.horizon, tick.layout.free_steps, tick.free_index[a]
+        target = np.array([x[2 * N + i], x[2 * N + M + i]])
+        left = self.start_time + tick.timeline.landing_time(a) - t0
+        return float(np.linalg.norm(target - last.target.position)) / left - self.config.gait.retarget_speed
+
+    def _later(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, tick: _Tick, solution):
+        """``GaitTiming.retarget_speed``'s law: when the tick's answer moves the target of the step in the air too fast,
+        the first later landing of that step (candidate timings, nearest first; same order, no cross-over) whose
+        plan ends capturable and moves it within the law: (its tick, QP, solution), else None."""
+        if self._retarget(t0, tick, solution) <= 0.0:
+            return None
+        a, land = self.steps_done, tick.timeline.landing_time(self.steps_done)
+        swapped = getattr(tick.timeline, "swapped", False)
+        for timeline in self._candidates(t0):
+            if timeline.landing_time(a) <= land + 1e-9 or timeline.crossing or timeline.swapped != swapped:
+                continue
+            later = self._numbers(t0, state, wrench, command, self._history, timeline)
+            problem = self._problem(later)
+            try:
+                answer = self.solver.solve(problem, None)
+            except QpError:
+                continue
+            if self._retarget(t0, later, answer) <= 0.0:
+                return later, problem, answer
+        return None
 
     def _candidates(self, t0: float) -> list[Timeline]:
         """Re-timings of the next step to land (a) and of the one after it (``GaitTiming.adapt``), nearest the
