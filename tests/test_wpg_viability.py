@@ -278,3 +278,43 @@ def test_a_swing_speed_must_be_a_positive_speed():
     with pytest.raises(ConfigError) as err:
         GaitTiming(adapt=True, swing_speed=0.0)
     assert str(err.value) == "gait.swing_speed must be a finite speed > 0 [m/s] or null, got 0.0"
+
+
+def retarget_speeds(plans):
+    """Per plan after the first: (t0 [s], the speed [m/s] at which it moved the target of the step in the air from
+    the plan before, over the time left to touch-down, whether it lands that step later than the plan before)."""
+    out = []
+    for previous, plan in zip(plans, plans[1:], strict=False):
+        step = plan.steps[0] if plan.steps else None
+        before = None if step is None else next((s for s in previous.steps if s.index == step.index), None)
+        if before is not None and before.side == step.side and step.liftoff_time < plan.t0 - 1e-9:
+            moved = np.linalg.norm(step.target.position - before.target.position)
+            out.append((plan.t0, moved / (step.landing_time - plan.t0), step.landing_time > before.landing_time + 1e-9))
+    return out
+
+
+def test_a_retarget_speed_lands_a_step_later_instead_of_moving_its_target_late():
+    """45 N held along +x from 3.2 s, 0.2 s before step 3 lands: the adaptive gait alone moves that target at
+    0.69 m/s over the time left; with gait.retarget_speed = 0.45 m/s the step lands later (a re-timing) at a
+    target moved within that speed (the one tick that lands a step later), and the walk goes on."""
+    law = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_speed=0.45))
+    free, free_plans, _ = record(ADAPTIVE, 6.0, (0.1, 0.0, 0.0), held((45.0, 0.0), 3.2))
+    wpg, plans, log = record(law, 6.0, (0.1, 0.0, 0.0), held((45.0, 0.0), 3.2))
+    assert not fell(wpg, log) and free.retimings == 0 and wpg.retimings == 1 and wpg.nonviable == 0
+    at_onset = next((speed, later) for t, speed, later in retarget_speeds(free_plans) if abs(t - 3.2) < 1e-9)
+    assert at_onset[0] == pytest.approx(0.692, abs=1e-3) and not at_onset[1]
+    speeds = retarget_speeds(plans)
+    assert [(round(t, 9), later) for t, speed, later in speeds if later] == [(3.2, True)]
+    assert all(speed <= 0.45 + 1e-9 for t, speed, later in speeds if later)
+    step = next(s for s in wpg.landed if s.index == 3)
+    assert step.landing_time > law.gait.landing_time(3) + 0.05
+
+
+def test_a_retarget_speed_keeps_the_nominal_timing_without_pushes():
+    law = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_speed=0.2))
+    wpg, plans, _ = record(law, 8.0, (0.1, 0.0, 0.0), None)
+    assert wpg.retimings == wpg.nonviable == 0
+    assert all(s.landing_time == law.gait.landing_time(s.index) for p in plans for s in p.steps)
+    with pytest.raises(ConfigError) as err:
+        GaitTiming(adapt=True, retarget_speed=-1.0)
+    assert str(err.value) == "gait.retarget_speed must be a finite speed > 0 [m/s] or null, got -1.0"
