@@ -78,8 +78,6 @@ class MujocoPlant(Plant):
         "estimator",
         "known_wrench",
         "state_feedback",
-        "dcm_feedback",
-        "feedback_full_error",
         "swing_height",
         "contact_force",
         "stabilizer",
@@ -104,8 +102,6 @@ class MujocoPlant(Plant):
             controller_options = ControllerOptions(
                 estimator=str(options.get("estimator", "ground_truth")),
                 state_feedback=float(options.get("state_feedback", 0.0)),
-                dcm_feedback=options.get("dcm_feedback"),
-                feedback_full_error=options.get("feedback_full_error"),
                 swing_height=float(options.get("swing_height", 0.05)),
                 contact_force=float(options.get("contact_force", 5.0)),
                 stabilizer=StabilizerGains(**gains) if enabled else None,

@@ -158,36 +158,6 @@ def test_on_mujoco_a_swing_retimed_in_the_air_stays_continuous(monkeypatch):
     assert path[window, 1][-1, 2] == pytest.approx(path[window, 1][0, 2], abs=1e-12)  # down at the new landing
 
 
-def test_the_wpg_state_takes_the_shares_of_the_measured_error_that_the_feedback_law_says():
-    """wholebody.controller.feed_back: by default position and velocity alike (the old law, bit for bit); with
-    dcm_feedback the position takes state_feedback of its error and the capture point dcm_feedback of its; with
-    feedback_full_error both shares grow linearly with the capture point error and reach 1 (the measurement) there."""
-    from wholebody.controller import ControllerOptions, feed_back
-
-    omega = 3.5
-    plan = np.array([[0.10, 0.20, 0.3], [0.02, -0.10, -0.4]])
-    measured = np.array([[0.13, 0.05, 0.0], [-0.01, 0.20, 0.0]])
-    dcm = lambda s: s[:, 0] + s[:, 1] / omega  # noqa: E731
-
-    state = plan.copy()
-    feed_back(state, measured, ControllerOptions(state_feedback=0.1), omega)
-    expected = plan.copy()
-    expected[:, :2] += 0.1 * (measured[:, :2] - plan[:, :2])
-    assert np.array_equal(state, expected)
-
-    state = plan.copy()
-    feed_back(state, measured, ControllerOptions(state_feedback=0.1, dcm_feedback=0.6), omega)
-    np.testing.assert_allclose(state[:, 0], plan[:, 0] + 0.1 * (measured[:, 0] - plan[:, 0]), atol=1e-15)
-    np.testing.assert_allclose(dcm(state), dcm(plan) + 0.6 * (dcm(measured) - dcm(plan)), atol=1e-15)
-    assert np.array_equal(state[:, 2], plan[:, 2])  # the acceleration stays the plan's
-
-    error = float(np.linalg.norm(dcm(measured) - dcm(plan)))
-    for full, share in ((error, 1.0), (2.0 * error, 0.55)):  # 0.1 + 0.9 / 2
-        state = plan.copy()
-        feed_back(state, measured, ControllerOptions(state_feedback=0.1, feedback_full_error=full), omega)
-        np.testing.assert_allclose(state[:, :2], plan[:, :2] + share * (measured[:, :2] - plan[:, :2]), atol=1e-15)
-
-
 def test_the_mujoco_benchmark_bisects_every_survival_window_on_shared_episodes(monkeypatch):
     """benchmarks/push_recovery.py's windows: a fake plant falls 1 s past the onset from 80 N and 5 s past it from
     50 N: the 4 s window's threshold is 75 N, the 8 s one's 45 N (bisection to 5 N in [0, 160]); each force is run

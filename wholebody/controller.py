@@ -40,7 +40,6 @@ from .swing import RetargetedSwing, swing_path
 
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
-GRAVITY = 9.81  # [m/s^2] (wpg.model.LipmModel's)
 SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance sole (wholebody.swing.swing_path)
 
 
@@ -55,11 +54,6 @@ class ControllerOptions:
     Attributes:
         estimator: base estimator, ``ground_truth`` (privileged: needs the simulator's data) or ``kinematic``.
         state_feedback: share of the measured CoM error fed back into the WPG's state, in [0, 1].
-        dcm_feedback: share of the measured capture point error ``xi = c + c' / omega`` fed back into the WPG's
-            state, in [0, 1] (its CoM position then takes ``state_feedback`` of the position error, its velocity
-            what makes the capture point's share ``dcm_feedback``); None: position and velocity alike.
-        feedback_full_error: the capture point error [m] at which both shares reach 1, linearly from their
-            values at no error (a push the plan does not follow reaches the WPG whole); None: constant shares.
         swing_height: apex of the swing foot above the ground [m].
         contact_force: a sole counts as on the ground above this normal force [N].
         stabilizer: the stabiliser's gains (None: no stabiliser).
@@ -70,8 +64,6 @@ class ControllerOptions:
 
     estimator: str = "ground_truth"
     state_feedback: float = 0.0
-    dcm_feedback: float | None = None
-    feedback_full_error: float | None = None
     swing_height: float = 0.05
     contact_force: float = 5.0
     stabilizer: StabilizerGains | None = StabilizerGains()
@@ -84,30 +76,6 @@ class ControllerOptions:
             raise WholeBodyError(f"plant.sag_gain must be >= 0 [1/s], got {self.sag_gain:g}")
         if not 0.0 <= self.state_feedback <= 1.0:
             raise WholeBodyError(f"plant.state_feedback must be in [0, 1], got {self.state_feedback:g}")
-        if self.dcm_feedback is not None and not 0.0 <= self.dcm_feedback <= 1.0:
-            raise WholeBodyError(f"plant.dcm_feedback must be in [0, 1] or null, got {self.dcm_feedback:g}")
-        if self.feedback_full_error is not None and not self.feedback_full_error > 0.0:
-            raise WholeBodyError(f"plant.feedback_full_error must be > 0 [m] or null, got {self.feedback_full_error:g}")
-
-
-def feed_back(state: np.ndarray, measured: np.ndarray, options: ControllerOptions, omega: float) -> None:
-    """Move the WPG's (2, 3) CoM ``state`` [[x, x', x''], [y, y', y'']] towards the ``measured`` one in place, by the
-    shares of :class:`ControllerOptions` (``omega`` = sqrt(g / c^z) [1/s]): the position by ``state_feedback`` of its
-    error and the capture point ``c + c' / omega`` by ``dcm_feedback`` of its error (by ``state_feedback`` too when
-    None: position and velocity alike); with ``feedback_full_error`` e [m] both shares grow linearly to 1 at a capture
-    point error of norm e."""
-    error = measured[:, :2] - state[:, :2]
-    if options.dcm_feedback is None and options.feedback_full_error is None:
-        state[:, :2] += options.state_feedback * error
-        return
-    dcm_error = error[:, 0] + error[:, 1] / omega
-    k_com = options.state_feedback
-    k_dcm = k_com if options.dcm_feedback is None else options.dcm_feedback
-    if options.feedback_full_error is not None:
-        grown = min(1.0, float(np.linalg.norm(dcm_error)) / options.feedback_full_error)
-        k_com, k_dcm = k_com + (1.0 - k_com) * grown, k_dcm + (1.0 - k_dcm) * grown
-    state[:, 0] += k_com * error[:, 0]
-    state[:, 1] += omega * (k_dcm * dcm_error - k_com * error[:, 0])
 
 
 @dataclass
@@ -283,7 +251,7 @@ class WalkingController:
         else:
             end, state = self._plan_end
             state = (state if abs(t - end) < 1e-9 else self._plan.com_state(t)).copy()
-            feed_back(state, measured, self.options, math.sqrt(GRAVITY / self.com_height))
+            state[:, :2] += self.options.state_feedback * (measured[:, :2] - state[:, :2])
         wrench = np.zeros(6)
         if self.read_hands:
             w = self.hand_estimator.estimate(self._vector, com.position)

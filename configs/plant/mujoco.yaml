@@ -4,8 +4,6 @@ estimator: ground_truth  # base pose: ground_truth (privileged, explicit) | kine
 known_wrench: true       # pushes at the CoM reach the WPG from their schedule (no sensor sees them)
 contact_force: 5.0       # [N]: a sole carrying more counts as on the ground (measured ZMP, metrics)
 state_feedback: 0.1      # WPG state = plan + k (measured - plan), CoM position and velocity: lets the WPG re-step
-dcm_feedback: null       # k of the capture point error instead (the position keeps state_feedback); null: as the velocity
-feedback_full_error: null  # [m] capture point error at which both shares reach 1 (linear); null: constant shares
 swing_height: 0.05       # [m]
 sag_gain: 5.0            # [1/s] integral action on each servo's tracking error (its sag under load); 0 = off
 stabilizer:              # CoM-ZMP feedback (wholebody/stabilizer.py)
