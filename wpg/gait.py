@@ -75,7 +75,8 @@ class GaitTiming:
         retarget_speed: with ``adapt``, the largest speed [m/s] at which the plan may move the target of a foot in
             the air: a plan that moves it further from the last plan's than ``retarget_speed`` times the time left
             to touch-down lands that step later instead, at the first later landing whose plan ends capturable and
-            moves it less than that (:meth:`wpg.mpc.WalkingPatternGenerator._later`); none: the plan in force.
+            moves it less than that, else at the one that moves it the slowest
+            (:meth:`wpg.mpc.WalkingPatternGenerator._later`).
             None: no such law.
     """
 

@@ -420,11 +420,14 @@ class WalkingPatternGenerator:
     def _later(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, tick: _Tick, solution):
         """``GaitTiming.retarget_speed``'s law: when the tick's answer moves the target of the step in the air too fast,
         the first later landing of that step (candidate timings, nearest first; same order, no cross-over) whose
-        plan ends capturable and moves it within the law: (its tick, QP, solution), else None."""
-        if self._retarget(t0, tick, solution) <= 0.0:
+        plan ends capturable and moves it within the law, else the one that moves it the slowest if slower than the
+        tick's answer: (its tick, QP, solution), else None."""
+        excess = self._retarget(t0, tick, solution)
+        if excess <= 0.0:
             return None
         a, land = self.steps_done, tick.timeline.landing_time(self.steps_done)
         swapped = getattr(tick.timeline, "swapped", False)
+        best = None
         for timeline in self._candidates(t0):
             if timeline.landing_time(a) <= land + 1e-9 or timeline.crossing or timeline.swapped != swapped:
                 continue
@@ -434,9 +437,12 @@ class WalkingPatternGenerator:
                 answer = self.solver.solve(problem, None)
             except QpError:
                 continue
-            if self._retarget(t0, later, answer) <= 0.0:
+            over = self._retarget(t0, later, answer)
+            if over <= 0.0:
                 return later, problem, answer
-        return None
+            if over < excess:
+                excess, best = over, (later, problem, answer)
+        return best
 
     def _candidates(self, t0: float) -> list[Timeline]:
         """Re-timings of the next step to land (a) and of the one after it (``GaitTiming.adapt``), nearest the
