@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
        python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
-           [--state-feedback 0.3] [--swing-speed 0.8]
+           [--windows 4 8] [--state-feedback 0.3] [--swing-speed 0.8] [--set wpg.gait.retarget_speed=0.4 ...]
+           [--directions +y -x] [--onset-indices 0 3]
 
 Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
 applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
@@ -29,11 +30,15 @@ thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue
 
 ``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the
 push a step wrench at the CoM from the onset on, held; ``wpg.gait.adapt`` false / true for ``fixed`` /
-``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives = the episode
-runs 4 s past the onset without a fall (``sim.plant`` fall causes: trunk tilt, base height, ...) or an error.
-Each threshold also gives the fall cause of the smallest push that felled the robot. ``--state-feedback k`` sets
-``plant.state_feedback`` (share of the measured CoM error fed into the WPG's state, default 0.1) for both cases,
-``--swing-speed v`` the adaptive gait's ``wpg.gait.swing_speed``.
+``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no
+fall (``sim.plant`` fall causes: trunk tilt, base height, ...) nor error up to w past the onset. Every episode runs to
+the longest window (``--windows``, default 4 and 8 s: 4 s hides falls of a robot that stumbles on over re-timed
+steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five steps with the push held), the windows' bisections
+share the episodes; the top-level figures are the longest window's, ``by_window`` has each (with the fall cause and
+time of the smallest push found to fell the robot within it). ``--state-feedback k`` sets ``plant.state_feedback``
+(share of the measured CoM error fed into the WPG's state, default 0.1) for both cases, ``--swing-speed v`` the
+adaptive gait's ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for both cases; ``--directions`` and
+``--onset-indices`` (k of the onsets) run a subset.
 """
 
 from __future__ import annotations

@@ -295,10 +295,11 @@ def retarget_speeds(plans):
 
 def test_a_retarget_speed_lands_a_step_later_instead_of_moving_its_target_late():
     """45 N held along +x from 3.2 s, 0.2 s before step 3 lands: the adaptive gait alone moves that target at
-    0.69 m/s over the time left; with gait.retarget_speed = 0.45 m/s the step lands later (a re-timing) at a
+    0.69 m/s over the time left without gait.retarget_speed; with 0.45 m/s the step lands later (a re-timing) at a
     target moved within that speed (the one tick that lands a step later), and the walk goes on."""
     law = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_speed=0.45))
-    free, free_plans, _ = record(ADAPTIVE, 6.0, (0.1, 0.0, 0.0), held((45.0, 0.0), 3.2))
+    lawless = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_speed=None))
+    free, free_plans, _ = record(lawless, 6.0, (0.1, 0.0, 0.0), held((45.0, 0.0), 3.2))
     wpg, plans, log = record(law, 6.0, (0.1, 0.0, 0.0), held((45.0, 0.0), 3.2))
     assert not fell(wpg, log) and free.retimings == 0 and wpg.retimings == 1 and wpg.nonviable == 0
     at_onset = next((speed, later) for t, speed, later in retarget_speeds(free_plans) if abs(t - 3.2) < 1e-9)

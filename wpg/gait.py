@@ -76,8 +76,9 @@ class GaitTiming:
             the air: a plan that moves it further from the last plan's than ``retarget_speed`` times the time left
             to touch-down lands that step later instead, at the first later landing whose plan ends capturable and
             moves it less than that, else at the one that moves it the slowest
-            (:meth:`wpg.mpc.WalkingPatternGenerator._later`).
-            None: no such law.
+            (:meth:`wpg.mpc.WalkingPatternGenerator._later`). None: no such law. 0.4 m/s lands MuJoCo's swing feet
+            within 1 cm where a target moved 14 cm with 0.2 s left landed 6-9 cm short; it leaves the ideal plant's
+            thresholds as they were.
     """
 
     first_ds: float = 0.3
@@ -89,7 +90,7 @@ class GaitTiming:
     min_single_support: float = 0.3
     max_single_support: float = 1.0
     swing_speed: float | None = None
-    retarget_speed: float | None = None
+    retarget_speed: float | None = 0.4
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
