@@ -3,7 +3,7 @@
 Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
        python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
            [--windows 4 8] [--state-feedback 0.3] [--swing-speed 0.8] [--set wpg.gait.retarget_speed=0.4 ...]
-           [--directions +y -x] [--onset-indices 0 3]
+           [--directions +y,-x] [--onset-indices 0 3]
 
 Walking forward at 0.1 m/s (standard formulation, the default gait), a horizontal force of magnitude F [N] is
 applied at the CoM from an onset on and held (the constant prediction then knows it exactly from the onset's
@@ -211,7 +211,11 @@ def main() -> None:
     args_parser.add_argument(
         "--onset-indices", type=int, nargs="+", default=None, help="run only these onsets k (0 .. onsets - 1)"
     )
-    args_parser.add_argument("--directions", nargs="+", default=list(DIRECTIONS), choices=list(DIRECTIONS))
+    args_parser.add_argument(
+        "--directions",
+        default=",".join(DIRECTIONS),
+        help=f"comma-separated, of {','.join(DIRECTIONS)} (--directions=-y for a leading minus)",
+    )
     args_parser.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     args_parser.add_argument("--tolerance", type=float, default=None, help="[N] (2.5 lipm, 5 mujoco)")
     args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
@@ -247,11 +251,16 @@ def main() -> None:
         args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
     if not all("=" in o for o in args.set):
         args_parser.error(f"--set takes hydra overrides KEY=VALUE, got {[o for o in args.set if '=' not in o]}")
+    directions = args.directions.split(",")
+    if not directions or not set(directions) <= set(DIRECTIONS):
+        args_parser.error(
+            f"--directions takes a comma-separated list of {','.join(DIRECTIONS)}, got {args.directions!r}"
+        )
     windows = tuple(sorted(set(args.windows)))
     tolerance = args.tolerance or (5.0 if mujoco else 2.5)
     cycle = 2 * WpgConfig().gait.step_period
     onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in sorted(set(indices))]
-    jobs = [(c, d, o) for c in cases for d in args.directions for o in onsets]
+    jobs = [(c, d, o) for c in cases for d in directions for o in onsets]
     shared = [
         *args.set,
         *([f"plant.state_feedback={args.state_feedback:g}"] if args.state_feedback is not None else []),
@@ -269,7 +278,7 @@ def main() -> None:
             found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
     results = []
     for case in cases:
-        for direction in args.directions:
+        for direction in directions:
             picked = [k for k, (c, d, _) in enumerate(jobs) if c == case and d == direction]
             result = {"case": case, "plant": args.plant, "direction": direction, "default": case == "fixed"}
             if mujoco:  # the longest (honest) window's figures on top, every window's below
