@@ -18,10 +18,12 @@ the relaxable constraints (the leg's reach, an approximation; counted in ``relax
 marked ``relaxed``). With ``WpgConfig(viability=True)`` every plan must end capturable instead
 (:class:`wpg.terms.TerminalCapturePoint`), and no bound is ever dropped. With ``GaitTiming(adapt=True)``
 the next steps are first re-timed, re-ordered or crossed over (:meth:`WalkingPatternGenerator._candidates`)
-until a plan ends capturable. When none does, the tick says so (counted in ``nonviable``, the plan is
-marked ``viable = False``) and plays the least-bad plan, the one that keeps the ZMP support and the footstep
-box and violates the least (an exact penalty, :func:`wpg.solver.softened`) first the terminal condition
-alone (at the timing in force, then at each candidate timing), then it and the leg's reach.
+until a plan ends capturable, and a plan that moves the target of the foot in the air faster than
+``GaitTiming.retarget_speed`` lands that step later instead (:meth:`WalkingPatternGenerator._later`). When no
+plan ends capturable, the tick says so (counted in ``nonviable``, the plan is marked ``viable = False``) and
+plays the least-bad plan, the one that keeps the ZMP support and the footstep box and violates the least (an
+exact penalty, :func:`wpg.solver.softened`) first the terminal condition alone (at the timing in force, then at
+each candidate timing), then it and the leg's reach.
 If that fails too, :meth:`WalkingPatternGenerator.tick` raises
 :class:`wpg.errors.QpError`; the WPG's own state stays consistent and the previous plan (``wpg.plan``)
 remains valid until its horizon ends (1.6 s by default). The loop keeps playing it, counts the failure
