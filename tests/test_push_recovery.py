@@ -156,3 +156,32 @@ def test_on_mujoco_a_swing_retimed_in_the_air_stays_continuous(monkeypatch):
     change = np.linalg.norm(np.diff(sole, 2, axis=0), axis=1)  # velocity change per step x 5 ms
     assert change.max() < 1e-3, change.max()
     assert path[window, 1][-1, 2] == pytest.approx(path[window, 1][0, 2], abs=1e-12)  # down at the new landing
+
+
+def test_the_mujoco_benchmark_bisects_every_survival_window_on_shared_episodes(monkeypatch):
+    """benchmarks/push_recovery.py's windows: a fake plant falls 1 s past the onset from 80 N and 5 s past it from
+    50 N: the 4 s window's threshold is 75 N, the 8 s one's 45 N (bisection to 5 N in [0, 160]); each force is run
+    once, to the longest window; the falls named are the smallest found within each window."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import push_recovery
+
+    runs = []
+
+    def fake(case, force, direction, onset, after, overrides=()):
+        runs.append((force, after, overrides))
+        fall = 1.0 if force >= 80.0 else 5.0 if force >= 50.0 else None
+        return {
+            "fell": fall is not None,
+            "fall_time_s": None if fall is None else onset + fall,
+            "fall_cause": "trunk tilt",
+            "error": None,
+        }
+
+    monkeypatch.setattr(push_recovery, "mujoco_episode", fake)
+    found = push_recovery.mujoco_threshold("adaptive", "+y", 2.0, 5.0, (4.0, 8.0), ("plant.state_feedback=0.3",))
+    assert found == {"4": (75.0, "80 N: trunk tilt at 3.00 s"), "8": (45.0, "50 N: trunk tilt at 7.00 s")}
+    forces = [f for f, _, _ in runs]
+    assert sorted(forces) == [40.0, 45.0, 50.0, 60.0, 70.0, 75.0, 80.0, 160.0]
+    assert {(a, o) for _, a, o in runs} == {(8.0, ("plant.state_feedback=0.3",))}
