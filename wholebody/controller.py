@@ -41,6 +41,10 @@ from .swing import RetargetedSwing, swing_path
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
 SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance sole (wholebody.swing.swing_path)
+# [m/s] the sole speed a swing's re-target may ask for (wholebody.swing.RetargetedSwing): the nominal swing peaks at
+# ~0.45 m/s and is tracked within 3 mm; a 10 cm re-target 0.2 s before touch-down asks for ~0.9 m/s and lags 5-7 cm
+SWING_SPEED = 0.6
+OFF_PLAN = 0.01  # [m] a sole this far from where the plan has it starts its swing from where it is
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -155,6 +159,8 @@ class WalkingController:
         self._sensors = None
         self._vector: np.ndarray | None = None
         self._swings: dict[tuple[int, str], RetargetedSwing] = {}
+        # side -> (the plan's target (2,), where the swing put the sole (2,)) [m] of a swing that landed short
+        self._short: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._sole_z = 0.0
         self._plan: Plan | None = None
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
@@ -221,6 +227,7 @@ class WalkingController:
         self.ik.reset()
         self._plan = None
         self._swings.clear()
+        self._short.clear()
         self._zmp_measured, self._stance, self._anchor = None, "left", None
         if self.stabilizer is not None:
             self.stabilizer.reset()
@@ -344,17 +351,23 @@ class WalkingController:
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:
         """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
-        the straight path would pass over it: :func:`wholebody.swing.swing_path`), then from each new plan's t0
-        re-timed to that plan's landing time and re-targeted to its landing spot."""
+        the straight path would pass over it: :func:`wholebody.swing.swing_path`), from where the sole is if that is
+        more than ``OFF_PLAN`` from the plan's footprint (a sole that slid: pulling it back to the plan's spot first
+        drags the loaded sole instead), then from each new plan's t0 re-timed to that plan's landing time and
+        re-targeted to its landing spot (at most ``SWING_SPEED``)."""
         target = np.array([*step.target.position, self._sole_z])
         key = (step.index, step.side)
         swing = self._swings.get(key)
         stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
         if swing is None:
+            start = np.array([*step.start.position, self._sole_z])
+            where = self.robot.mj_data.site_xpos[self._sole_site[step.side]]  # of the estimated configuration
+            if math.hypot(where[0] - start[0], where[1] - start[1]) > OFF_PLAN:
+                start[:2] = where[:2]
             swing = RetargetedSwing(
                 swing_path(
                     step.liftoff_time,
-                    np.array([*step.start.position, self._sole_z]),
+                    start,
                     step.start.yaw,
                     step.landing_time,
                     target,
@@ -364,7 +377,8 @@ class WalkingController:
                     stance.yaw if isinstance(stance, Footprint) else stance.target.yaw,
                     self._sole_half,
                     SOLE_CLEARANCE,
-                )
+                ),
+                max_speed=SWING_SPEED,
             )
             self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}
         else:
@@ -374,24 +388,39 @@ class WalkingController:
                 swing.retarget(plan.t0, target, step.target.yaw, around)
             else:
                 swing.retarget(plan.t0, target, step.target.yaw)
+        end = swing.p_touch[:2]
+        if math.hypot(end[0] - target[0], end[1] - target[1]) > 1e-3:
+            self._short[step.side] = (target[:2].copy(), end.copy())
+        else:
+            self._short.pop(step.side, None)
         return swing
+
+    def _landing(self, side: str, planned: np.ndarray) -> np.ndarray:
+        """Where a sole the plan has landed at ``planned`` (2,) [m] is: short of it if its swing landed short
+        (the plan learns where at the next tick, :meth:`_landed`; until then the leg must not drag it there)."""
+        short = self._short.get(side)
+        if short is not None and abs(short[0][0] - planned[0]) < 1e-9 and abs(short[0][1] - planned[1]) < 1e-9:
+            return short[1]
+        return planned
 
     def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the increasing times (n,) [s], SIDES order: the
-        footprint in stance, the swing trajectory in the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
+        footprint in stance (where its swing put it if that landed short of the plan's), the swing trajectory in
+        the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
         n = len(times)
         positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
         positions[:, :, 2] = self._sole_z
         for j, side in enumerate(SIDES):
-            positions[:, j, :2], yaws[:, j] = plan.feet[side].position, plan.feet[side].yaw
+            positions[:, j, :2], yaws[:, j] = self._landing(side, plan.feet[side].position), plan.feet[side].yaw
             for step in plan.steps:
                 if step.side != side:
                     continue
                 if step.liftoff_time > times[-1]:
                     break
                 landed = times >= step.landing_time
-                positions[landed, j, :2], yaws[landed, j] = step.target.position, step.target.yaw
                 air = (times >= step.liftoff_time) & ~landed
                 if air.any():
                     positions[air, j], yaws[air, j] = self._swing(plan, step).sample(times[air])
+                positions[landed, j, :2] = self._landing(side, step.target.position)
+                yaws[landed, j] = step.target.yaw
         return positions, yaws

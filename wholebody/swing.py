@@ -284,13 +284,29 @@ class RetargetedSwing:
     touch-down once it gets there. Position and velocity stay continuous (the acceleration jumps by
     p'(w) w''); the foot lands at t_b with zero velocity, on the path's end.
 
+    A re-target whose correction, blended in over the time left, would move the sole faster than ``max_speed``
+    (the plain blend's peak speed 1.875 |dp| / time left) is what the servos cannot follow: the foot lags, lands
+    short with the correction still running, and the leg then drags the loaded sole over the floor towards the
+    target (measured on MuJoCo: a 10 cm re-target 0.2 s before touch-down landed 5-7 cm short and slid the
+    stance sole 8-9 cm). Such a correction is blended in over the first ``1 - settle`` of the time left (the sole
+    comes down onto the spot it is over) and clipped to what that blend reaches at ``max_speed``; the swing then
+    lands at ``p_touch`` (where its path ends), short of the plan's target. Smaller corrections are blended in as before.
+
     Args:
         swing: the trajectory planned at lift-off.
+        max_speed: the sole speed a correction may ask for [m/s], > 0; None: no bound.
+        settle: the share of the time left over which a bounded correction is held at its end, in [0, 1).
     """
 
-    def __init__(self, swing: SwingTrajectory):
+    def __init__(self, swing: SwingTrajectory, max_speed: float | None = None, settle: float = 0.25):
+        if max_speed is not None and not max_speed > 0.0:
+            raise WholeBodyError(f"max_speed must be > 0 [m/s], got {max_speed}")
+        if not 0.0 <= settle < 1.0:
+            raise WholeBodyError(f"settle must be in [0, 1), got {settle}")
         self.swing = swing
-        self._corrections: list[tuple[float, np.ndarray, float]] = []  # (t_from on the clock, dp (3,), dyaw)
+        self.max_speed, self.settle = max_speed, float(settle)
+        # (t_from, end of the blend (both on the clock) [s], dp (3,), dyaw, split by axis or None)
+        self._corrections: list[tuple] = []
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
         self.t_touch = swing.t_touch  # the touch-down time in force [s]
         self.p_touch = swing.p_touch.copy()
@@ -330,7 +346,8 @@ class RetargetedSwing:
         self.t_touch = float(t_touch)
 
     def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float, stance=None) -> None:
-        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s].
+        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s] (a
+        correction faster than ``max_speed`` bounded: see the class).
 
         ``stance``: (centre (2,) [m], yaw [rad], clear (2,) [m]) of the stance sole (``clear`` as
         :class:`AroundSwing`'s). When the correction blended in on every axis at once would bring the sole within
@@ -342,17 +359,27 @@ class RetargetedSwing:
         if not (np.any(dp) or dyaw):
             return
         on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
-        if on_clock < self.swing.t_touch - 1e-9:
-            entry = (on_clock, dp, dyaw)
-            self._corrections.append(entry if stance is None else self._around(entry, p, *stance))
+        end = self.swing.t_touch
+        if on_clock >= end - 1e-9:  # on the clock the foot has landed: it stays where it is
+            return
+        left = self.t_touch - t_from  # [s] of real time
+        norm = math.hypot(dp[0], dp[1])
+        if self.max_speed is not None and 1.875 * norm > self.max_speed * left:
+            end = on_clock + (1.0 - self.settle) * (end - on_clock)
+            reach = self.max_speed * (1.0 - self.settle) * left / 1.875
+            dp = dp.copy()
+            dp[:2] *= min(1.0, reach / norm)
+            p = self.p_touch + dp
+        entry = (on_clock, end, dp, dyaw, None)
+        self._corrections.append(entry if stance is None else self._around(entry, p, *stance))
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
 
     def _around(self, entry, target, centre, yaw, clear, lead: float = 0.6):
-        """The correction ``entry`` (t_from on the clock, dp, dyaw), split by axis of the stance frame if blended
-        in at once it would sweep the sole over the stance sole: (t_from, dp, dyaw, (first (3,), second (3,),
-        end of the first [s], start of the second [s])) then."""
-        t_from, dp, dyaw = entry
-        grid = np.linspace(t_from, self.swing.t_touch, 41)
+        """The correction ``entry`` (t_from and the blend's end on the clock, dp, dyaw, None), split by axis of the
+        stance frame if blended in at once it would sweep the sole over the stance sole: its last item is then
+        (first (3,), second (3,), end of the first [s], start of the second [s])."""
+        t_from, t_end, dp, dyaw, _ = entry
+        grid = np.linspace(t_from, t_end, 41)
         base = self._sample_on_clock(grid)[0]
         axes = _stance_axes(yaw)
         centre, clear = np.asarray(centre, dtype=float), np.asarray(clear, dtype=float)
@@ -360,33 +387,35 @@ class RetargetedSwing:
         def local(path):
             return (path[:, :2] - centre) @ axes.T
 
-        tau = (grid - t_from) / (self.swing.t_touch - t_from)
+        tau = (grid - t_from) / (t_end - t_from)
         if not np.any(np.all(np.abs(local(base + _min_jerk(tau)[:, None] * dp)) < clear, axis=1)):
             return entry
         goal = axes @ (target[:2] - centre)
         first = int(np.argmax(np.abs(goal) - clear))
         along = np.zeros(3)
         along[:2] = axes[first] * (axes[first] @ dp[:2])
-        end = t_from + lead * (self.swing.t_touch - t_from)
+        end = t_from + lead * (t_end - t_from)
         progress = _min_jerk(_unit((grid - t_from) / (end - t_from)))
         moved = local(base + progress[:, None] * along)[:, first]
         outside = np.abs(moved) >= clear[first]
         later = np.flatnonzero(outside & (np.sign(moved) == np.sign(goal[first])))
         start = float(grid[later[0]]) if len(later) and outside[later[0] :].all() else end
-        return (t_from, dp, dyaw, (along, dp - along, end, min(start, end)))
+        return (t_from, t_end, dp, dyaw, (along, dp - along, end, min(start, end)))
 
     def _sample_on_clock(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 3) and yaws (n,) at the swing clock's times (n,) [s]."""
         p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
-        for t_from, dp, dyaw, *split in self._corrections:
+        for t_from, t_end, dp, dyaw, split in self._corrections:
             s = _min_jerk(_unit((times - t_from) / (t_touch - t_from)))
-            if split:
-                first, second, end, start = split[0]
+            if split is not None:
+                first, second, end, start = split
                 p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
-                p = p + _min_jerk(_unit((times - start) / (t_touch - start)))[:, None] * second
-            else:
+                p = p + _min_jerk(_unit((times - start) / (t_end - start)))[:, None] * second
+            elif t_end == t_touch:
                 p = p + s[:, None] * dp
+            else:
+                p = p + _min_jerk(_unit((times - t_from) / (t_end - t_from)))[:, None] * dp
             yaw = yaw + s * dyaw
         return p, yaw
 
