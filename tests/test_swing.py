@@ -319,3 +319,70 @@ def test_a_swing_retargeted_behind_the_stance_sole_goes_around_it():
     assert swung(None).min() < 0.0  # the soles would overlap
     gap = swung((LEFT, 0.0, 2.0 * HALF + 0.02))
     assert gap.min() >= min(gap[0], 0.02) - 1e-9, gap.min()
+
+
+# --- re-targets done before touch-down, bounded by the sole's speed --------------------------------------------
+def test_a_late_retarget_is_complete_before_touch_down_and_bounded_by_the_sole_speed():
+    """10 cm 0.2 s before touch-down, settle 0.1 s (half of it would be left for the last 0.1 s): blended in over
+    0.1 s, clipped to 0.6 m/s * 0.1 s / 1.875 = 3.2 cm along the requested direction, peaking at 0.6 m/s, complete
+    0.1 s before touch-down; the swing lands there (``p_touch``). With 1.5 m/s, 4 cm is not clipped: on target."""
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make(), settle=0.1, max_speed=0.6)
+    before = sw.sample(1.5)[0]
+    direction = np.array([-0.8, 0.6, 0.0])
+    sw.retarget(1.5, P1 + 0.1 * direction, 0.4)
+    np.testing.assert_allclose(sw.sample(1.5)[0], before, atol=1e-15)  # no jump
+    dp = 0.6 * 0.1 / 1.875 * direction
+    np.testing.assert_allclose(sw.p_touch, P1 + dp, atol=1e-15)
+    times = np.linspace(1.5, 1.7, 2001)
+    correction = sw.sample(times)[0] - make().sample(times)[0]
+    done = times >= 1.6 - 1e-12
+    np.testing.assert_allclose(correction[done], np.tile(dp, (done.sum(), 1)), atol=1e-15)
+    speed = np.linalg.norm(np.diff(correction, axis=0), axis=1) / np.diff(times)
+    assert speed.max() == pytest.approx(0.6, rel=1e-3)
+    np.testing.assert_allclose(sw.sample(1.7)[0], P1 + dp, atol=1e-15)
+    fast = RetargetedSwing(make(), settle=0.1, max_speed=1.5)
+    fast.retarget(1.5, P1 + 0.04 * direction, 0.4)
+    late = np.array([1.6, 1.65, 1.7])
+    np.testing.assert_allclose(fast.sample(late)[0] - make().sample(late)[0], np.tile(0.04 * direction, (3, 1)), atol=1e-15)
+
+
+def test_a_retarget_the_foot_can_make_is_blended_in_as_without_the_bound():
+    """2 cm with 0.4 s left leaves 2 cm x (1 - s(0.75)) = 2.1 mm for the last 0.1 s, within the 5 mm tolerance: the
+    bounded swing samples bit for bit as the unbounded one and lands on the target."""
+    from wholebody.swing import RetargetedSwing
+
+    bounded, free = RetargetedSwing(make(), settle=0.1, max_speed=0.6), RetargetedSwing(make())
+    for sw in (bounded, free):
+        sw.retarget(1.3, P1 + np.array([0.02, 0.0, 0.0]), 0.45)
+        sw.retime(1.4, 1.6)
+    times = np.linspace(0.9, 1.8, 91)
+    np.testing.assert_array_equal(bounded.sample(times)[0], free.sample(times)[0])
+    np.testing.assert_array_equal(bounded.p_touch, P1 + np.array([0.02, 0.0, 0.0]))
+
+
+def test_a_retarget_within_the_settling_time_moves_the_sole_no_more():
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make(), settle=0.1)
+    times = np.linspace(1.0, 1.8, 81)
+    planned = sw.sample(times)[0]
+    sw.retarget(1.65, P1 + np.array([0.05, 0.0, 0.0]), 0.4)
+    np.testing.assert_array_equal(sw.sample(times)[0], planned)
+    np.testing.assert_array_equal(sw.p_touch, P1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"settle": -0.1}, r"settle must be >= 0 \[s\]"),
+        ({"max_speed": 0.0}, r"max_speed must be > 0 \[m/s\]"),
+        ({"tolerance": float("nan")}, r"tolerance must be >= 0 \[m\]"),
+    ],
+)
+def test_bad_sole_speed_bounds(kwargs, match):
+    from wholebody.swing import RetargetedSwing
+
+    with pytest.raises(WholeBodyError, match=match):
+        RetargetedSwing(make(), **kwargs)

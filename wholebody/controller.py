@@ -41,10 +41,12 @@ from .swing import RetargetedSwing, swing_path
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
 SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance sole (wholebody.swing.swing_path)
-# [m/s] the sole speed a swing's re-target may ask for (wholebody.swing.RetargetedSwing): the nominal swing peaks at
-# ~0.45 m/s and is tracked within 3 mm; a 10 cm re-target 0.2 s before touch-down asks for ~0.9 m/s and lags 5-7 cm
-SWING_SPEED = 0.6
-OFF_PLAN = 0.01  # [m] a sole this far from where the plan has it starts its swing from where it is
+# A swing's re-target is to be complete SETTLE [s] before touch-down, at most SWING_SPEED [m/s] (wholebody.swing.
+# RetargetedSwing): the sole meets the ground ~0.07 s before its landing time, and the position servos lag ~20 ms x
+# the sole's speed; a 10 cm re-target 0.2 s before touch-down, blended in until touch-down, landed 5-7 cm short.
+# 0.8 m/s: the nominal swing peaks at ~0.45 m/s (tracked within 3 mm); 0.6 and 1.5 m/s held less (push_recovery).
+SETTLE = 0.1
+SWING_SPEED = 0.8
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -351,23 +353,18 @@ class WalkingController:
 
     def _swing(self, plan: Plan, step) -> RetargetedSwing:
         """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
-        the straight path would pass over it: :func:`wholebody.swing.swing_path`), from where the sole is if that is
-        more than ``OFF_PLAN`` from the plan's footprint (a sole that slid: pulling it back to the plan's spot first
-        drags the loaded sole instead), then from each new plan's t0 re-timed to that plan's landing time and
-        re-targeted to its landing spot (at most ``SWING_SPEED``)."""
+        the straight path would pass over it: :func:`wholebody.swing.swing_path`), then from each new plan's t0
+        re-timed to that plan's landing time and re-targeted to its landing spot (complete ``SETTLE`` before
+        touch-down, at most ``SWING_SPEED``: it may land short, :meth:`_landing`)."""
         target = np.array([*step.target.position, self._sole_z])
         key = (step.index, step.side)
         swing = self._swings.get(key)
         stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
         if swing is None:
-            start = np.array([*step.start.position, self._sole_z])
-            where = self.robot.mj_data.site_xpos[self._sole_site[step.side]]  # of the estimated configuration
-            if math.hypot(where[0] - start[0], where[1] - start[1]) > OFF_PLAN:
-                start[:2] = where[:2]
             swing = RetargetedSwing(
                 swing_path(
                     step.liftoff_time,
-                    start,
+                    np.array([*step.start.position, self._sole_z]),
                     step.start.yaw,
                     step.landing_time,
                     target,
@@ -378,6 +375,7 @@ class WalkingController:
                     self._sole_half,
                     SOLE_CLEARANCE,
                 ),
+                settle=SETTLE,
                 max_speed=SWING_SPEED,
             )
             self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}

@@ -284,27 +284,31 @@ class RetargetedSwing:
     touch-down once it gets there. Position and velocity stay continuous (the acceleration jumps by
     p'(w) w''); the foot lands at t_b with zero velocity, on the path's end.
 
-    A re-target whose correction, blended in over the time left, would move the sole faster than ``max_speed``
-    (the plain blend's peak speed 1.875 |dp| / time left) is what the servos cannot follow: the foot lags, lands
-    short with the correction still running, and the leg then drags the loaded sole over the floor towards the
-    target (measured on MuJoCo: a 10 cm re-target 0.2 s before touch-down landed 5-7 cm short and slid the
-    stance sole 8-9 cm). Such a correction is blended in over the first ``1 - settle`` of the time left (the sole
-    comes down onto the spot it is over) and clipped to what that blend reaches at ``max_speed``; the swing then
-    lands at ``p_touch`` (where its path ends), short of the plan's target. Smaller corrections are blended in as before.
+    A re-target whose correction, blended in over the time left, would still be moving the sole by more than
+    ``tolerance`` ``settle`` before touch-down is one the foot cannot make: the servos lag, the sole comes down short
+    with the correction still running, and the leg then drags the loaded sole over the floor towards the target
+    (measured on MuJoCo: a 10 cm re-target 0.2 s before touch-down landed 5-7 cm short and slid the stance sole
+    8-9 cm). Such a correction is blended in to be complete ``settle`` before touch-down (the sole comes down onto
+    the spot it is over), clipped to what that blend reaches at ``max_speed``; the swing then lands at ``p_touch``
+    (where its path ends), short of the plan's target. Other corrections are blended in as above, and so is one
+    that goes around the stance sole (a cross-over: clipped, it would land within the stance sole's clearance).
 
     Args:
         swing: the trajectory planned at lift-off.
-        max_speed: the sole speed a correction may ask for [m/s], > 0; None: no bound.
-        settle: the share of the time left over which a bounded correction is held at its end, in [0, 1).
+        settle: how long before touch-down a correction is to be complete [s], >= 0; 0: no bound.
+        max_speed: the sole speed such a correction may ask for [m/s], > 0.
+        tolerance: the part of a correction left for the last ``settle`` that is let through [m], >= 0.
     """
 
-    def __init__(self, swing: SwingTrajectory, max_speed: float | None = None, settle: float = 0.25):
-        if max_speed is not None and not max_speed > 0.0:
+    def __init__(self, swing: SwingTrajectory, settle: float = 0.0, max_speed: float = 1.5, tolerance: float = 0.005):
+        if not (math.isfinite(settle) and settle >= 0.0):
+            raise WholeBodyError(f"settle must be >= 0 [s], got {settle}")
+        if not (math.isfinite(max_speed) and max_speed > 0.0):
             raise WholeBodyError(f"max_speed must be > 0 [m/s], got {max_speed}")
-        if not 0.0 <= settle < 1.0:
-            raise WholeBodyError(f"settle must be in [0, 1), got {settle}")
+        if not (math.isfinite(tolerance) and tolerance >= 0.0):
+            raise WholeBodyError(f"tolerance must be >= 0 [m], got {tolerance}")
         self.swing = swing
-        self.max_speed, self.settle = max_speed, float(settle)
+        self.settle, self.max_speed, self.tolerance = float(settle), float(max_speed), float(tolerance)
         # (t_from, end of the blend (both on the clock) [s], dp (3,), dyaw, split by axis or None)
         self._corrections: list[tuple] = []
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
@@ -347,7 +351,8 @@ class RetargetedSwing:
 
     def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float, stance=None) -> None:
         """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s] (a
-        correction faster than ``max_speed`` bounded: see the class).
+        correction the foot cannot make before it comes down is bounded, see the class, unless it goes around the
+        stance sole: a cross-over keeps the schedule below).
 
         ``stance``: (centre (2,) [m], yaw [rad], clear (2,) [m]) of the stance sole (``clear`` as
         :class:`AroundSwing`'s). When the correction blended in on every axis at once would bring the sole within
@@ -359,20 +364,40 @@ class RetargetedSwing:
         if not (np.any(dp) or dyaw):
             return
         on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
-        end = self.swing.t_touch
-        if on_clock >= end - 1e-9:  # on the clock the foot has landed: it stays where it is
+        if on_clock >= self.swing.t_touch - 1e-9:  # on the clock the foot has landed: it stays where it is
             return
-        left = self.t_touch - t_from  # [s] of real time
-        norm = math.hypot(dp[0], dp[1])
-        if self.max_speed is not None and 1.875 * norm > self.max_speed * left:
-            end = on_clock + (1.0 - self.settle) * (end - on_clock)
-            reach = self.max_speed * (1.0 - self.settle) * left / 1.875
-            dp = dp.copy()
-            dp[:2] *= min(1.0, reach / norm)
-            p = self.p_touch + dp
-        entry = (on_clock, end, dp, dyaw, None)
-        self._corrections.append(entry if stance is None else self._around(entry, p, *stance))
+        entry = (on_clock, self.swing.t_touch, dp, dyaw, None)
+        around = None if stance is None else self._around(entry, p, *stance)
+        if around is None or around[4] is None:  # not around the stance sole (a cross-over keeps its schedule)
+            bounded = self._bounded(entry, t_from)
+            if bounded is None:
+                return
+            if bounded is not entry:
+                entry = bounded
+                p = self.p_touch + entry[2]
+                around = None if stance is None else self._around(entry, p, *stance)
+        self._corrections.append(entry if around is None else around)
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
+
+    def _bounded(self, entry, t_from: float):
+        """The correction ``entry`` (as :meth:`_around`'s) complete ``settle`` before touch-down and at most
+        ``max_speed`` if blended in until touch-down it would leave more than ``tolerance`` for that time (the entry
+        itself otherwise; None if nothing is left to blend in)."""
+        on_clock, end, dp, dyaw, _ = entry
+        left = max(self.t_touch - t_from, 1e-9)  # [s] of real time
+        norm = math.hypot(dp[0], dp[1])
+        if not (self.settle > 0.0 and norm * (1.0 - _min_jerk(max(0.0, 1.0 - self.settle / left))) > self.tolerance):
+            return entry
+        window = left - self.settle  # [s] of real time for the correction
+        dp = dp.copy()
+        if window * (end - on_clock) > 1e-9 * left:
+            dp[:2] *= min(1.0, self.max_speed * window / (1.875 * norm))
+            end = on_clock + window / left * (end - on_clock)
+        elif dyaw:  # the sole is coming down: it stays over its spot, only the yaw is blended in
+            dp[:2] = 0.0
+        else:
+            return None
+        return (on_clock, end, dp, dyaw, None)
 
     def _around(self, entry, target, centre, yaw, clear, lead: float = 0.6):
         """The correction ``entry`` (t_from and the blend's end on the clock, dp, dyaw, None), split by axis of the
