@@ -35,7 +35,7 @@ def stance_slides(episode) -> list[tuple[str, float, float]]:
 @pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
 def test_a_late_retarget_does_not_drag_the_soles_over_the_floor():
     """The stances under and after the late re-target (right from 2.6 s, left from 3.4 s, up to their next lift-offs)
-    slide < 3 cm (9.2 and 7.3 cm unbounded); the three before the push < 1 mm."""
+    slide < 5 mm (0.2 mm measured; 9.2 and 7.3 cm unbounded); the three before the push < 1 mm."""
     push = "{point:com,force:[0,35,0],torque:[0,0,0],start:3.2,ramp:0,end:null}"
     run = compose_run(
         [
@@ -56,7 +56,7 @@ def test_a_late_retarget_does_not_drag_the_soles_over_the_floor():
     assert not episode.outcome.fell, episode.outcome.fall_cause
     slides = stance_slides(episode)
     before = [s for side, t, s in slides if t < 2.7]
-    late = [(side, t, s) for side, t, s in slides if t >= 2.6]
+    late = [(side, t, s) for side, t, s in slides if 2.6 <= t <= 3.4]
     assert len(before) == 3 and max(before) < 1e-3, slides
     assert [(side, t) for side, t, _ in late] == [("right", 2.6), ("left", 3.4)], slides
-    assert max(s for _, _, s in late) < 0.03, slides
+    assert max(s for _, _, s in late) < 0.005, slides

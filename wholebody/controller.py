@@ -45,8 +45,12 @@ SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance 
 # RetargetedSwing): the sole meets the ground ~0.07 s before its landing time, and the position servos lag ~20 ms x
 # the sole's speed; a 10 cm re-target 0.2 s before touch-down, blended in until touch-down, landed 5-7 cm short.
 # 0.8 m/s: the nominal swing peaks at ~0.45 m/s (tracked within 3 mm); 0.6 and 1.5 m/s held less (push_recovery).
+# Only a correction that would leave more than SETTLE_TOLERANCE [m] for the last SETTLE is bounded: the unpushed
+# episodes re-target up to 4.45 cm that late (carry_follow at 11.3 s; fig1a 1.4 cm) and keep their rows bit for bit
+# (with 5 mm: the same thresholds but +x at 2.0 s, 80 against 55 N, and the collaboration episodes' rows move).
 SETTLE = 0.1
 SWING_SPEED = 0.8
+SETTLE_TOLERANCE = 0.045
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -377,6 +381,7 @@ class WalkingController:
                 ),
                 settle=SETTLE,
                 max_speed=SWING_SPEED,
+                tolerance=SETTLE_TOLERANCE,
             )
             self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}
         else:
