@@ -321,6 +321,22 @@ def test_a_swing_retargeted_behind_the_stance_sole_goes_around_it():
     assert gap.min() >= min(gap[0], 0.02) - 1e-9, gap.min()
 
 
+
+def test_a_swing_retargeted_to_a_spot_nearer_than_the_clearance_goes_sideways_once_that_far_back():
+    """The cross-over spot 23.4 cm behind the left sole's centre (soles 1 cm apart, inside the 2 cm clearance): the
+    sole moves sideways once 23.2 cm back, before the back motion ends (60 % of the time left, at 0.46 s), and keeps
+    the soles >= 8 mm apart all the way (the landing's 1 cm less 2 mm)."""
+    from wholebody.swing import RetargetedSwing, SwingTrajectory
+
+    near = np.array([-0.234, 0.095 + 0.05, 0.0])
+    sw = RetargetedSwing(SwingTrajectory(0.0, RIGHT_START, 0.0, 0.7, RIGHT_START + [0.2, 0.0, 0.0], 0.0))
+    sw.retarget(0.1, near, 0.0, (LEFT, 0.0, 2.0 * HALF + 0.02))
+    np.testing.assert_allclose(sw.sample(0.7)[0], near, atol=1e-12)
+    p, _ = sw.sample(np.linspace(0.1, 0.7, 1201))
+    gap = np.max(np.abs(p[:, :2] - LEFT) - 2.0 * HALF, axis=1)
+    assert gap.min() >= 0.008 - 1e-9, gap.min()
+    assert sw.sample(0.46)[0][1] > RIGHT_START[1] + 0.01  # sideways already
+
 # --- re-targets done before touch-down, bounded by the sole's speed --------------------------------------------
 def test_a_late_retarget_is_complete_before_touch_down_and_bounded_by_the_sole_speed():
     """10 cm 0.2 s before touch-down, settle 0.1 s (half of it would be left for the last 0.1 s): blended in over

@@ -357,7 +357,9 @@ class RetargetedSwing:
         ``stance``: (centre (2,) [m], yaw [rad], clear (2,) [m]) of the stance sole (``clear`` as
         :class:`AroundSwing`'s). When the correction blended in on every axis at once would bring the sole within
         ``clear`` of it on both axes, it is blended in one axis of the stance frame first (over the first 60 % of
-        the time left), the other from when the sole is clear along the first (as :class:`AroundSwing`)."""
+        the time left), the other from when the sole is clear along the first (as :class:`AroundSwing`), or as far
+        along it as the target if that is nearer (measured: 5 N more on the worst lateral phases than waiting for
+        the first axis to end)."""
         p = np.asarray(p_touch, dtype=float)
         dp = p - self.p_touch
         dyaw = _wrap(yaw_touch - self.yaw_touch)
@@ -422,7 +424,9 @@ class RetargetedSwing:
         end = t_from + lead * (t_end - t_from)
         progress = _min_jerk(_unit((grid - t_from) / (end - t_from)))
         moved = local(base + progress[:, None] * along)[:, first]
-        outside = np.abs(moved) >= clear[first]
+        # sideways from where the sole is clear, or as far along as its landing spot if that is nearer (the spot
+        # itself is apart from the stance sole: the sweep keeps the landing's distance, less 2 mm)
+        outside = np.abs(moved) >= min(clear[first], abs(goal[first]) - 0.002)
         later = np.flatnonzero(outside & (np.sign(moved) == np.sign(goal[first])))
         start = float(grid[later[0]]) if len(later) and outside[later[0] :].all() else end
         return (t_from, t_end, dp, dyaw, (along, dp - along, end, min(start, end)))
