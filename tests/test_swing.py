@@ -321,7 +321,6 @@ def test_a_swing_retargeted_behind_the_stance_sole_goes_around_it():
     assert gap.min() >= min(gap[0], 0.02) - 1e-9, gap.min()
 
 
-
 def test_a_swing_retargeted_to_a_spot_nearer_than_the_clearance_goes_sideways_once_that_far_back():
     """The cross-over spot 23.4 cm behind the left sole's centre (soles 1 cm apart, inside the 2 cm clearance): the
     sole moves sideways once 23.2 cm back, before the back motion ends (60 % of the time left, at 0.46 s), and keeps
@@ -336,6 +335,7 @@ def test_a_swing_retargeted_to_a_spot_nearer_than_the_clearance_goes_sideways_on
     gap = np.max(np.abs(p[:, :2] - LEFT) - 2.0 * HALF, axis=1)
     assert gap.min() >= 0.008 - 1e-9, gap.min()
     assert sw.sample(0.46)[0][1] > RIGHT_START[1] + 0.01  # sideways already
+
 
 # --- re-targets done before touch-down, bounded by the sole's speed --------------------------------------------
 def test_a_late_retarget_is_complete_before_touch_down_and_bounded_by_the_sole_speed():
@@ -361,7 +361,8 @@ def test_a_late_retarget_is_complete_before_touch_down_and_bounded_by_the_sole_s
     fast = RetargetedSwing(make(), settle=0.1, max_speed=1.5)
     fast.retarget(1.5, P1 + 0.04 * direction, 0.4)
     late = np.array([1.6, 1.65, 1.7])
-    np.testing.assert_allclose(fast.sample(late)[0] - make().sample(late)[0], np.tile(0.04 * direction, (3, 1)), atol=1e-15)
+    correction = fast.sample(late)[0] - make().sample(late)[0]
+    np.testing.assert_allclose(correction, np.tile(0.04 * direction, (3, 1)), atol=1e-15)
 
 
 def test_a_retarget_the_foot_can_make_is_blended_in_as_without_the_bound():
