@@ -41,6 +41,16 @@ from .swing import RetargetedSwing, swing_path
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
 SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance sole (wholebody.swing.swing_path)
+# A swing's re-target is to be complete SETTLE [s] before touch-down, at most SWING_SPEED [m/s] (wholebody.swing.
+# RetargetedSwing): the sole meets the ground ~0.07 s before its landing time, and the position servos lag ~20 ms x
+# the sole's speed; a 10 cm re-target 0.2 s before touch-down, blended in until touch-down, landed 5-7 cm short.
+# 0.8 m/s: the nominal swing peaks at ~0.45 m/s (tracked within 3 mm); 0.6 and 1.5 m/s held less (push_recovery).
+# Only a correction that would leave more than SETTLE_TOLERANCE [m] for the last SETTLE is bounded: the unpushed
+# episodes re-target up to 4.45 cm that late (carry_follow at 11.3 s; fig1a 1.4 cm) and keep their rows bit for bit
+# (with 5 mm: the same thresholds but +x at 2.0 s, 80 against 55 N, and the collaboration episodes' rows move).
+SETTLE = 0.1
+SWING_SPEED = 0.8
+SETTLE_TOLERANCE = 0.045
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -155,6 +165,8 @@ class WalkingController:
         self._sensors = None
         self._vector: np.ndarray | None = None
         self._swings: dict[tuple[int, str], RetargetedSwing] = {}
+        # side -> (the plan's target (2,), where the swing put the sole (2,)) [m] of a swing that landed short
+        self._short: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._sole_z = 0.0
         self._plan: Plan | None = None
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
@@ -223,6 +235,7 @@ class WalkingController:
         self.ik.reset()
         self._plan = None
         self._swings.clear()
+        self._short.clear()
         self._zmp_measured, self._stance, self._anchor = None, "left", None
         if self.stabilizer is not None:
             self.stabilizer.reset()
@@ -345,7 +358,8 @@ class WalkingController:
     def _swing(self, plan: Plan, step) -> RetargetedSwing:
         """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
         the straight path would pass over it: :func:`wholebody.swing.swing_path`), then from each new plan's t0
-        re-timed to that plan's landing time and re-targeted to its landing spot."""
+        re-timed to that plan's landing time and re-targeted to its landing spot (complete ``SETTLE`` before
+        touch-down, at most ``SWING_SPEED``: it may land short, :meth:`_landing`)."""
         target = np.array([*step.target.position, self._sole_z])
         key = (step.index, step.side)
         swing = self._swings.get(key)
@@ -364,7 +378,10 @@ class WalkingController:
                     stance.yaw if isinstance(stance, Footprint) else stance.target.yaw,
                     self._sole_half,
                     SOLE_CLEARANCE,
-                )
+                ),
+                settle=SETTLE,
+                max_speed=SWING_SPEED,
+                tolerance=SETTLE_TOLERANCE,
             )
             self._swings = {key: swing, **{k: v for k, v in self._swings.items() if k[0] > step.index - 2}}
         else:
@@ -374,24 +391,39 @@ class WalkingController:
                 swing.retarget(plan.t0, target, step.target.yaw, around)
             else:
                 swing.retarget(plan.t0, target, step.target.yaw)
+        end = swing.p_touch[:2]
+        if math.hypot(end[0] - target[0], end[1] - target[1]) > 1e-3:
+            self._short[step.side] = (target[:2].copy(), end.copy())
+        else:
+            self._short.pop(step.side, None)
         return swing
+
+    def _landing(self, side: str, planned: np.ndarray) -> np.ndarray:
+        """Where a sole the plan has landed at ``planned`` (2,) [m] is: short of it if its swing landed short
+        (the plan learns where at the next tick, :meth:`_landed`; until then the leg must not drag it there)."""
+        short = self._short.get(side)
+        if short is not None and abs(short[0][0] - planned[0]) < 1e-9 and abs(short[0][1] - planned[1]) < 1e-9:
+            return short[1]
+        return planned
 
     def _sole_paths(self, plan: Plan, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sole positions (n, 2, 3) [m] and yaws (n, 2) [rad] at the increasing times (n,) [s], SIDES order: the
-        footprint in stance, the swing trajectory in the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
+        footprint in stance (where its swing put it if that landed short of the plan's), the swing trajectory in
+        the air (as :meth:`wpg.plan.Plan.foot`, for all times)."""
         n = len(times)
         positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
         positions[:, :, 2] = self._sole_z
         for j, side in enumerate(SIDES):
-            positions[:, j, :2], yaws[:, j] = plan.feet[side].position, plan.feet[side].yaw
+            positions[:, j, :2], yaws[:, j] = self._landing(side, plan.feet[side].position), plan.feet[side].yaw
             for step in plan.steps:
                 if step.side != side:
                     continue
                 if step.liftoff_time > times[-1]:
                     break
                 landed = times >= step.landing_time
-                positions[landed, j, :2], yaws[landed, j] = step.target.position, step.target.yaw
                 air = (times >= step.liftoff_time) & ~landed
                 if air.any():
                     positions[air, j], yaws[air, j] = self._swing(plan, step).sample(times[air])
+                positions[landed, j, :2] = self._landing(side, step.target.position)
+                yaws[landed, j] = step.target.yaw
         return positions, yaws

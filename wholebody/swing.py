@@ -284,13 +284,33 @@ class RetargetedSwing:
     touch-down once it gets there. Position and velocity stay continuous (the acceleration jumps by
     p'(w) w''); the foot lands at t_b with zero velocity, on the path's end.
 
+    A re-target whose correction, blended in over the time left, would still be moving the sole by more than
+    ``tolerance`` ``settle`` before touch-down is one the foot cannot make: the servos lag, the sole comes down short
+    with the correction still running, and the leg then drags the loaded sole over the floor towards the target
+    (measured on MuJoCo: a 10 cm re-target 0.2 s before touch-down landed 5-7 cm short and slid the stance sole
+    8-9 cm). Such a correction is blended in to be complete ``settle`` before touch-down (the sole comes down onto
+    the spot it is over), clipped to what that blend reaches at ``max_speed``; the swing then lands at ``p_touch``
+    (where its path ends), short of the plan's target. Other corrections are blended in as above, and so is one
+    that goes around the stance sole (a cross-over: clipped, it would land within the stance sole's clearance).
+
     Args:
         swing: the trajectory planned at lift-off.
+        settle: how long before touch-down a correction is to be complete [s], >= 0; 0: no bound.
+        max_speed: the sole speed such a correction may ask for [m/s], > 0.
+        tolerance: the part of a correction left for the last ``settle`` that is let through [m], >= 0.
     """
 
-    def __init__(self, swing: SwingTrajectory):
+    def __init__(self, swing: SwingTrajectory, settle: float = 0.0, max_speed: float = 1.5, tolerance: float = 0.005):
+        if not (math.isfinite(settle) and settle >= 0.0):
+            raise WholeBodyError(f"settle must be >= 0 [s], got {settle}")
+        if not (math.isfinite(max_speed) and max_speed > 0.0):
+            raise WholeBodyError(f"max_speed must be > 0 [m/s], got {max_speed}")
+        if not (math.isfinite(tolerance) and tolerance >= 0.0):
+            raise WholeBodyError(f"tolerance must be >= 0 [m], got {tolerance}")
         self.swing = swing
-        self._corrections: list[tuple[float, np.ndarray, float]] = []  # (t_from on the clock, dp (3,), dyaw)
+        self.settle, self.max_speed, self.tolerance = float(settle), float(max_speed), float(tolerance)
+        # (t_from, end of the blend (both on the clock) [s], dp (3,), dyaw, split by axis or None)
+        self._corrections: list[tuple] = []
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
         self.t_touch = swing.t_touch  # the touch-down time in force [s]
         self.p_touch = swing.p_touch.copy()
@@ -330,29 +350,63 @@ class RetargetedSwing:
         self.t_touch = float(t_touch)
 
     def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float, stance=None) -> None:
-        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s].
+        """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s] (a
+        correction the foot cannot make before it comes down is bounded, see the class, unless it goes around the
+        stance sole: a cross-over keeps the schedule below).
 
         ``stance``: (centre (2,) [m], yaw [rad], clear (2,) [m]) of the stance sole (``clear`` as
         :class:`AroundSwing`'s). When the correction blended in on every axis at once would bring the sole within
         ``clear`` of it on both axes, it is blended in one axis of the stance frame first (over the first 60 % of
-        the time left), the other from when the sole is clear along the first (as :class:`AroundSwing`)."""
+        the time left), the other from when the sole is clear along the first (as :class:`AroundSwing`), or as far
+        along it as the target if that is nearer (measured: 5 N more on the worst lateral phases than waiting for
+        the first axis to end)."""
         p = np.asarray(p_touch, dtype=float)
         dp = p - self.p_touch
         dyaw = _wrap(yaw_touch - self.yaw_touch)
         if not (np.any(dp) or dyaw):
             return
         on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
-        if on_clock < self.swing.t_touch - 1e-9:
-            entry = (on_clock, dp, dyaw)
-            self._corrections.append(entry if stance is None else self._around(entry, p, *stance))
+        if on_clock >= self.swing.t_touch - 1e-9:  # on the clock the foot has landed: it stays where it is
+            return
+        entry = (on_clock, self.swing.t_touch, dp, dyaw, None)
+        around = None if stance is None else self._around(entry, p, *stance)
+        if around is None or around[4] is None:  # not around the stance sole (a cross-over keeps its schedule)
+            bounded = self._bounded(entry, t_from)
+            if bounded is None:
+                return
+            if bounded is not entry:
+                entry = bounded
+                p = self.p_touch + entry[2]
+                around = None if stance is None else self._around(entry, p, *stance)
+        self._corrections.append(entry if around is None else around)
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
 
+    def _bounded(self, entry, t_from: float):
+        """The correction ``entry`` (as :meth:`_around`'s) complete ``settle`` before touch-down and at most
+        ``max_speed`` if blended in until touch-down it would leave more than ``tolerance`` for that time (the entry
+        itself otherwise; None if nothing is left to blend in)."""
+        on_clock, end, dp, dyaw, _ = entry
+        left = max(self.t_touch - t_from, 1e-9)  # [s] of real time
+        norm = math.hypot(dp[0], dp[1])
+        if not (self.settle > 0.0 and norm * (1.0 - _min_jerk(max(0.0, 1.0 - self.settle / left))) > self.tolerance):
+            return entry
+        window = left - self.settle  # [s] of real time for the correction
+        dp = dp.copy()
+        if window * (end - on_clock) > 1e-9 * left:
+            dp[:2] *= min(1.0, self.max_speed * window / (1.875 * norm))
+            end = on_clock + window / left * (end - on_clock)
+        elif dyaw:  # the sole is coming down: it stays over its spot, only the yaw is blended in
+            dp[:2] = 0.0
+        else:
+            return None
+        return (on_clock, end, dp, dyaw, None)
+
     def _around(self, entry, target, centre, yaw, clear, lead: float = 0.6):
-        """The correction ``entry`` (t_from on the clock, dp, dyaw), split by axis of the stance frame if blended
-        in at once it would sweep the sole over the stance sole: (t_from, dp, dyaw, (first (3,), second (3,),
-        end of the first [s], start of the second [s])) then."""
-        t_from, dp, dyaw = entry
-        grid = np.linspace(t_from, self.swing.t_touch, 41)
+        """The correction ``entry`` (t_from and the blend's end on the clock, dp, dyaw, None), split by axis of the
+        stance frame if blended in at once it would sweep the sole over the stance sole: its last item is then
+        (first (3,), second (3,), end of the first [s], start of the second [s])."""
+        t_from, t_end, dp, dyaw, _ = entry
+        grid = np.linspace(t_from, t_end, 41)
         base = self._sample_on_clock(grid)[0]
         axes = _stance_axes(yaw)
         centre, clear = np.asarray(centre, dtype=float), np.asarray(clear, dtype=float)
@@ -360,33 +414,37 @@ class RetargetedSwing:
         def local(path):
             return (path[:, :2] - centre) @ axes.T
 
-        tau = (grid - t_from) / (self.swing.t_touch - t_from)
+        tau = (grid - t_from) / (t_end - t_from)
         if not np.any(np.all(np.abs(local(base + _min_jerk(tau)[:, None] * dp)) < clear, axis=1)):
             return entry
         goal = axes @ (target[:2] - centre)
         first = int(np.argmax(np.abs(goal) - clear))
         along = np.zeros(3)
         along[:2] = axes[first] * (axes[first] @ dp[:2])
-        end = t_from + lead * (self.swing.t_touch - t_from)
+        end = t_from + lead * (t_end - t_from)
         progress = _min_jerk(_unit((grid - t_from) / (end - t_from)))
         moved = local(base + progress[:, None] * along)[:, first]
-        outside = np.abs(moved) >= clear[first]
+        # sideways from where the sole is clear, or as far along as its landing spot if that is nearer (the spot
+        # itself is apart from the stance sole: the sweep keeps the landing's distance, less 2 mm)
+        outside = np.abs(moved) >= min(clear[first], abs(goal[first]) - 0.002)
         later = np.flatnonzero(outside & (np.sign(moved) == np.sign(goal[first])))
         start = float(grid[later[0]]) if len(later) and outside[later[0] :].all() else end
-        return (t_from, dp, dyaw, (along, dp - along, end, min(start, end)))
+        return (t_from, t_end, dp, dyaw, (along, dp - along, end, min(start, end)))
 
     def _sample_on_clock(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 3) and yaws (n,) at the swing clock's times (n,) [s]."""
         p, yaw = self.swing.sample(times)
         t_touch = self.swing.t_touch
-        for t_from, dp, dyaw, *split in self._corrections:
+        for t_from, t_end, dp, dyaw, split in self._corrections:
             s = _min_jerk(_unit((times - t_from) / (t_touch - t_from)))
-            if split:
-                first, second, end, start = split[0]
+            if split is not None:
+                first, second, end, start = split
                 p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
-                p = p + _min_jerk(_unit((times - start) / (t_touch - start)))[:, None] * second
-            else:
+                p = p + _min_jerk(_unit((times - start) / (t_end - start)))[:, None] * second
+            elif t_end == t_touch:
                 p = p + s[:, None] * dp
+            else:
+                p = p + _min_jerk(_unit((times - t_from) / (t_end - t_from)))[:, None] * dp
             yaw = yaw + s * dyaw
         return p, yaw
 
