@@ -37,31 +37,42 @@ from sim.recording import Recorder
 
 
 class TimedPlant:
-    """Wraps a plant to time each period it runs."""
+    """Wraps a plant to keep the ``clock``'s readings [s] at the start and end of each period it runs (wall time by
+    default; benchmarks/episode_cpu.py passes the main thread's CPU time)."""
 
-    def __init__(self, plant):
-        self.plant, self.periods = plant, []
+    def __init__(self, plant, clock=time.perf_counter):
+        self.plant, self.clock, self.marks = plant, clock, []
 
     def __getattr__(self, name):
         return getattr(self.plant, name)
 
+    @property
+    def periods(self) -> list[float]:
+        """Each period's duration [us]."""
+        return [(end - start) * 1e6 for start, end in self.marks]
+
     def run(self, plan, t0, t1):
-        start = time.perf_counter()
+        start = self.clock()
         rows = self.plant.run(plan, t0, t1)
-        self.periods.append((time.perf_counter() - start) * 1e6)
+        self.marks.append((start, self.clock()))
         return rows
+
+
+def bare_step_times(plant, n: int, clock=time.perf_counter) -> np.ndarray:
+    """The ``clock``'s durations [s] of n bare ``mj_step`` calls on a copy of the plant's scene."""
+    data = mujoco.MjData(plant.world.model)
+    data.qpos[:], data.ctrl[:] = plant.world.data.qpos, plant.world.data.ctrl
+    times = np.empty(n)
+    for i in range(n):
+        start = clock()
+        mujoco.mj_step(plant.world.model, data)
+        times[i] = clock() - start
+    return times
 
 
 def mj_step_us(plant) -> float:
     """Median [us] of 500 bare ``mj_step`` calls on a copy of the plant's scene: the machine's speed right now."""
-    data = mujoco.MjData(plant.world.model)
-    data.qpos[:], data.ctrl[:] = plant.world.data.qpos, plant.world.data.ctrl
-    times = np.empty(500)
-    for i in range(500):
-        start = time.perf_counter()
-        mujoco.mj_step(plant.world.model, data)
-        times[i] = time.perf_counter() - start
-    return float(np.median(times)) * 1e6
+    return float(np.median(bare_step_times(plant, 500))) * 1e6
 
 
 def run(scenario: str, duration: float, record: bool) -> tuple:

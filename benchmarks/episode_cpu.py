@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import time
 
-import mujoco
 import numpy as np
+from episode import TimedPlant, bare_step_times
 from report import emit, parser, timing
 
 from sim.config import compose_run
@@ -27,39 +27,16 @@ from sim.loop import Loop
 from sim.plant import make_plant
 
 
-class CpuTimedPlant:
-    """Wraps a plant to keep the main thread's CPU time [s] at the start and end of each period it runs."""
-
-    def __init__(self, plant):
-        self.plant, self.marks = plant, []
-
-    def __getattr__(self, name):
-        return getattr(self.plant, name)
-
-    def run(self, plan, t0, t1):
-        start = time.thread_time()
-        rows = self.plant.run(plan, t0, t1)
-        self.marks.append((start, time.thread_time()))
-        return rows
-
-
 def bare_step_us(plant) -> float:
     """10th percentile [us] of 1000 bare ``mj_step`` CPU times on a copy of the plant's scene."""
-    data = mujoco.MjData(plant.world.model)
-    data.qpos[:], data.ctrl[:] = plant.world.data.qpos, plant.world.data.ctrl
-    times = np.empty(1000)
-    for i in range(1000):
-        start = time.thread_time_ns()
-        mujoco.mj_step(plant.world.model, data)
-        times[i] = time.thread_time_ns() - start
-    return float(np.percentile(times, 10)) * 1e-3
+    return float(np.percentile(bare_step_times(plant, 1000, time.thread_time_ns), 10)) * 1e-3
 
 
 def run(scenario: str, duration: float) -> tuple[np.ndarray, np.ndarray, float, bool, float, float]:
     """One episode: the CPU times [s] of its plant periods and of the gaps between them, the bare step [us], whether
     it fell, the control period [s] and the physics step [s]."""
     cfg = compose_run([f"scenario={scenario}", f"scenario.duration={duration}", "plant=mujoco"])
-    plant = CpuTimedPlant(make_plant(cfg))
+    plant = TimedPlant(make_plant(cfg), time.thread_time)  # main-thread CPU time [s]
     plant.start()
     step_us = bare_step_us(plant)
     outcome = Loop(plant, cfg.wpg, cfg.scenario, None).run().outcome
