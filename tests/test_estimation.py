@@ -311,3 +311,27 @@ def test_zmp_estimator_many_instants_equal_one_at_a_time_bit_for_bit(robot):
     assert zmp.tobytes() == np.array([e.zmp for e in expected]).tobytes()
     assert contact.tolist() == [[e.left_contact, e.right_contact] for e in expected]
     assert {tuple(c) for c in contact.tolist()} >= {(True, True), (False, True), (False, False)}
+
+
+@needs_model
+@pytest.mark.parametrize("scenario", ["walk_forward", "fig3_leader_hands", "carry_follow"])
+def test_the_estimators_rows_are_the_simulators_in_every_scene(scenario):
+    """The plant reads the simulator's sole poses and sensor vector with the controller model's site, body and
+    sensor indices (``take`` in mode "clip", which does not fail on an index out of range): the scenes the simulator
+    extends (a partner, a table) keep the robot's rows, under the same names, at the same places."""
+    from sim.config import compose_run
+    from sim.plant import make_plant
+
+    plant = make_plant(compose_run(["viz=none", "plant=mujoco", f"scenario={scenario}"]))
+    try:
+        ours, theirs = plant.controller.robot.mj_model, plant.world.model
+        c = plant.controller
+        for sensor in (c.zmp_estimator.left, c.zmp_estimator.right, *c.hand_estimator.sensors):
+            assert theirs.site(sensor.site).name == ours.site(sensor.site).name
+            assert theirs.body(sensor.body).name == ours.body(sensor.body).name
+            for rows in (sensor._f, sensor._n):
+                (sid,) = [i for i in range(ours.nsensor) if ours.sensor_adr[i] == rows.start]
+                name = ours.sensor(sid).name
+                assert theirs.sensor_adr[theirs.sensor(name).id] == rows.start, name
+    finally:
+        plant.close()
