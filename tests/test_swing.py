@@ -380,6 +380,7 @@ def test_a_retarget_the_foot_can_make_is_blended_in_as_without_the_bound():
 
 
 def test_a_retarget_within_the_settling_time_moves_the_sole_no_more():
+    """5 cm with 0.05 s left (less than settle): nothing is left to blend in, the swing and its target stay."""
     from wholebody.swing import RetargetedSwing
 
     sw = RetargetedSwing(make(), settle=0.1)
@@ -388,6 +389,22 @@ def test_a_retarget_within_the_settling_time_moves_the_sole_no_more():
     sw.retarget(1.65, P1 + np.array([0.05, 0.0, 0.0]), 0.4)
     np.testing.assert_array_equal(sw.sample(times)[0], planned)
     np.testing.assert_array_equal(sw.p_touch, P1)
+
+
+def test_a_retarget_within_the_settling_time_turns_the_sole_in_place():
+    """The same with a new yaw: the sole comes down over its spot (positions bit for bit, target unmoved), the yaw
+    is blended in until touch-down and lands on the new one."""
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make(), settle=0.1)
+    times = np.linspace(1.0, 1.8, 81)
+    planned, planned_yaw = sw.sample(times)
+    sw.retarget(1.65, P1 + np.array([0.05, 0.0, 0.0]), 0.6)
+    positions, yaws = sw.sample(times)
+    np.testing.assert_array_equal(positions, planned)
+    np.testing.assert_array_equal(sw.p_touch, P1)
+    assert sw.yaw_touch == 0.6 and yaws[-1] == pytest.approx(0.6, abs=1e-12)
+    assert np.any(yaws[(times > 1.65) & (times < 1.7)] != planned_yaw[(times > 1.65) & (times < 1.7)])
 
 
 @pytest.mark.parametrize(

@@ -147,6 +147,9 @@ def _min_jerk(tau):
     return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
 
 
+_MIN_JERK_PEAK = 1.875  # max of s'(tau) = 30 tau^2 (1 - tau)^2, at tau = 1/2: a blend of d over T peaks at 1.875 d / T
+
+
 def _min_jerk_inverse(s: float) -> float:
     """The tau in [0, 1] with s(tau) = s (s clipped to [0, 1]; s is increasing: bisection)."""
     s = min(max(s, 0.0), 1.0)
@@ -393,7 +396,7 @@ class RetargetedSwing:
         window = left - self.settle  # [s] of real time for the correction
         dp = dp.copy()
         if window * (end - on_clock) > 1e-9 * left:
-            dp[:2] *= min(1.0, self.max_speed * window / (1.875 * norm))
+            dp[:2] *= min(1.0, self.max_speed * window / (_MIN_JERK_PEAK * norm))
             end = on_clock + window / left * (end - on_clock)
         elif dyaw:  # the sole is coming down: it stays over its spot, only the yaw is blended in
             dp[:2] = 0.0
