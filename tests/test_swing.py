@@ -407,6 +407,20 @@ def test_a_retarget_within_the_settling_time_turns_the_sole_in_place():
     assert np.any(yaws[(times > 1.65) & (times < 1.7)] != planned_yaw[(times > 1.65) & (times < 1.7)])
 
 
+@pytest.mark.parametrize("moved, lands", [(0.03, True), (0.0301, False)])
+def test_the_bound_lets_through_a_correction_of_the_tolerance_even_within_the_settling_time(moved, lands):
+    """Its edge: 0.05 s before touch-down (within settle = 0.1 s) the whole correction is left for the last settle;
+    one of exactly ``tolerance`` (3 cm here) is blended in until touch-down as unbounded (on target, at ~1.1 m/s),
+    one just over it is not made at all."""
+    from wholebody.swing import RetargetedSwing
+
+    sw = RetargetedSwing(make(), settle=0.1, max_speed=0.6, tolerance=0.03)
+    target = P1 + np.array([moved, 0.0, 0.0])
+    sw.retarget(1.65, target, 0.4)
+    np.testing.assert_array_equal(sw.p_touch, target if lands else P1)
+    np.testing.assert_allclose(sw.sample(1.7)[0], target if lands else P1, atol=1e-15)
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
