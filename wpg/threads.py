@@ -8,18 +8,23 @@ BLAS result used here is the same on one thread (OpenBLAS splits the output amon
 
 from __future__ import annotations
 
+import threading
+
 
 class OneBlasThread:
     """A re-entrant context: the process's BLAS libraries at one thread inside, as they were outside.
 
     Found by threadpoolctl (the libraries numpy and scipy load); without it, a context that does nothing (the
-    same answers, at the BLAS's own thread count). The libraries are looked up at the first use.
+    same answers, at the BLAS's own thread count). The libraries are looked up at the first use. The thread count is
+    the process's: while any thread of the process is inside, every BLAS call of the process runs on one thread; the
+    count in force when the first one entered comes back when the last one leaves.
     """
 
     def __init__(self):
         self._libraries: list | None = None
         self._depth = 0
         self._saved: list[int] = []
+        self._lock = threading.Lock()
 
     def _find(self) -> list:
         try:
@@ -37,21 +42,30 @@ class OneBlasThread:
         return bool(self._libraries)
 
     def __enter__(self) -> OneBlasThread:
-        if self._depth == 0:
-            if self._libraries is None:
-                self._libraries = self._find()
-            # (threadpoolctl's limit() does the same, and collects each library's info: 11 us against 4 us)
-            self._saved = [library.get_num_threads() for library in self._libraries]
-            for library in self._libraries:
-                library.set_num_threads(1)
-        self._depth += 1
+        with self._lock:
+            if self._depth == 0:
+                if self._libraries is None:
+                    self._libraries = self._find()
+                # (threadpoolctl's limit() does the same, and collects each library's info: 11 us against 4 us)
+                self._saved = [library.get_num_threads() for library in self._libraries]
+                try:
+                    for library in self._libraries:
+                        library.set_num_threads(1)
+                except BaseException:  # (none left at one thread by a failed entry)
+                    self._restore()
+                    raise
+            self._depth += 1
         return self
 
     def __exit__(self, *exc) -> None:
-        self._depth -= 1
-        if self._depth == 0:
-            for library, count in zip(self._libraries, self._saved, strict=True):
-                library.set_num_threads(count)
+        with self._lock:
+            self._depth -= 1
+            if self._depth == 0:
+                self._restore()
+
+    def _restore(self) -> None:
+        for library, count in zip(self._libraries, self._saved, strict=True):
+            library.set_num_threads(count)
 
 
 ONE_BLAS_THREAD = OneBlasThread()
