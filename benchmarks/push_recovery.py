@@ -31,7 +31,8 @@ thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue
 ``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the
 push a step wrench at the CoM from the onset on, held; ``wpg.gait.adapt`` false / true for ``fixed`` /
 ``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no
-fall (``sim.plant`` fall causes: trunk tilt, base height, ...) nor error up to w past the onset. Every episode runs to
+fall (``sim.plant`` fall causes: trunk tilt, base height, ...) up to w past the onset, nor error (its time is not
+recorded: one anywhere in the episode fails every window). Every episode runs to
 the longest window (``--windows``, default 4 and 8 s: 4 s hides falls of a robot that stumbles on over re-timed
 steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five steps with the push held), the windows' bisections
 share the episodes; the top-level figures are the longest window's, ``by_window`` has each (with the fall cause and
@@ -251,7 +252,7 @@ def main() -> None:
         args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
     if not all("=" in o for o in args.set):
         args_parser.error(f"--set takes hydra overrides KEY=VALUE, got {[o for o in args.set if '=' not in o]}")
-    directions = args.directions.split(",")
+    directions = list(dict.fromkeys(args.directions.split(",")))  # (in order, each once)
     if not directions or not set(directions) <= set(DIRECTIONS):
         args_parser.error(
             f"--directions takes a comma-separated list of {','.join(DIRECTIONS)}, got {args.directions!r}"
@@ -307,7 +308,7 @@ def main() -> None:
             f"{r['plant']} {r['case']:>8} {r['direction']}: "
             + "; ".join(
                 f"{w} s: worst {v['worst_n']:.1f} N, median {v['median_n']:.1f} N, best {v['best_n']:.1f} N"
-                for w, v in r.get("by_window", {"4": r}).items()
+                for w, v in r.get("by_window", {f"{AFTER:g}": r}).items()
             )
         ),
     )

@@ -428,8 +428,8 @@ class WalkingPatternGenerator:
         in_air = last is not None and last.liftoff_time < t0 - 1e-9 and last.side == tick.timeline.swing_side(a)
         if a not in tick.free_index or not in_air:
             return 0.0
-        x, N, M, i = solution.x, tick.layout.horizon, tick.layout.free_steps, tick.free_index[a]
-        target = np.array([x[2 * N + i], x[2 * N + M + i]])
+        x, layout, i = solution.x, tick.layout, tick.free_index[a]
+        target = np.array([x[layout.step_axis(0).start + i], x[layout.step_axis(1).start + i]])
         left = self.start_time + tick.timeline.landing_time(a) - t0
         return float(np.linalg.norm(target - last.target.position)) / left - self.config.gait.retarget_speed
 
