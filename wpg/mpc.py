@@ -412,14 +412,21 @@ class WalkingPatternGenerator:
         terminal capture point included, has a verified answer: (its tick, QP, solution), or None; and the
         (tick, QP) of the candidates that failed."""
         tried = []
-        for timeline in self._candidates(t0):
+        for tick, problem, solution in self._solved_candidates(t0, state, wrench, command, self._candidates(t0)):
+            if solution is not None:
+                return (tick, problem, solution), tried
+            tried.append((tick, problem))
+        return None, tried
+
+    def _solved_candidates(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, timelines):
+        """Per timeline, solved one at a time as asked for: (its tick, QP, verified solution or None if it failed)."""
+        for timeline in timelines:
             tick = self._numbers(t0, state, wrench, command, self._history, timeline)
             problem = self._problem(tick)
             try:
-                return (tick, problem, self.solver.solve(problem, None)), tried
+                yield tick, problem, self.solver.solve(problem, None)
             except QpError:
-                tried.append((tick, problem))
-        return None, tried
+                yield tick, problem, None
 
     def _retarget(self, t0: float, tick: _Tick, solution) -> float:
         """How much faster [m/s] than ``GaitTiming.retarget_speed`` the tick's answer moves the target of the step in
@@ -444,14 +451,13 @@ class WalkingPatternGenerator:
         a, land = self.steps_done, tick.timeline.landing_time(self.steps_done)
         swapped = getattr(tick.timeline, "swapped", False)
         best = None
-        for timeline in self._candidates(t0):
-            if timeline.landing_time(a) <= land + 1e-9 or timeline.crossing or timeline.swapped != swapped:
-                continue
-            later = self._numbers(t0, state, wrench, command, self._history, timeline)
-            problem = self._problem(later)
-            try:
-                answer = self.solver.solve(problem, None)
-            except QpError:
+        timelines = (
+            timeline
+            for timeline in self._candidates(t0)
+            if timeline.landing_time(a) > land + 1e-9 and not timeline.crossing and timeline.swapped == swapped
+        )
+        for later, problem, answer in self._solved_candidates(t0, state, wrench, command, timelines):
+            if answer is None:
                 continue
             over = self._retarget(t0, later, answer)
             if over <= 0.0:
