@@ -271,7 +271,7 @@ def zmp_rows(data: TickData) -> np.ndarray:
     row by row (each of its rows a linear function of sample k's x and y ZMP rows, the two rows of that sample
     mixed by a rotation at most, plus what does not read the ZMP) returns from its ``zmp_rows``.
 
-    The ZMP's Jacobian and state map are affine in each sample's height h_k = m c^z / (m g - f^z_k) (eq. 6, 9:
+    The ZMP's Jacobian and state map are affine in each sample's height h_k = m c^z / (m g - f^z_k) [m] (eq. 6, 9:
     ``pos - h_k acc``, plus the wrench's ``h_k / m`` and ``h_k / (m c^z)`` terms), rows k and N + k in h_k; so is
     then every row of such a term: the WPG keeps its pieces at h = 0 and h = 1 and scales their difference by the
     rows' heights when the heights change (a measured f^z, every tick). None (the default): not so (e.g. a
