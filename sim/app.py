@@ -229,10 +229,11 @@ def _plots(run: RunConfig, plant, out: Path, rows: int, outcome) -> None:
     from .plots import plot_episode
     from .rowsfile import read_rows
 
+    gait = ", adaptive gait" if run.wpg.gait.adapt else ""
     plot_episode(
         read_rows(out / "rows.parquet", every=max(1, math.ceil(rows / PLOT_ROWS))),
         out / "plots",
-        f"{run.scenario.name} ({run.scenario.formulation}, {plant.name})",
+        f"{run.scenario.name} ({run.scenario.formulation}{gait}, {plant.name})",
         impedance=run.scenario.impedance if run.scenario.formulation == "follower" else None,
         switch_time=outcome.switch_time,
         fall_time=outcome.fall_time,
