@@ -434,3 +434,42 @@ def test_bad_sole_speed_bounds(kwargs, match):
 
     with pytest.raises(WholeBodyError, match=match):
         RetargetedSwing(make(), **kwargs)
+
+
+def test_the_bound_that_skips_sampling_a_retarget_changes_no_bit():
+    """``RetargetedSwing._apart`` (the path's coordinates bounded by its spans, so that a correction far from the
+    stance sole is not sampled on a grid) decides nothing itself: 200 random swings (straight and around the stance
+    sole, re-timed, 1-6 re-targets near and far from it) land, sample and keep their corrections bit for bit as
+    with the bound off, and it is conclusive for some re-targets and not for others."""
+    from wholebody.swing import RetargetedSwing, swing_path
+
+    rng = np.random.default_rng(7)
+    outcomes = []
+
+    def episode(seed, bound):
+        r = np.random.default_rng(seed)
+        yaw = r.uniform(-0.5, 0.5)
+        stance = LEFT + r.normal(0.0, 0.02, 2)
+        start = np.array([*(stance + r.uniform([-0.3, -0.3], [0.3, -0.15])), 0.0])
+        goal = np.array([*(stance + r.uniform([-0.3, -0.25], [0.3, 0.1])), 0.0])
+        sw = RetargetedSwing(
+            swing_path(0.0, start, 0.0, 0.7, goal, yaw, 0.05, stance, yaw, HALF), settle=0.1, max_speed=0.8
+        )
+        if not bound:
+            sw._apart = lambda *args: False
+        else:
+            apart = sw._apart
+            sw._apart = lambda *args: outcomes.append(apart(*args)) or outcomes[-1]
+        for t in np.sort(r.uniform(0.05, 0.6, r.integers(1, 7))):
+            if r.random() < 0.3:
+                sw.retime(t, sw.t_touch + r.uniform(-0.05, 0.1))
+            target = np.array([*(goal[:2] + r.normal(0.0, 0.05, 2)), r.normal(0.0, 0.002)])
+            sw.retarget(t, target, yaw + r.normal(0.0, 0.05), (stance, yaw, 2.0 * HALF + 0.02))
+        p, yaws = sw.sample(np.linspace(0.0, 0.9, 181))
+        return p, yaws, sw.p_touch, sw.t_touch, repr(sw._corrections)
+
+    for seed in rng.integers(0, 2**31, 200):
+        fast, slow = episode(seed, True), episode(seed, False)
+        assert all(np.array_equal(a, b) for a, b in zip(fast[:3], slow[:3], strict=True)), seed
+        assert fast[3:] == slow[3:], seed
+    assert 0 < sum(outcomes) < len(outcomes), (sum(outcomes), len(outcomes))

@@ -85,6 +85,10 @@ class SwingTrajectory:
         """Swing duration [s]."""
         return self.t_touch - self.t_lift
 
+    def spans(self) -> list[np.ndarray]:
+        """Horizontal vectors v_k (2,) [m] such that every sampled position is p_lift + sum c_k v_k, c_k in [0, 1]."""
+        return [self._dp[:2]]
+
     def _phase(self, t: npt.ArrayLike) -> np.ndarray:
         return _unit((np.asarray(t, dtype=float) - self.t_lift) * self._inv_duration)
 
@@ -205,6 +209,9 @@ class AroundSwing(SwingTrajectory):
             fraction = (math.copysign(clear[first], goal[first]) - start[first]) / travel[first]
         self.start = self.lead * _min_jerk_inverse(fraction)
 
+    def spans(self) -> list[np.ndarray]:
+        return [self._travel[0] * self._axes[0], self._travel[1] * self._axes[1]]
+
     def _profiles(self, t):
         """Phase tau (n,), the minimum-jerk progress s, s_1, s_2 (n,) of the phase and of both axes, and their rates
         [1/s] at the times (n,)."""
@@ -315,6 +322,8 @@ class RetargetedSwing:
         # (t_from, end of the blend (both on the clock) [s], dp (3,), dyaw, split by axis or None)
         self._corrections: list[tuple] = []
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
+        # horizontal vectors (2,) [m]: every position of the path is p_lift + sum c_k v_k, c_k in [0, 1] (_apart)
+        self._spans = [v.tolist() for v in swing.spans()]
         self.t_touch = swing.t_touch  # the touch-down time in force [s]
         self.p_touch = swing.p_touch.copy()
         self.yaw_touch = swing.yaw_touch
@@ -381,7 +390,10 @@ class RetargetedSwing:
                 entry = bounded
                 p = self.p_touch + entry[2]
                 around = None if stance is None else self._around(entry, p, *stance)
-        self._corrections.append(entry if around is None else around)
+        entry = entry if around is None else around
+        self._corrections.append(entry)
+        split = entry[4]
+        self._spans += [entry[2][:2].tolist()] if split is None else [split[0][:2].tolist(), split[1][:2].tolist()]
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
 
     def _bounded(self, entry, t_from: float):
@@ -409,10 +421,12 @@ class RetargetedSwing:
         stance frame if blended in at once it would sweep the sole over the stance sole: its last item is then
         (first (3,), second (3,), end of the first [s], start of the second [s])."""
         t_from, t_end, dp, dyaw, _ = entry
-        grid = np.linspace(t_from, t_end, 41)
-        base = self._sample_on_clock(grid)[0]
         axes = _stance_axes(yaw)
         centre, clear = np.asarray(centre, dtype=float), np.asarray(clear, dtype=float)
+        if self._apart(dp, centre, axes, clear):
+            return entry
+        grid = np.linspace(t_from, t_end, 41)
+        base = self._sample_on_clock(grid)[0]
 
         def local(path):
             return (path[:, :2] - centre) @ axes.T
@@ -433,6 +447,26 @@ class RetargetedSwing:
         later = np.flatnonzero(outside & (np.sign(moved) == np.sign(goal[first])))
         start = float(grid[later[0]]) if len(later) and outside[later[0] :].all() else end
         return (t_from, t_end, dp, dyaw, (along, dp - along, end, min(start, end)))
+
+    def _apart(self, dp: np.ndarray, centre: np.ndarray, axes: np.ndarray, clear: np.ndarray) -> bool:
+        """Whether the path with the correction ``dp`` (3,) [m] blended in stays, at every time and whatever the
+        blends, beyond ``clear`` (2,) [m] (+ 1 nm) of ``centre`` (2,) [m] along one of the ``axes`` (2, 2) rows: its
+        positions are p_lift + sum c_k v_k over :attr:`_spans` and dp, c_k in [0, 1], so their coordinate along an
+        axis lies within the sums of the negative and of the positive projections. A conservative test: False
+        says nothing (:meth:`_around` then samples the path)."""
+        spans = [*self._spans, dp[:2].tolist()]
+        lift = (self.swing.p_lift[:2] - centre).tolist()
+        for (ax, ay), c in zip(axes.tolist(), clear.tolist(), strict=True):
+            lo = hi = ax * lift[0] + ay * lift[1]
+            for vx, vy in spans:
+                x = ax * vx + ay * vy
+                if x < 0.0:
+                    lo += x
+                else:
+                    hi += x
+            if lo > c + 1e-9 or hi < -c - 1e-9:
+                return True
+        return False
 
     def _sample_on_clock(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 3) and yaws (n,) at the swing clock's times (n,) [s]."""
