@@ -436,40 +436,78 @@ def test_bad_sole_speed_bounds(kwargs, match):
         RetargetedSwing(make(), **kwargs)
 
 
-def test_the_bound_that_skips_sampling_a_retarget_changes_no_bit():
-    """``RetargetedSwing._apart`` (the path's coordinates bounded by its spans, so that a correction far from the
-    stance sole is not sampled on a grid) decides nothing itself: 200 random swings (straight and around the stance
-    sole, re-timed, 1-6 re-targets near and far from it) land, sample and keep their corrections bit for bit as
-    with the bound off, and it is conclusive for some re-targets and not for others."""
+def random_retargets(seed: int, apart=None):
+    """A swing next to the left sole (straight or around it, by swing_path) re-targeted 1-6 times near and far
+    from it, 30 % of them re-timed too; ``apart`` replaces ``RetargetedSwing._apart`` if given (called with it)."""
     from wholebody.swing import RetargetedSwing, swing_path
 
-    rng = np.random.default_rng(7)
+    r = np.random.default_rng(seed)
+    yaw = r.uniform(-0.5, 0.5)
+    stance = LEFT + r.normal(0.0, 0.02, 2)
+    start = np.array([*(stance + r.uniform([-0.3, -0.3], [0.3, -0.15])), 0.0])
+    goal = np.array([*(stance + r.uniform([-0.3, -0.25], [0.3, 0.1])), 0.0])
+    sw = RetargetedSwing(
+        swing_path(0.0, start, 0.0, 0.7, goal, yaw, 0.05, stance, yaw, HALF), settle=0.1, max_speed=0.8
+    )
+    if apart is not None:
+        exact = sw._apart
+        sw._apart = lambda *args: apart(exact, *args)
+    for t in np.sort(r.uniform(0.05, 0.6, r.integers(1, 7))):
+        if r.random() < 0.3:
+            sw.retime(t, sw.t_touch + r.uniform(-0.05, 0.1))
+        target = np.array([*(goal[:2] + r.normal(0.0, 0.05, 2)), r.normal(0.0, 0.002)])
+        sw.retarget(t, target, yaw + r.normal(0.0, 0.05), (stance, yaw, 2.0 * HALF + 0.02))
+    return sw
+
+
+def test_the_bound_that_skips_sampling_a_retarget_changes_no_bit():
+    """``RetargetedSwing._apart`` (the path's coordinates bounded by its spans, so that a correction far from the
+    stance sole is not sampled on a grid) decides nothing itself: 200 random swings land, sample and keep their
+    corrections bit for bit as with the bound off, and it is conclusive for some re-targets and not for others."""
     outcomes = []
 
-    def episode(seed, bound):
-        r = np.random.default_rng(seed)
-        yaw = r.uniform(-0.5, 0.5)
-        stance = LEFT + r.normal(0.0, 0.02, 2)
-        start = np.array([*(stance + r.uniform([-0.3, -0.3], [0.3, -0.15])), 0.0])
-        goal = np.array([*(stance + r.uniform([-0.3, -0.25], [0.3, 0.1])), 0.0])
-        sw = RetargetedSwing(
-            swing_path(0.0, start, 0.0, 0.7, goal, yaw, 0.05, stance, yaw, HALF), settle=0.1, max_speed=0.8
-        )
-        if not bound:
-            sw._apart = lambda *args: False
-        else:
-            apart = sw._apart
-            sw._apart = lambda *args: outcomes.append(apart(*args)) or outcomes[-1]
-        for t in np.sort(r.uniform(0.05, 0.6, r.integers(1, 7))):
-            if r.random() < 0.3:
-                sw.retime(t, sw.t_touch + r.uniform(-0.05, 0.1))
-            target = np.array([*(goal[:2] + r.normal(0.0, 0.05, 2)), r.normal(0.0, 0.002)])
-            sw.retarget(t, target, yaw + r.normal(0.0, 0.05), (stance, yaw, 2.0 * HALF + 0.02))
-        p, yaws = sw.sample(np.linspace(0.0, 0.9, 181))
-        return p, yaws, sw.p_touch, sw.t_touch, repr(sw._corrections)
+    def record(exact, *args):
+        outcomes.append(exact(*args))
+        return outcomes[-1]
 
-    for seed in rng.integers(0, 2**31, 200):
-        fast, slow = episode(seed, True), episode(seed, False)
-        assert all(np.array_equal(a, b) for a, b in zip(fast[:3], slow[:3], strict=True)), seed
-        assert fast[3:] == slow[3:], seed
+    times = np.linspace(0.0, 0.9, 181)
+    for seed in np.random.default_rng(7).integers(0, 2**31, 200):
+        fast, slow = random_retargets(seed, record), random_retargets(seed, lambda *args: False)
+        for a, b in zip(fast.sample(times), slow.sample(times), strict=True):
+            assert np.array_equal(a, b), seed
+        assert np.array_equal(fast.p_touch, slow.p_touch) and fast.t_touch == slow.t_touch, seed
+        assert repr(fast._corrections) == repr(slow._corrections), seed
     assert 0 < sum(outcomes) < len(outcomes), (sum(outcomes), len(outcomes))
+
+
+def test_the_corrections_sampled_at_once_are_those_added_one_by_one():
+    """``RetargetedSwing`` blends its corrections in all at once: the same bits as adding each one's blend in turn
+    (the path planned at lift-off, then each correction in the order made: at once, along each stance axis, or
+    bounded to end before touch-down), over 200 random swings of which some split, bound or re-time."""
+    from wholebody.swing import _min_jerk, _unit
+
+    def one_by_one(sw, times):
+        p, yaw = sw.swing.sample(times)
+        t_touch = sw.swing.t_touch
+        for t_from, t_end, dp, dyaw, split in sw._corrections:
+            s = _min_jerk(_unit((times - t_from) / (t_touch - t_from)))
+            if split is not None:
+                first, second, end, start = split
+                p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
+                p = p + _min_jerk(_unit((times - start) / (t_end - start)))[:, None] * second
+            else:
+                p = p + _min_jerk(_unit((times - t_from) / (t_end - t_from)))[:, None] * dp
+            yaw = yaw + s * dyaw
+        return p, yaw
+
+    kinds = set()
+    for seed in np.random.default_rng(11).integers(0, 2**31, 200):
+        sw = random_retargets(seed)
+        times = sw.clock(np.linspace(0.0, 0.9, 181))[0]
+        for a, b in zip(sw._sample_on_clock(times), one_by_one(sw, times), strict=True):
+            assert np.array_equal(a, b), seed
+        kinds |= {
+            "split" if c[4] is not None else "full" if c[1] == sw.swing.t_touch else "bounded" for c in sw._corrections
+        }
+        kinds |= {"retimed"} if sw._warps else set()
+    assert kinds == {"split", "full", "bounded", "retimed"}, kinds

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
@@ -413,17 +414,19 @@ class WalkingController:
         n = len(times)
         positions, yaws = np.empty((n, 2, 3)), np.empty((n, 2))
         positions[:, :, 2] = self._sole_z
+        moments, last = times.tolist(), float(times[-1])
         for j, side in enumerate(SIDES):
             positions[:, j, :2], yaws[:, j] = self._landing(side, plan.feet[side].position), plan.feet[side].yaw
             for step in plan.steps:
                 if step.side != side:
                     continue
-                if step.liftoff_time > times[-1]:
+                if step.liftoff_time > last:
                     break
-                landed = times >= step.landing_time
-                air = (times >= step.liftoff_time) & ~landed
-                if air.any():
-                    positions[air, j], yaws[air, j] = self._swing(plan, step).sample(times[air])
-                positions[landed, j, :2] = self._landing(side, step.target.position)
-                yaws[landed, j] = step.target.yaw
+                # the steps of the period in the air and landed: slices, as the times increase
+                lift, land = bisect_left(moments, step.liftoff_time), bisect_left(moments, step.landing_time)
+                if lift < land:
+                    positions[lift:land, j], yaws[lift:land, j] = self._swing(plan, step).sample(times[lift:land])
+                if land < n:
+                    positions[land:, j, :2] = self._landing(side, step.target.position)
+                    yaws[land:, j] = step.target.yaw
         return positions, yaws

@@ -321,6 +321,7 @@ class RetargetedSwing:
         self.settle, self.max_speed, self.tolerance = float(settle), float(max_speed), float(tolerance)
         # (t_from, end of the blend (both on the clock) [s], dp (3,), dyaw, split by axis or None)
         self._corrections: list[tuple] = []
+        self._blends: tuple[list, list, list] = ([], [], [])  # the corrections' t_from, dp (3,) and dyaw, as lists
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
         # horizontal vectors (2,) [m]: every position of the path is p_lift + sum c_k v_k, c_k in [0, 1] (_apart)
         self._spans = [v.tolist() for v in swing.spans()]
@@ -375,7 +376,7 @@ class RetargetedSwing:
         p = np.asarray(p_touch, dtype=float)
         dp = p - self.p_touch
         dyaw = _wrap(yaw_touch - self.yaw_touch)
-        if not (np.any(dp) or dyaw):
+        if not (dp.any() or dyaw):
             return
         on_clock = float(self.clock(t_from)[0][0]) if self._warps else t_from
         if on_clock >= self.swing.t_touch - 1e-9:  # on the clock the foot has landed: it stays where it is
@@ -392,6 +393,8 @@ class RetargetedSwing:
                 around = None if stance is None else self._around(entry, p, *stance)
         entry = entry if around is None else around
         self._corrections.append(entry)
+        for column, value in zip(self._blends, (entry[0], entry[2].tolist(), entry[3]), strict=True):
+            column.append(value)
         split = entry[4]
         self._spans += [entry[2][:2].tolist()] if split is None else [split[0][:2].tolist(), split[1][:2].tolist()]
         self.p_touch, self.yaw_touch = p, float(yaw_touch)
@@ -471,18 +474,23 @@ class RetargetedSwing:
     def _sample_on_clock(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 3) and yaws (n,) at the swing clock's times (n,) [s]."""
         p, yaw = self.swing.sample(times)
+        if not self._corrections:
+            return p, yaw
         t_touch = self.swing.t_touch
-        for t_from, t_end, dp, dyaw, split in self._corrections:
-            s = _min_jerk(_unit((times - t_from) / (t_touch - t_from)))
+        froms, dps, dyaws = (np.array(column) for column in self._blends)
+        # every correction's blend until touch-down at once (n, k): element by element the same operations
+        s = _min_jerk(_unit((times[:, None] - froms) / (t_touch - froms)))
+        moves, turns = s[:, :, None] * dps, s * dyaws
+        for k, (t_from, t_end, dp, _, split) in enumerate(self._corrections):  # added in order, as made
             if split is not None:
                 first, second, end, start = split
-                p = p + _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
-                p = p + _min_jerk(_unit((times - start) / (t_end - start)))[:, None] * second
+                p += _min_jerk(_unit((times - t_from) / (end - t_from)))[:, None] * first
+                p += _min_jerk(_unit((times - start) / (t_end - start)))[:, None] * second
             elif t_end == t_touch:
-                p = p + s[:, None] * dp
+                p += moves[:, k]
             else:
-                p = p + _min_jerk(_unit((times - t_from) / (t_end - t_from)))[:, None] * dp
-            yaw = yaw + s * dyaw
+                p += _min_jerk(_unit((times - t_from) / (t_end - t_from)))[:, None] * dp
+            yaw += turns[:, k]
         return p, yaw
 
     def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
