@@ -79,6 +79,10 @@ class GaitTiming:
             (:meth:`wpg.mpc.WalkingPatternGenerator._later`). None: no such law. 0.4 m/s lands MuJoCo's swing feet
             within 1 cm where a target moved 14 cm with 0.2 s left landed 6-9 cm short; it leaves the ideal plant's
             thresholds as they were.
+        retarget_against: with ``retarget_speed``, the weight (>= 1) of the part of a target's move that goes back
+            against the swing (along minus the step's direction, from the footprint it lifted off from to the last
+            plan's target): the law measures the move as its length plus ``retarget_against - 1`` times that part.
+            1: the length alone.
     """
 
     first_ds: float = 0.3
@@ -91,6 +95,7 @@ class GaitTiming:
     max_single_support: float = 1.0
     swing_speed: float | None = None
     retarget_speed: float | None = 0.4
+    retarget_against: float = 1.0
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
@@ -108,6 +113,8 @@ class GaitTiming:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"gait.{name} must be a finite speed > 0 [m/s] or null, got {value!r}")
+        if not (math.isfinite(self.retarget_against) and self.retarget_against >= 1.0):
+            raise ConfigError(f"gait.retarget_against must be a finite weight >= 1, got {self.retarget_against!r}")
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):
             raise ConfigError(f"gait.steps must be a non-negative integer or null, got {self.steps!r}")
 

@@ -430,7 +430,8 @@ class WalkingPatternGenerator:
 
     def _retarget(self, t0: float, tick: _Tick, solution) -> float:
         """How much faster [m/s] than ``GaitTiming.retarget_speed`` the tick's answer moves the target of the step in
-        the air from the last plan's, over the time left to its touch-down (<= 0: within; 0 with no step in the air)."""
+        the air from the last plan's, over the time left to its touch-down (<= 0: within; 0 with no step in the air);
+        the part of the move back against the swing weighs ``GaitTiming.retarget_against``."""
         a, last = self.steps_done, self._planned(self.steps_done)
         in_air = last is not None and last.liftoff_time < t0 - 1e-9 and last.side == tick.timeline.swing_side(a)
         if a not in tick.free_index or not in_air:
@@ -438,7 +439,11 @@ class WalkingPatternGenerator:
         x, layout, i = solution.x, tick.layout, tick.free_index[a]
         target = np.array([x[layout.step_axis(0).start + i], x[layout.step_axis(1).start + i]])
         left = self.start_time + tick.timeline.landing_time(a) - t0
-        return float(np.linalg.norm(target - last.target.position)) / left - self.config.gait.retarget_speed
+        moved, swing = target - last.target.position, last.target.position - last.start.position
+        length = float(np.linalg.norm(swing))
+        against = max(0.0, -float(moved @ swing) / length) if length > 1e-9 else 0.0
+        cost = float(np.linalg.norm(moved)) + (self.config.gait.retarget_against - 1.0) * against
+        return cost / left - self.config.gait.retarget_speed
 
     def _later(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, tick: _Tick, solution):
         """``GaitTiming.retarget_speed``'s law: when the tick's answer moves the target of the step in the air too fast,
