@@ -319,3 +319,34 @@ def test_a_retarget_speed_keeps_the_nominal_timing_without_pushes():
     with pytest.raises(ConfigError) as err:
         GaitTiming(adapt=True, retarget_speed=-1.0)
     assert str(err.value) == "gait.retarget_speed must be a finite speed > 0 [m/s] or null, got -1.0"
+
+
+def test_a_target_moved_back_against_the_swing_weighs_retarget_against():
+    """40 N held along -x from 3.2 s, 0.2 s before step 3 (swinging forward) lands: the law (0.4 m/s) lands it 0.1 s
+    later at a target moved 0.36 m/s (0.35 back against the swing); with that part weighed twice
+    (gait.retarget_against 2) it lands 0.3 s later at a target moved less far back, the slowest move so weighed."""
+    plans_of = {}
+    for weight in (1.0, 2.0):
+        config = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_against=weight))
+        wpg, plans, log = record(config, 6.0, (0.1, 0.0, 0.0), held((-40.0, 0.0), 3.2))
+        assert not fell(wpg, log) and wpg.retimings == 1 and wpg.nonviable == 0
+        step = next(s for s in wpg.landed if s.index == 3)
+        assert step.landing_time == pytest.approx(config.gait.landing_time(3) + (0.1 if weight == 1.0 else 0.3))
+        plans_of[weight] = plans
+    backs = {}
+    for weight, plans in plans_of.items():
+        previous, plan = next((p, q) for p, q in zip(plans, plans[1:], strict=False) if abs(q.t0 - 3.2) < 1e-9)
+        before, after = previous.steps[0], plan.steps[0]
+        moved, swing = after.target.position - before.target.position, before.target.position - before.start.position
+        against = max(0.0, -moved @ swing / np.linalg.norm(swing))
+        backs[weight] = (np.linalg.norm(moved), against, after.landing_time - 3.2)
+    # weight 1: a move back against the swing at 0.36 m/s, within the law; weight 2: 0.3 s later, less far back,
+    # at 0.42 m/s so weighed (no later landing is within 0.4: the slowest), where weight 1's move weighs 0.71 m/s
+    length, against, left = backs[1.0]
+    assert length / left <= 0.4 and against / left == pytest.approx(0.353, abs=5e-3)
+    assert (length + against) / left == pytest.approx(0.711, abs=5e-3)
+    assert (backs[2.0][0] + backs[2.0][1]) / backs[2.0][2] == pytest.approx(0.417, abs=5e-3)
+    assert backs[2.0][1] < 0.8 * against
+    with pytest.raises(ConfigError) as err:
+        GaitTiming(adapt=True, retarget_against=0.5)
+    assert str(err.value) == "gait.retarget_against must be a finite weight >= 1, got 0.5"
