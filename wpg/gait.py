@@ -82,7 +82,11 @@ class GaitTiming:
         retarget_against: with ``retarget_speed``, the weight (>= 1) of the part of a target's move that goes back
             against the swing (along minus the step's direction, from the footprint it lifted off from to the last
             plan's target): the law measures the move as its length plus ``retarget_against - 1`` times that part.
-            1: the length alone.
+            1: the length alone. MuJoCo, -x push from 3.2 s (step 3 swings forward, 0.2 s before it lands): with
+            2 (or 1.5) that step lands 0.3 s later instead of 0.1 s, at a target moved 8 instead of 11 cm back;
+            worst -x 35 -> 55 N with ``plant.state_feedback`` 0.3 and ``feet.margin_y`` 0.01, 35 -> 40 N with the
+            defaults, 55 -> 50 N with 0.3 alone (the other onsets and directions unchanged; the ideal plant's
+            thresholds too).
     """
 
     first_ds: float = 0.3
