@@ -294,10 +294,6 @@ class ComWrench:
     torque: np.ndarray
     com: np.ndarray
 
-    def as_wpg_vector(self) -> np.ndarray:
-        """The WPG's horizontal wrench vector f_k = [n^y, f^x, n^x, f^y] of eq. (8)."""
-        return np.array([self.torque[1], self.force[0], self.torque[0], self.force[1]])
-
 
 class HandWrenchEstimator:
     """External wrench at the CoM from the wrist force/torque sensors (quasi-static).
