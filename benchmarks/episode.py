@@ -133,12 +133,24 @@ def shares(episodes: list[tuple]) -> dict:
     return {k: round(float(v), 3) for k, v in out.items()}
 
 
-def main() -> None:
-    args_parser = parser(__doc__)
+def episode_parser(doc: str, duration: float, count: str, times: int):
+    """The episode benchmarks' command line: ``--scenario`` (the first is the reference), ``--duration`` [s] and
+    ``--<count>``, the episodes per case."""
+    args_parser = parser(doc)
     args_parser.add_argument("--scenario", nargs="+", default=["walk_forward", "fig3_leader_hands"])
-    args_parser.add_argument("--duration", type=float, default=20.0)
-    args_parser.add_argument("--repeats", type=int, default=3)
-    args = args_parser.parse_args()
+    args_parser.add_argument("--duration", type=float, default=duration)
+    args_parser.add_argument(f"--{count}", type=int, default=times)
+    return args_parser
+
+
+def add_ratio_to_first(results: list[dict]) -> None:
+    """Each case's ``ratio_to_first``: its real-time factor over the first case's."""
+    for r in results:
+        r["ratio_to_first"] = round(r["real_time_factor"] / results[0]["real_time_factor"], 3)
+
+
+def main() -> None:
+    args = episode_parser(__doc__, 20.0, "repeats", 3).parse_args()
     first = run(args.scenario[0], args.duration, True)  # the process's first episode, as the CLI runs it
     episodes = {(name, record): [] for name in args.scenario for record in (True, False)}
     for _ in range(args.repeats):  # the cases alternate, so that the host's load drifts over all of them alike
@@ -150,8 +162,7 @@ def main() -> None:
         for (name, record), runs in episodes.items()
     ]
     results[0]["first_episode_real_time_factor"] = round(first[0], 2)
-    for r in results:
-        r["ratio_to_first"] = round(r["real_time_factor"] / results[0]["real_time_factor"], 3)
+    add_ratio_to_first(results)
     emit(
         "episode",
         results,

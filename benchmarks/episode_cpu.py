@@ -19,8 +19,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from episode import TimedPlant, bare_step_times
-from report import emit, parser, timing
+from episode import TimedPlant, add_ratio_to_first, bare_step_times, episode_parser
+from report import emit, timing
 
 from sim.config import compose_run
 from sim.loop import Loop
@@ -73,11 +73,7 @@ def summary(scenario: str, solver: str, episodes: list[tuple], duration: float, 
 
 
 def main() -> None:
-    args_parser = parser(__doc__)
-    args_parser.add_argument("--scenario", nargs="+", default=["walk_forward", "fig3_leader_hands"])
-    args_parser.add_argument("--duration", type=float, default=12.0)
-    args_parser.add_argument("--runs", type=int, default=4)
-    args = args_parser.parse_args()
+    args = episode_parser(__doc__, 12.0, "runs", 4).parse_args()
     run(args.scenario[0], args.duration)  # warm-up (first allocations), not counted
     episodes = {name: [] for name in args.scenario}
     for _ in range(args.runs):
@@ -87,8 +83,7 @@ def main() -> None:
     results = [
         summary(name, solver, runs, args.duration, default=name == args.scenario[0]) for name, runs in episodes.items()
     ]
-    for r in results:
-        r["ratio_to_first"] = round(r["real_time_factor"] / results[0]["real_time_factor"], 3)
+    add_ratio_to_first(results)
     emit(
         "episode_cpu",
         results,
