@@ -1,6 +1,6 @@
 """Push recovery: the largest step push held at the CoM that the walk survives, per direction, on either plant.
 
-Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed viable] [--tolerance 2.5]
+Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed adaptive] [--tolerance 2.5]
        python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
            [--windows 4 8] [--state-feedback 0.3] [--swing-speed 0.8] [--set wpg.gait.retarget_speed=0.4 ...]
            [--directions +y,-x] [--onset-indices 0 3]
@@ -22,28 +22,33 @@ at every tick, every sole on the ground over the period that ends there within t
 and a least-bad plan may violate). The threshold is found by
 bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
 
-Cases: ``fixed`` is the default WPG (the paper's QP; an infeasible tick is solved again without the leg's
+Cases (:data:`CASES`, hydra overrides; on the ideal plant the WpgConfig they compose to, :func:`wpg_config`):
+``fixed`` is the default WPG (``gait=fixed``: the paper's QP; an infeasible tick is solved again without the leg's
 reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
-dropped bounds); ``adaptive`` adds ``GaitTiming(adapt=True)`` (the next steps re-timed when no plan of the
-timing in force ends capturable). Per case and direction: worst / median / best threshold over the onsets [N], and the
-thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for comparison.
+dropped bounds; ideal plant only); ``adaptive`` is the push-recovery preset ``gait=adaptive`` (configs/gait/
+adaptive.yaml: ``wpg.gait.adapt`` (the next steps re-timed when no plan of the timing in force ends capturable),
+``wpg.gait.retarget_against`` 2, ``wpg.feet.margin_y`` 0.01, and on MuJoCo ``plant.state_feedback`` 0.3);
+``adaptive_bare`` is ``wpg.gait.adapt=true`` alone. Per case and direction: worst / median / best threshold over
+the onsets [N], and the thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for
+comparison, from the case's feet (the preset's lateral margin widens the ZMP box).
 
 ``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the
-push a step wrench at the CoM from the onset on, held; ``wpg.gait.adapt`` false / true for ``fixed`` /
-``adaptive``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no
+push a step wrench at the CoM from the onset on, held; the cases ``fixed``, ``adaptive``, ``adaptive_bare``), 4 onsets over the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no
 fall (``sim.plant`` fall causes: trunk tilt, base height, ...) up to w past the onset, nor error (its time is not
 recorded: one anywhere in the episode fails every window). Every episode runs to
 the longest window (``--windows``, default 4 and 8 s: 4 s hides falls of a robot that stumbles on over re-timed
 steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five steps with the push held), the windows' bisections
 share the episodes; the top-level figures are the longest window's, ``by_window`` has each (with the fall cause and
 time of the smallest push found to fell the robot within it). ``--state-feedback k`` sets ``plant.state_feedback``
-(share of the measured CoM error fed into the WPG's state, default 0.1) for both cases, ``--swing-speed v`` the
-adaptive gait's ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for both cases; ``--directions`` and
+(share of the measured CoM error fed into the WPG's state, default 0.1, the preset's 0.3) for every case, on top of
+the case's settings, ``--swing-speed v`` the adaptive gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides
+for every case (on top too; on the ideal plant those of its WPG, ``wpg.*``); ``--directions`` and
 ``--onset-indices`` (k of the onsets) run a subset.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -51,14 +56,28 @@ from report import emit, parser
 
 from sim.metrics import distance_outside, support_polygon
 from wpg.errors import QpError, WpgError
-from wpg.gait import GaitTiming, rotation
+from wpg.gait import rotation
 from wpg.lipm_plant import LipmPlant
 from wpg.mpc import WalkingPatternGenerator, WpgConfig
 
-CASES = {"fixed": {}, "viable": {"viability": True}, "adaptive": {"viability": True, "gait": GaitTiming(adapt=True)}}
+CASES = {  # hydra overrides of each case (configs/gait/); "viable" adds WpgConfig(viability=True), no hydra key
+    "fixed": ("gait=fixed",),
+    "viable": ("gait=fixed",),
+    "adaptive": ("gait=adaptive",),  # the push-recovery preset
+    "adaptive_bare": ("wpg.gait.adapt=true",),  # the adaptive gait alone, every other setting at its default
+}
 DIRECTIONS = {"+y": (0.0, 1.0), "-y": (0.0, -1.0), "+x": (1.0, 0.0), "-x": (-1.0, 0.0)}
 SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
-MUJOCO_CASES, MUJOCO_CEILING, MUJOCO_WINDOWS = ("fixed", "adaptive"), 160.0, (4.0, 8.0)
+MUJOCO_CASES, MUJOCO_CEILING, MUJOCO_WINDOWS = ("fixed", "adaptive", "adaptive_bare"), 160.0, (4.0, 8.0)
+
+
+def wpg_config(case: str, overrides=()) -> WpgConfig:
+    """The WPG of ``case`` as ``cowalk plant=lipm`` composes it from the case's overrides and then ``overrides`` (one
+    source of the presets' values: configs/gait/*.yaml)."""
+    from sim.config import compose_run
+
+    config = compose_run(["plant=lipm", *CASES[case], *overrides]).wpg
+    return dataclasses.replace(config, viability=True) if case == "viable" else config
 
 
 def support(plan, t: float, half: np.ndarray) -> tuple[list, np.ndarray]:
@@ -78,9 +97,8 @@ def reachable(plan, t: float, com: np.ndarray, limit: np.ndarray) -> bool:
     return True
 
 
-def survives(case: str, force: float, direction: str, onset: float, reach: bool = False) -> bool:
-    """One episode (see the module docstring); True when it survives ((4) too with ``reach``)."""
-    config = WpgConfig(**CASES[case])
+def survives(config: WpgConfig, force: float, direction: str, onset: float, reach: bool = False) -> bool:
+    """One episode of the WPG ``config`` (see the module docstring); True when it survives ((4) too with ``reach``)."""
     wpg = WalkingPatternGenerator(config)
     half = np.array([config.feet.sole_half_length, config.feet.sole_half_width])
     limit = np.array([config.feet.reach_x, config.feet.reach_y]) + 0.01
@@ -115,35 +133,38 @@ def survives(case: str, force: float, direction: str, onset: float, reach: bool 
     return True
 
 
-def threshold(case: str, direction: str, onset: float, tolerance: float, reach: bool) -> float:
+def threshold(config: WpgConfig, direction: str, onset: float, tolerance: float, reach: bool) -> float:
     """Largest surviving F [N] by bisection in [0, CEILING]."""
-    if survives(case, CEILING, direction, onset, reach):
+    if survives(config, CEILING, direction, onset, reach):
         return CEILING
     lo, hi = 0.0, CEILING
     while hi - lo > tolerance:
         mid = (lo + hi) / 2.0
-        lo, hi = (mid, hi) if survives(case, mid, direction, onset, reach) else (lo, mid)
+        lo, hi = (mid, hi) if survives(config, mid, direction, onset, reach) else (lo, mid)
     return lo
 
 
-def mujoco_episode(case: str, force: float, direction: str, onset: float, after: float, overrides=()) -> dict:
-    """One MuJoCo episode (see the module docstring), run ``after`` [s] past the onset: :func:`sim.sweep.episode`'s
-    summary; ``overrides``: hydra overrides for both cases (``plant.state_feedback=0.3``, ...)."""
-    from sim.sweep import episode
-
+def mujoco_overrides(case: str, force: float, direction: str, onset: float, after: float, overrides=()) -> list[str]:
+    """The hydra overrides of one MuJoCo episode (see the module docstring), run ``after`` [s] past the onset: the
+    case's, then ``overrides`` on top (``plant.state_feedback=0.3``, ...)."""
     f = force * np.array(DIRECTIONS[direction])
     push = f"{{point:com,force:[{f[0]:.6g},{f[1]:.6g},0],torque:[0,0,0],start:{onset:.6g},ramp:0,end:null}}"
-    return episode(
-        [
-            "plant=mujoco",
-            "scenario=walk_forward",
-            f"scenario.duration={onset + after:.6g}",
-            f"scenario.command.velocity=[{SPEED},0.0,0.0]",
-            f"scenario.wrenches=[{push}]",
-            f"wpg.gait.adapt={str(case == 'adaptive').lower()}",
-            *overrides,
-        ]
-    )
+    return [
+        "plant=mujoco",
+        "scenario=walk_forward",
+        f"scenario.duration={onset + after:.6g}",
+        f"scenario.command.velocity=[{SPEED},0.0,0.0]",
+        f"scenario.wrenches=[{push}]",
+        *CASES[case],
+        *overrides,
+    ]
+
+
+def mujoco_episode(case: str, force: float, direction: str, onset: float, after: float, overrides=()) -> dict:
+    """One MuJoCo episode (:func:`mujoco_overrides`): :func:`sim.sweep.episode`'s summary."""
+    from sim.sweep import episode
+
+    return episode(mujoco_overrides(case, force, direction, onset, after, overrides))
 
 
 def mujoco_threshold(
@@ -222,7 +243,7 @@ def main() -> None:
     args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
     args_parser.add_argument("--jobs", type=int, default=None, help="processes (default: every core)")
     args_parser.add_argument(
-        "--swing-speed", type=float, default=None, help="wpg.gait.swing_speed [m/s] of the adaptive gait (mujoco)"
+        "--swing-speed", type=float, default=None, help="wpg.gait.swing_speed [m/s] of the adaptive gaits"
     )
     args_parser.add_argument("--state-feedback", type=float, default=None, help="plant.state_feedback (mujoco)")
     args_parser.add_argument(
@@ -233,7 +254,7 @@ def main() -> None:
         help="survival windows past the onset [s] (mujoco)",
     )
     args_parser.add_argument(
-        "--set", nargs="+", default=[], metavar="KEY=VALUE", help="hydra overrides for both cases (mujoco)"
+        "--set", nargs="+", default=[], metavar="KEY=VALUE", help="hydra overrides for every case, on top of its own"
     )
     args = args_parser.parse_args()
     mujoco = args.plant == "mujoco"
@@ -266,17 +287,16 @@ def main() -> None:
         *args.set,
         *([f"plant.state_feedback={args.state_feedback:g}"] if args.state_feedback is not None else []),
     ]
-    overrides = {
-        "fixed": tuple(shared),
-        "adaptive": (*shared, *([f"wpg.gait.swing_speed={args.swing_speed:g}"] if args.swing_speed else [])),
-    }
+    swing = [f"wpg.gait.swing_speed={args.swing_speed:g}"] if args.swing_speed else []
+    overrides = {c: (*shared, *(swing if c.startswith("adaptive") else [])) for c in cases}
+    configs = {c: wpg_config(c, overrides[c]) for c in cases}
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
             settings = ([tolerance] * len(jobs), [windows] * len(jobs), [overrides[c] for c, _, _ in jobs])
             found = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), *settings))
         else:
             settings = ([tolerance] * len(jobs), [args.reach] * len(jobs))
-            found = list(pool.map(threshold, *zip(*jobs, strict=True), *settings))
+            found = list(pool.map(threshold, *zip(*((configs[c], d, o) for c, d, o in jobs), strict=True), *settings))
     results = []
     for case in cases:
         for direction in directions:
@@ -291,11 +311,12 @@ def main() -> None:
                     for w in found[picked[0]]
                 }
                 result |= {key: v for key, v in by_window[f"{windows[-1]:g}"].items() if key != "first_fall"}
-                result |= {"windows_s": list(windows), "by_window": by_window, "overrides": list(overrides[case])}
+                result |= {"windows_s": list(windows), "by_window": by_window}
             else:
                 result |= summary([found[k] for k in picked], onsets)
             result |= {
-                "limits_n": limits(WpgConfig(), direction),
+                "overrides": [*CASES[case], *overrides[case]],
+                "limits_n": limits(configs[case], direction),
                 "tolerance_n": tolerance,
                 "reach_criterion": args.reach,
             }

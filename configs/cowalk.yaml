@@ -1,5 +1,6 @@
-# cowalk root config. Groups: robot, wpg, sim, viz, plant, scenario (scenarios/*.yaml, plus
-# DIR/scenario/*.yaml with --config-dir DIR). Typed defaults: sim/config.py (ConfigStore "cowalk_schema").
+# cowalk root config. Groups: robot, wpg, sim, viz, plant, gait (presets over wpg and plant), scenario
+# (scenarios/*.yaml, plus DIR/scenario/*.yaml with --config-dir DIR). Typed defaults: sim/config.py
+# (ConfigStore "cowalk_schema").
 defaults:
   - cowalk_schema
   - robot: hrp4like
@@ -7,6 +8,7 @@ defaults:
   - sim: default
   - viz: file
   - plant: mujoco
+  - gait: fixed      # after plant: a gait preset may set plant keys (configs/gait/)
   - scenario: walk_forward
   - _self_
 
@@ -28,11 +30,12 @@ hydra:
       Usage: cowalk [scenario=NAME] [key=value ...]        one episode
              cowalk -m key=a,b [hydra/launcher=joblib|ray]  a sweep (pip install 'cowalk[sweep]' for joblib / ray)
 
-      Groups (scenario=NAME, plant=NAME, viz=NAME; your own scenarios: --config-dir DIR, DIR/scenario/NAME.yaml):
+      Groups (scenario=NAME, plant=NAME, gait=NAME, viz=NAME; your scenarios: --config-dir DIR, DIR/scenario/NAME.yaml):
       $APP_CONFIG_GROUPS
 
       Main settings:
         plant=mujoco|mujoco_realistic|lipm   the robot in MuJoCo (ideal / noisy sensors), or the WPG's own model
+        gait=fixed|adaptive                  the paper's fixed steps, or push recovery (re-timed, re-ordered steps)
         scenario.duration=20                 [s], a whole multiple of wpg.period (0.1 s)
         scenario.command.velocity=[vx,vy,w]  [m/s, m/s, rad/s] in the robot's heading frame
         'scenario.wrenches=[{point:com,force:[0,40,0],torque:[0,0,0],start:2.0,ramp:2.0,end:null}]'

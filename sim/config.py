@@ -36,6 +36,9 @@ SOLVERS = ("daqp", "proxsuite")
 PREDICTIONS = ("constant", "linear", "none", "partner")
 COLLABORATION = ("follower", "leader")  # formulations that need the collaboration fields
 PLANTS = ("mujoco", "lipm")
+# plant=lipm's keys: state_feedback is accepted and ignored (the ideal plant hands the WPG its exact state; the
+# gait=adaptive preset sets it for MuJoCo). The MuJoCo plant checks its own (sim.mujoco_plant.MujocoPlant.OPTIONS).
+LIPM_OPTIONS = ("name", "state_feedback")
 VIZ_MODES = ("file", "live", "none")
 
 
@@ -594,8 +597,12 @@ def _refuse_on_mujoco(scenario: Scenario) -> None:
         )
 
 
-def _refuse_on_lipm(scenario: Scenario) -> None:
-    """The ideal plant is a point mass: it has no hands to carry an object with."""
+def _refuse_on_lipm(scenario: Scenario, plant: Any) -> None:
+    """The ideal plant is a point mass: it has no hands to carry an object with, and takes no option but
+    LIPM_OPTIONS."""
+    unknown = sorted(set(plant) - set(LIPM_OPTIONS))
+    if unknown:
+        raise SimError(f"unknown plant option '{unknown[0]}'; valid for plant lipm: {', '.join(LIPM_OPTIONS)}")
     if scenario.partner is not None and scenario.partner.table is not None:
         raise SimError(
             "scenario.partner.object (a carried table) needs hands: plant=lipm has none "
@@ -624,7 +631,7 @@ def build_run(cfg: DictConfig) -> RunConfig:
     if wpg.prediction == "partner" and scenario.partner is None:
         raise SimError(f"wpg.prediction 'partner' needs a scenario.partner (kinds: {', '.join(PARTNER_KINDS)})")
     if cfg.plant.get("name") == "lipm":
-        _refuse_on_lipm(scenario)
+        _refuse_on_lipm(scenario, cfg.plant)
     else:
         _refuse_on_mujoco(scenario)
     robot = RobotSection(**OmegaConf.to_container(cfg.robot))

@@ -1,0 +1,19 @@
+# @package _global_
+# Push recovery (issue 11; README "Push recovery on MuJoCo"): the adaptive gait with the three settings that
+# meet the lateral and forward targets on MuJoCo. Worst over 4 onsets, +y / -y / +x / -x [N], 8 s window:
+# fixed gait 20 / 20 / 50 / 50; adapt alone 40 / 35 / 55 / 35; this preset 45 / 45 / 75 / 55.
+# Not the default: the feedback and the margin move every recorded episode. Any key can still be overridden,
+# e.g. cowalk gait=adaptive plant.state_feedback=0.1.
+wpg:
+  gait:
+    adapt: true            # re-time and re-order (cross-over) the next steps when no plan of the timing in
+                           # force ends capturable (sets the WPG's viability condition)
+    retarget_against: 2    # a late move of the swing foot's target back against the swing counts twice in the
+                           # retarget law: -x at 3.2 s lands 0.3 s later instead of 0.1 s, 35 -> 55 N
+  feet:
+    margin_y: 0.01         # [m] lateral ZMP margin inside the sole (default 0.02): the ZMP may reach 5.5 cm
+                           # from the sole's centre line instead of 4.5: +y / -y worst 40 / 35 -> 45 / 45 N
+plant:
+  state_feedback: 0.3      # share of the measured CoM error fed into the WPG's state (MuJoCo; default 0.1):
+                           # the plan re-steps from where the pushed robot is, +x worst 55 -> 70 N. The ideal
+                           # plant (plant=lipm) hands the WPG its exact state and ignores it.
