@@ -8,7 +8,8 @@ sequential); the cells spread over the launcher. Writes ``tolerance_map.csv`` an
 ``--out``. With ``--onsets K`` the map is measured walking instead (forward at ``--speed``, 0.1 m/s), the push a step
 held from K onsets over one gait cycle once the walk is established (2.0 s + k 1.6 s / K), the episode running
 ``--duration`` past the onset; each cell then reports its worst / median / best threshold over the gait phase.
-``--adapt`` runs the adaptive gait (``wpg.gait.adapt=true``) in every episode of either sweep.
+``--adapt`` runs the push-recovery preset ``gait=adaptive`` (configs/gait/adaptive.yaml: the adaptive gait and its
+settings) in every episode of either sweep.
 
 ``fuzz``: N random-push episodes drawn from ``--seed``: point, direction, magnitude (0 - ``--max-force``), a step or a
 ramped push, held or released, a torque one time in three, a walking command. Reports crashes (an error escaped the
@@ -78,6 +79,11 @@ def episode(overrides: Sequence[str]) -> dict:
     }
 
 
+def gait(adapt: bool) -> str:
+    """The gait preset (configs/gait/): the push-recovery one (``adaptive``) or the paper's (``fixed``)."""
+    return "adaptive" if adapt else "fixed"
+
+
 def _wrench(point: str, force, torque, start: float, ramp: float, end: float | None) -> str:
     f = ",".join(f"{v:.6g}" for v in force)
     n = ",".join(f"{v:.6g}" for v in torque)
@@ -124,7 +130,7 @@ def survives(
 ) -> bool:
     """True when the robot stands ``duration`` [s] under a sustained horizontal push of ``force`` [N] at ``point``
     along ``angle`` [rad], ramped in over 1 s from t = 1 s; with ``walk`` = (speed [m/s], onset [s]), walking forward
-    instead, the push a step held from the onset on, for ``duration`` past it. ``adapt``: ``wpg.gait.adapt``."""
+    instead, the push a step held from the onset on, for ``duration`` past it. ``adapt``: ``gait=adaptive``."""
     direction = (force * math.cos(angle), force * math.sin(angle), 0.0)
     speed, onset = walk if walk is not None else (0.0, None)
     push = (
@@ -141,7 +147,7 @@ def survives(
             f"scenario.duration={duration + (onset or 0.0):g}",
             f"scenario.command.velocity=[{speed:g},0.0,0.0]",
             f"scenario.wrenches=[{push}]",
-            *(["wpg.gait.adapt=true"] if adapt else []),
+            f"gait={gait(adapt)}",
         ]
     )
     return not (result["fell"] or result["error"])
@@ -229,6 +235,7 @@ def tolerance_map(args) -> dict:
         "plant": args.plant,
         "onsets": list(onsets),
         "adapt": args.adapt,
+        "gait": gait(args.adapt),
         "launcher": args.launcher,
         "cells": len(cells),
         "episodes": sum(r["episodes"] for r in results),
@@ -316,7 +323,7 @@ def fuzz_episode(task: tuple) -> dict:
                 f"scenario.seed={seed}",
                 f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
                 f"scenario.wrenches=[{wrench}]",
-                *(["wpg.gait.adapt=true"] if adapt else []),
+                f"gait={gait(adapt)}",
             ]
         )
     except Exception as exc:  # noqa: BLE001 - a crash of the episode's set-up is what the fuzz reports
@@ -386,6 +393,7 @@ def fuzz(args) -> dict:
         "band_episodes": len(band := [r for r in results if BAND[0] <= r["force_n"] < BAND[1]]),
         "band_falls": sum(r["fell"] for r in band),
         "adapt": args.adapt,
+        "gait": gait(args.adapt),
         "after_s": args.after,
         "slowest": {"episode": slowest["episode"], "wall_s": slowest["wall_s"]},
         "wall_s": time.perf_counter() - start,
@@ -413,7 +421,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         p.add_argument("--jobs", type=int, default=2, help="processes (joblib) or CPUs of a local Ray")
         p.add_argument("--address", default=None, help="a Ray cluster's address (ray launcher)")
         p.add_argument("--out", default=f"{name}_out", help="folder of the CSV (and plot)")
-        p.add_argument("--adapt", action="store_true", help="the adaptive gait (wpg.gait.adapt=true)")
+        p.add_argument("--adapt", action="store_true", help="the push-recovery preset gait=adaptive (configs/gait/)")
     m = sub.choices["map"]
     m.add_argument("--directions", type=int, default=16)
     m.add_argument("--points", default=",".join(POINTS))

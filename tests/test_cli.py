@@ -88,6 +88,8 @@ def test_walk_writes_recording_and_plots(walk_run):
             "--config-dir DIR with DIR/scenario/NAME.yaml, then scenario=NAME",
         ),
         (["plant=foo"], "unknown plant 'foo'; valid plants: lipm, mujoco, mujoco_realistic"),
+        (["gait=nonsense"], "unknown gait 'nonsense'; valid gaits: adaptive, fixed"),
+        (["+plant.foo=1"], "unknown plant option 'foo'; valid for plant lipm: name, state_feedback"),
         (["nosuchkey=1"], "unknown key 'nosuchkey'; valid keys in the config: robot, wpg, sim, viz, plant, scenario"),
         (
             ["scenario.nosuch=1"],
@@ -286,6 +288,8 @@ def test_help_is_cowalks_own(tmp_path):
         "fig1a, fig1a_baseline",
         "metrics.json, rows.parquet",
         "hydra/launcher=joblib|ray",
+        "gait: adaptive, fixed",
+        "gait=fixed|adaptive",
         "python -m sim.sweep map | fuzz",
         "Exit status",
     ):
