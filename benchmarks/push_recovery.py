@@ -32,18 +32,18 @@ adaptive.yaml: ``wpg.gait.adapt`` (the next steps re-timed when no plan of the t
 the onsets [N], and the thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for
 comparison, from the case's feet (the preset's lateral margin widens the ZMP box).
 
-``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the
-push a step wrench at the CoM from the onset on, held; cases ``fixed``, ``adaptive``, ``adaptive_bare``), 4 onsets
-over the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no fall (``sim.plant`` fall
-causes: trunk tilt, base height, ...) up to w past the onset, nor error (its time is not recorded: one anywhere in
-the episode fails every window). Every episode runs to the longest window (``--windows``, default 4 and 8 s: 4 s hides falls of a robot that stumbles on over re-timed
-steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five steps with the push held), the windows' bisections
-share the episodes; the top-level figures are the longest window's, ``by_window`` has each (with the fall cause and
-time of the smallest push found to fell the robot within it). ``--state-feedback k`` sets ``plant.state_feedback``
-(share of the measured CoM error fed into the WPG's state, default 0.1, the preset's 0.3) for every case, on top of
-the case's settings, ``--swing-speed v`` the adaptive gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides
-for every case (on top too; on the ideal plant those of its WPG, ``wpg.*``); ``--directions`` and
-``--onset-indices`` (k of the onsets) run a subset.
+``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the push
+a step wrench at the CoM from the onset on, held; cases ``fixed``, ``adaptive``, ``adaptive_bare``), 4 onsets over
+the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w = no fall (``sim.plant`` fall causes:
+trunk tilt, base height, ...) up to w past the onset, nor error (its time is not recorded: one anywhere in the
+episode fails every window). Every episode runs to the longest window (``--windows``, default 4 and 8 s: 4 s hides
+falls of a robot that stumbles on over re-timed steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five
+steps with the push held), the windows' bisections share the episodes; the top-level figures are the longest
+window's, ``by_window`` has each (with the fall cause and time of the smallest push found to fell the robot within
+it). ``--state-feedback k`` sets ``plant.state_feedback`` (share of the measured CoM error fed into the WPG's state,
+default 0.1, the preset's 0.3) for every case, on top of the case's settings, ``--swing-speed v`` the adaptive
+gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for every case (on top too; on the ideal plant those
+of its WPG, ``wpg.*``); ``--directions`` and ``--onset-indices`` (k of the onsets) run a subset.
 """
 
 from __future__ import annotations
