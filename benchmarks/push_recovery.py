@@ -71,12 +71,12 @@ SPEED, FIRST_ONSET, AFTER, CEILING = 0.1, 2.0, 4.0, 250.0
 MUJOCO_CASES, MUJOCO_CEILING, MUJOCO_WINDOWS = ("fixed", "adaptive", "adaptive_bare"), 160.0, (4.0, 8.0)
 
 
-def wpg_config(case: str, overrides=()) -> WpgConfig:
-    """The WPG of ``case`` as ``cowalk plant=lipm`` composes it from the case's overrides and then ``overrides`` (one
-    source of the presets' values: configs/gait/*.yaml)."""
+def wpg_config(case: str, overrides=(), plant: str = "lipm") -> WpgConfig:
+    """The WPG of ``case`` as ``cowalk plant=PLANT`` composes it from the case's overrides and then ``overrides``
+    (one source of the presets' values: configs/gait/*.yaml)."""
     from sim.config import compose_run
 
-    config = compose_run(["plant=lipm", *CASES[case], *overrides]).wpg
+    config = compose_run([f"plant={plant}", *CASES[case], *overrides]).wpg
     return dataclasses.replace(config, viability=True) if case == "viable" else config
 
 
@@ -257,6 +257,12 @@ def main() -> None:
         "--set", nargs="+", default=[], metavar="KEY=VALUE", help="hydra overrides for every case, on top of its own"
     )
     args = args_parser.parse_args()
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    from sim.app import user_message
+    from sim.errors import SimError
+
     mujoco = args.plant == "mujoco"
     onsets_count = args.onsets or (4 if mujoco else 8)
     cases = args.cases or (list(MUJOCO_CASES) if mujoco else list(CASES))
@@ -271,6 +277,10 @@ def main() -> None:
         )
     if not all(w > 0.0 for w in args.windows):
         args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
+    if args.state_feedback is not None and not mujoco:
+        args_parser.error(
+            "--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has no feedback)"
+        )
     if not all("=" in o for o in args.set):
         args_parser.error(f"--set takes hydra overrides KEY=VALUE, got {[o for o in args.set if '=' not in o]}")
     directions = list(dict.fromkeys(args.directions.split(",")))  # (in order, each once)
@@ -289,7 +299,10 @@ def main() -> None:
     ]
     swing = [f"wpg.gait.swing_speed={args.swing_speed:g}"] if args.swing_speed else []
     overrides = {c: (*shared, *(swing if c.startswith("adaptive") else [])) for c in cases}
-    configs = {c: wpg_config(c, overrides[c]) for c in cases}
+    try:  # the ideal plant's WPGs, the limits' feet; a bad --set ends here, in one line
+        configs = {c: wpg_config(c, overrides[c], args.plant) for c in cases}
+    except (HydraException, OmegaConfBaseException, SimError, WpgError) as exc:
+        args_parser.error(f"--set {' '.join(args.set)}: {user_message(exc)}")
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
             settings = ([tolerance] * len(jobs), [windows] * len(jobs), [overrides[c] for c, _, _ in jobs])

@@ -1,7 +1,9 @@
 # @package _global_
-# Push recovery (issue 11; README "Push recovery on MuJoCo"): the adaptive gait with the three settings that
+# Push recovery (issue 11; README "Push recovery: cowalk gait=adaptive"): the adaptive gait with the settings that
 # meet the lateral and forward targets on MuJoCo. Worst over 4 onsets, +y / -y / +x / -x [N], 8 s window:
-# fixed gait 20 / 20 / 50 / 50; adapt alone 40 / 35 / 55 / 35; this preset 45 / 45 / 75 / 55.
+# fixed gait 20 / 20 / 50 / 50; adapt alone 40 / 35 / 55 / 35; this preset 45 / 45 / 75 / 55. The ideal plant,
+# worst over 8 onsets: fixed 23.4 / 23.4 / 48.8 / 52.7; adapt alone 52.7 / 52.7 / 87.9 / 109.4; this preset
+# 58.6 / 58.6 / 89.8 / 115.2 (benchmarks/push_recovery.py, benchmarks/results/push_recovery_*_preset.json).
 # Not the default: the feedback and the margin move every recorded episode. Any key can still be overridden,
 # e.g. cowalk gait=adaptive plant.state_feedback=0.1.
 wpg:
@@ -13,6 +15,7 @@ wpg:
   feet:
     margin_y: 0.01         # [m] lateral ZMP margin inside the sole (default 0.02): the ZMP may reach 5.5 cm
                            # from the sole's centre line instead of 4.5: +y / -y worst 40 / 35 -> 45 / 45 N
+                           # (with the feedback 0.3; the ideal plant's 52.7 -> 58.6 N)
 plant:
   state_feedback: 0.3      # share of the measured CoM error fed into the WPG's state (MuJoCo; default 0.1):
                            # the plan re-steps from where the pushed robot is, +x worst 55 -> 70 N. The ideal
