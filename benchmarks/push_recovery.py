@@ -278,9 +278,7 @@ def main() -> None:
     if not all(w > 0.0 for w in args.windows):
         args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
     if args.state_feedback is not None and not mujoco:
-        args_parser.error(
-            "--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has no feedback)"
-        )
+        args_parser.error("--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has none)")
     if not all("=" in o for o in args.set):
         args_parser.error(f"--set takes hydra overrides KEY=VALUE, got {[o for o in args.set if '=' not in o]}")
     directions = list(dict.fromkeys(args.directions.split(",")))  # (in order, each once)

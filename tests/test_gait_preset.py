@@ -109,6 +109,8 @@ def test_the_ideal_plant_benchmark_runs_the_presets_wpg(push_recovery):
     assert push_recovery.wpg_config("fixed") == WpgConfig()
     assert push_recovery.wpg_config("viable") == WpgConfig(viability=True)
     assert push_recovery.wpg_config("adaptive", ["wpg.gait.retarget_against=1"]).gait.retarget_against == 1.0
+    on_mujoco = push_recovery.wpg_config("adaptive", ["plant.state_feedback=0.2"], "mujoco")
+    assert on_mujoco == push_recovery.wpg_config("adaptive")  # the WPG is the same on both plants
 
 
 def test_the_mujoco_benchmark_runs_the_preset_and_overrides_on_top(push_recovery):
@@ -143,3 +145,26 @@ def test_the_sweeps_adapt_flag_is_the_preset(monkeypatch, adapt):
     expected = compose_run(["gait=adaptive" if adapt else "gait=fixed"])
     for run in seen:
         assert run.wpg == expected.wpg and run.plant == expected.plant
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--state-feedback", "0.3"],
+            "--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has none)",
+        ),
+        (
+            ["--set", "wpg.nosuch=1"],
+            "--set wpg.nosuch=1: unknown key 'wpg.nosuch'; valid keys in 'wpg': period, horizon, solver, prediction, "
+            "gait, feet, weights",
+        ),
+    ],
+)
+def test_the_benchmarks_bad_settings_are_one_line_exit_2(args, message):
+    import subprocess
+
+    script = str(ROOT / "benchmarks" / "push_recovery.py")
+    proc = subprocess.run([sys.executable, script, *args], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines()[-1] == f"push_recovery.py: error: {message}"
