@@ -297,10 +297,12 @@ def main() -> None:
     ]
     swing = [f"wpg.gait.swing_speed={args.swing_speed:g}"] if args.swing_speed else []
     overrides = {c: (*shared, *(swing if c.startswith("adaptive") else [])) for c in cases}
-    try:  # the ideal plant's WPGs, the limits' feet; a bad --set ends here, in one line
-        configs = {c: wpg_config(c, overrides[c], args.plant) for c in cases}
-    except (HydraException, OmegaConfBaseException, SimError, WpgError) as exc:
-        args_parser.error(f"--set {' '.join(args.set)}: {user_message(exc)}")
+    configs = {}  # the ideal plant's WPGs, the limits' feet; a bad setting ends here, in one line
+    for c in cases:
+        try:
+            configs[c] = wpg_config(c, overrides[c], args.plant)
+        except (HydraException, OmegaConfBaseException, SimError, WpgError) as exc:
+            args_parser.error(f"case {c} with {' '.join(overrides[c])}: {user_message(exc)}")
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
             settings = ([tolerance] * len(jobs), [windows] * len(jobs), [overrides[c] for c, _, _ in jobs])

@@ -151,13 +151,18 @@ def test_the_sweeps_adapt_flag_is_the_preset(monkeypatch, adapt):
     "args, message",
     [
         (
+            ["--cases", "adaptive", "--swing-speed", "-1"],
+            "case adaptive with wpg.gait.swing_speed=-1: gait.swing_speed must be a finite speed > 0 [m/s] or null, "
+            "got -1.0",
+        ),
+        (
             ["--state-feedback", "0.3"],
             "--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has none)",
         ),
         (
-            ["--set", "wpg.nosuch=1"],
-            "--set wpg.nosuch=1: unknown key 'wpg.nosuch'; valid keys in 'wpg': period, horizon, solver, prediction, "
-            "gait, feet, weights",
+            ["--cases", "fixed", "--set", "wpg.nosuch=1"],
+            "case fixed with wpg.nosuch=1: unknown key 'wpg.nosuch'; valid keys in 'wpg': period, horizon, solver, "
+            "prediction, gait, feet, weights",
         ),
     ],
 )
