@@ -254,7 +254,12 @@ def main() -> None:
         help="survival windows past the onset [s] (mujoco)",
     )
     args_parser.add_argument(
-        "--set", nargs="+", default=[], metavar="KEY=VALUE", help="hydra overrides for every case, on top of its own"
+        "--set",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=VALUE",
+        help="hydra overrides for every case, on top of its own (repeated --set add up)",
     )
     args = args_parser.parse_args()
     from hydra.errors import HydraException

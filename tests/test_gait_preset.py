@@ -164,6 +164,11 @@ def test_the_sweeps_adapt_flag_is_the_preset(monkeypatch, adapt):
             "case fixed with wpg.nosuch=1: unknown key 'wpg.nosuch'; valid keys in 'wpg': period, horizon, solver, "
             "prediction, gait, feet, weights",
         ),
+        (  # a repeated --set adds to the first (it had replaced it, silently dropping the first overrides)
+            ["--cases", "fixed", "--set", "wpg.feet.margin_y=0.01", "--set", "wpg.nosuch=1"],
+            "case fixed with wpg.feet.margin_y=0.01 wpg.nosuch=1: unknown key 'wpg.nosuch'; valid keys in 'wpg': "
+            "period, horizon, solver, prediction, gait, feet, weights",
+        ),
     ],
 )
 def test_the_benchmarks_bad_settings_are_one_line_exit_2(args, message):
