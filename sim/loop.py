@@ -1,7 +1,9 @@
 """The multi-rate loop, independent of the plant.
 
 Every WPG period T: the plant's measurement (CoM state, wrench at the CoM) -> ``wpg.tick`` -> the plant runs
-one period under the plan (at its own control / physics rates) and returns the rows it logged. Policies:
+one period under the plan (at its own control / physics rates) and returns the rows it logged. A step the plant
+measured touching down before its planned landing (``Measurement.touched_down``: the adaptive gait on MuJoCo) lands
+before the tick (``wpg.touch_down``). Policies:
 
 - QP failure (:class:`wpg.errors.QpError`): counted; the previous plan keeps playing (it covers N T ahead);
   when it runs out, or when the very first tick fails, the episode ends with ``fall_cause`` saying so.
@@ -182,6 +184,8 @@ class Loop:
                 m = self.plant.measure(t)
                 if switch is not None and switch.update(wpg, t, m.com_state, m.wrench):
                     outcome.switch_time = round(switch.time, 9)
+                for side, footprint in m.touched_down.items():  # (the adaptive gait on MuJoCo only)
+                    wpg.touch_down(side, footprint, t)
                 start = time.perf_counter()
                 try:
                     plan = wpg.tick(t, m.com_state, m.wrench, self._command(wpg, m.wrench))
@@ -220,9 +224,9 @@ class Loop:
         except Exception as exc:  # noqa: BLE001 - recorded in metrics.json; the CLI exits non-zero
             outcome.error = f"{type(exc).__name__}: {exc}"
         finally:
-            outcome.steps = wpg.steps_done if wpg is not None else 0
-            outcome.qp_relaxed = wpg.relaxations if wpg is not None else 0
-            outcome.nonviable, outcome.retimings = (wpg.nonviable, wpg.retimings) if wpg is not None else (0, 0)
+            if wpg is not None:
+                outcome.steps, outcome.qp_relaxed, outcome.nonviable = wpg.steps_done, wpg.relaxations, wpg.nonviable
+                outcome.retimings, outcome.touch_downs = wpg.retimings, wpg.touch_downs
             if self.recorder is not None:
                 try:
                     self.recorder.flush()

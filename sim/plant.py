@@ -31,12 +31,16 @@ class Measurement:
         feet: from ``start()``, the initial footprints {"left", "right"} the WPG starts from; later, the
             footprints measured at a touch-down since the last measurement, which the loop hands to
             ``wpg.land`` after the tick (they take effect from the next tick).
+        touched_down: the footprints of the steps that touched down before their planned landing since the last
+            measurement (the adaptive gait on MuJoCo: :class:`wholebody.controller.ControllerMeasurement`), which
+            the loop hands to ``wpg.touch_down`` before the tick; the ideal plant never reports one.
     """
 
     t: float
     com_state: np.ndarray
     wrench: np.ndarray
     feet: dict[str, Footprint] = field(default_factory=dict)
+    touched_down: dict[str, Footprint] = field(default_factory=dict)
 
 
 @dataclass

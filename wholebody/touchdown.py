@@ -1,0 +1,60 @@
+"""Early touch-down: a swing sole that carries the robot before its planned landing (the adaptive gait).
+
+A push can tip the robot onto its swing foot well before the plan lands it (MuJoCo, -x 60 N from 3.2 s: the
+left sole, in the air until 3.7 s by the plan, took 637 N at 3.31 s and the whole weight from 3.33 s, while the
+plan still had the right foot as the stance and kept moving the left one). :class:`TouchDownDetector` tells such
+a contact from the two loads a swing sole sees in a walk without pushes: at lift-off it still carries 150-190 N
+for ~0.05 s while it unloads (it is armed only once it has carried less than the contact force, i.e. left the
+ground), and it meets the ground ~0.04-0.07 s before its landing time with 140-240 N (no trigger within
+``guard`` of the planned landing; the plan lands that step itself at its next tick).
+"""
+
+from __future__ import annotations
+
+from .errors import WholeBodyError
+
+# A touch-down: the sole carries at least TOUCH_LOAD of the robot's weight for TOUCH_STEPS control steps in a row.
+# 0.3 (~115 N on the 39 kg robot) lies below the early contact measured (the whole weight within 20 ms) and above
+# the swing's brushes of the ground; 3 steps (15 ms at 5 ms) ignore a single-step impact spike.
+TOUCH_LOAD = 0.3
+TOUCH_STEPS = 3
+
+
+class TouchDownDetector:
+    """Per step in the air: fires once when its sole, after it has left the ground, carries at least ``load`` [N]
+    for ``steps`` control steps in a row while its planned landing is more than the guard away.
+
+    Args:
+        load: the normal force of a touch-down [N].
+        unloaded: a sole carrying less than this normal force [N] has left the ground (arms the step).
+        steps: control steps in a row at ``load`` or more.
+    """
+
+    def __init__(self, load: float, unloaded: float, steps: int = TOUCH_STEPS) -> None:
+        if not 0.0 < unloaded < load:
+            raise WholeBodyError(f"need 0 < unloaded < load [N], got unloaded {unloaded:g}, load {load:g}")
+        self.load, self.unloaded, self.steps = float(load), float(unloaded), int(steps)
+        self._loaded: dict[tuple[int, str], int] = {}  # armed steps (index, side): loaded control steps in a row
+        self._fired: set[tuple[int, str]] = set()
+
+    def reset(self) -> None:
+        """Forget every step (a new episode)."""
+        self._loaded.clear()
+        self._fired.clear()
+
+    def update(self, step: tuple[int, str], force: float, early: bool) -> bool:
+        """One control step of the step ``(index, side)`` in the air, its sole's normal force ``force`` [N];
+        ``early``: its planned landing is more than the guard away. True once: at its touch-down."""
+        count = self._loaded.get(step)
+        if count is None:  # not armed: the sole has not left the ground yet in this swing
+            if force < self.unloaded and step not in self._fired:
+                self._loaded = {k: v for k, v in self._loaded.items() if k[0] >= step[0] - 1}
+                self._loaded[step] = 0
+            return False
+        count = count + 1 if force >= self.load else 0
+        if count >= self.steps and early:
+            del self._loaded[step]
+            self._fired = {k for k in self._fired if k[0] >= step[0] - 1} | {step}
+            return True
+        self._loaded[step] = count
+        return False
