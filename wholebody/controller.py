@@ -189,7 +189,7 @@ class WalkingController:
         self._touch = None  # the early touch-down detector (options.touch_down)
         if options.touch_down:
             weight = float(robot.mj_model.body_subtreemass[1]) * -float(robot.mj_model.opt.gravity[2])  # [N]
-            self._touch = TouchDownDetector(TOUCH_LOAD * weight, options.contact_force)
+            self._touch = TouchDownDetector(TOUCH_LOAD * weight)
         self._held: dict[tuple[int, str], tuple[np.ndarray, float]] = {}  # (step, side) -> sole (3,) [m], yaw [rad]
         self._touched: dict[str, Footprint] = {}  # touch-downs not reported yet
         self._step_index = 0  # the period's control step played last
@@ -402,7 +402,8 @@ class WalkingController:
                 continue
             key = (step.index, step.side)
             force = -float(self._vector[self._sole_fz[step.side]])
-            if self._touch.update(key, force, step.landing_time - now > plan.period):
+            off_ground = force < self.options.contact_force
+            if self._touch.update(key, force, off_ground, step.landing_time - now > plan.period):
                 sid = self._sole_site[step.side]
                 position = np.array([*self.robot.mj_data.site_xpos[sid][:2], self._sole_z])
                 _, soles, yaws, _ = self._period

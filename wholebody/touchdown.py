@@ -26,14 +26,13 @@ class TouchDownDetector:
 
     Args:
         load: the normal force of a touch-down [N].
-        unloaded: a sole carrying less than this normal force [N] has left the ground (arms the step).
         steps: control steps in a row at ``load`` or more.
     """
 
-    def __init__(self, load: float, unloaded: float, steps: int = TOUCH_STEPS) -> None:
-        if not 0.0 < unloaded < load:
-            raise WholeBodyError(f"need 0 < unloaded < load [N], got unloaded {unloaded:g}, load {load:g}")
-        self.load, self.unloaded, self.steps = float(load), float(unloaded), int(steps)
+    def __init__(self, load: float, steps: int = TOUCH_STEPS) -> None:
+        if not (load > 0.0 and steps >= 1):
+            raise WholeBodyError(f"need load > 0 [N] and steps >= 1, got load {load:g}, steps {steps}")
+        self.load, self.steps = float(load), int(steps)
         self._loaded: dict[tuple[int, str], int] = {}  # armed steps (index, side): loaded control steps in a row
         self._fired: set[tuple[int, str]] = set()
 
@@ -42,12 +41,13 @@ class TouchDownDetector:
         self._loaded.clear()
         self._fired.clear()
 
-    def update(self, step: tuple[int, str], force: float, early: bool) -> bool:
-        """One control step of the step ``(index, side)`` in the air, its sole's normal force ``force`` [N];
-        ``early``: its planned landing is more than the guard away. True once: at its touch-down."""
+    def update(self, step: tuple[int, str], force: float, off_ground: bool, early: bool) -> bool:
+        """One control step of the step ``(index, side)`` in the air: its sole's normal force ``force`` [N], whether
+        the sole is off the ground now (``off_ground``: arms the step) and whether its planned landing is more than
+        the guard away (``early``). True once: at its touch-down."""
         count = self._loaded.get(step)
         if count is None:  # not armed: the sole has not left the ground yet in this swing
-            if force < self.unloaded and step not in self._fired:
+            if off_ground and step not in self._fired:
                 self._loaded = {k: v for k, v in self._loaded.items() if k[0] >= step[0] - 1}
                 self._loaded[step] = 0
             return False
