@@ -1,9 +1,7 @@
 # @package _global_
-# Push recovery (issue 11; README "Push recovery: cowalk gait=adaptive"): the adaptive gait with the settings that
-# meet the lateral and forward targets on MuJoCo. Worst over 4 onsets, +y / -y / +x / -x [N], 8 s window:
-# fixed gait 20 / 20 / 50 / 50; adapt alone 40 / 35 / 55 / 35; this preset 45 / 45 / 75 / 55. The ideal plant,
-# worst over 8 onsets: fixed 23.4 / 23.4 / 48.8 / 52.7; adapt alone 52.7 / 52.7 / 87.9 / 109.4; this preset
-# 58.6 / 58.6 / 89.8 / 115.2 (benchmarks/push_recovery.py, benchmarks/results/push_recovery_*_preset.json).
+# Push recovery (issue 11): the adaptive gait with the settings chosen on MuJoCo (the thresholds they give on
+# both plants, and how each was chosen: README "Push recovery: cowalk gait=adaptive"). On MuJoCo the adaptive gait
+# also lands a step whose sole touches down early (wholebody/touchdown.py).
 # Not the default: the feedback and the margin move every recorded episode. Any key can still be overridden,
 # e.g. cowalk gait=adaptive plant.state_feedback=0.1.
 wpg:
