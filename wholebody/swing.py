@@ -21,6 +21,9 @@ import numpy.typing as npt
 from .errors import WholeBodyError
 
 
+LIFT_PEAK_RATE = 3.4346  # the largest slope of 64 tau^3 (1 - tau)^3 over tau in [0, 1] (at tau = (1 - 1/sqrt(5)) / 2)
+
+
 def _unit(x: np.ndarray) -> np.ndarray:
     """x clipped to [0, 1] (np.clip, without its Python-level dispatch)."""
     return np.minimum(np.maximum(x, 0.0), 1.0)
@@ -323,6 +326,7 @@ class RetargetedSwing:
         self._corrections: list[tuple] = []
         self._blends: tuple[list, list, list] = ([], [], [])  # the corrections' t_from, dp (3,) and dyaw, as lists
         self._warps: list[tuple[float, float, float, float, float]] = []  # (t_a, c0, c1, c2, c3) of w(t)
+        self._lifts: list[tuple[float, float, float]] = []  # (t_from, t_touch [s], h [m]) of the re-lift (retime)
         # horizontal vectors (2,) [m]: every position of the path is p_lift + sum c_k v_k, c_k in [0, 1] (_apart)
         self._spans = [v.tolist() for v in swing.spans()]
         self.t_touch = swing.t_touch  # the touch-down time in force [s]
@@ -359,8 +363,24 @@ class RetargetedSwing:
             r1 = secant * max(0.0, min(1.0, 3.0 - r0 / secant))
         c2 = (3.0 * secant - 2.0 * r0 - r1) / duration
         c3 = (r0 + r1 - 2.0 * secant) / (duration * duration)
+        lift = 0.0
+        if t_touch > self.t_touch:  # landing later: the sole, low near its touch-down, lifts clear again
+            clearance = min(self.swing.height, self.max_speed * duration / LIFT_PEAK_RATE)
+            lift = max(0.0, clearance - (float(self.sample(t_from)[0][2]) - float(self.p_touch[2])))
+        if lift > 0.0 or self._lifts:
+            self._lifts.append((float(t_from), float(t_touch), lift))
         self._warps.append((float(t_from), float(w_a), float(r0), c2, c3))
         self.t_touch = float(t_touch)
+
+    def _lift(self, times: np.ndarray) -> np.ndarray:
+        """The re-lift (n,) [m] added to the path's height at the times (n,) [s]: each re-timing at t_from blends
+        the one in force out and a bump h 64 tau^3 (1 - tau)^3 in over [t_from, t_touch], tau = (t - t_from) /
+        (t_touch - t_from), so that it is zero, with zero velocity and acceleration, at the touch-down in force."""
+        lift = np.zeros_like(times)
+        for t_from, t_touch, h in self._lifts:
+            tau = _unit((times - t_from) / (t_touch - t_from))
+            lift = lift * (1.0 - _min_jerk(tau)) + h * 64.0 * (tau * (1.0 - tau)) ** 3
+        return lift
 
     def retarget(self, t_from: float, p_touch: npt.ArrayLike, yaw_touch: float, stance=None) -> None:
         """Move the touch-down target to ``p_touch`` (3,) [m], ``yaw_touch`` [rad] from time t_from [s] (a
@@ -496,9 +516,10 @@ class RetargetedSwing:
     def sample(self, t: float | npt.ArrayLike) -> tuple[np.ndarray, float | np.ndarray]:
         """Sole position and yaw at time t [s]: (3,) [m] and [rad] for a scalar t, (n, 3) and (n,) for (n,)."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
-        if self._warps:
-            times = self.clock(times)[0]
-        p, yaw = self._sample_on_clock(times)
+        clock = self.clock(times)[0] if self._warps else times
+        p, yaw = self._sample_on_clock(clock)
+        if self._lifts:
+            p[:, 2] += self._lift(times)
         if np.ndim(t) == 0:
             return p[0], float(yaw[0])
         return p, yaw
