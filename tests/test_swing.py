@@ -134,7 +134,8 @@ def _velocity(swing, t, h=1e-6, side=0):
 def test_a_swing_retimed_mid_flight_stays_continuous_and_lands_at_the_new_time(new_touch):
     """Re-timed at 1.3 s (planned touch-down 1.7 s): no jump in position or velocity at 1.3 s, on the target with
     zero velocity at the new touch-down and, unless held there after landing early on the clock (alpha > 3), not
-    before; the path is the planned one (the sole never below the ground line of both ends)."""
+    before; the path is the planned one horizontally, not below it vertically (the sole never below the ground
+    line of both ends)."""
     from wholebody.swing import RetargetedSwing
 
     sw = RetargetedSwing(make())
@@ -152,7 +153,9 @@ def test_a_swing_retimed_mid_flight_stays_continuous_and_lands_at_the_new_time(n
     w, rate = sw.clock(times)
     assert np.all(np.diff(w) >= -1e-12) and np.all(rate >= -1e-12)  # the foot never goes back along its path
     planned, _ = make().sample(w)
-    np.testing.assert_allclose(positions, planned, atol=1e-15)  # the same path, at another pace
+    np.testing.assert_allclose(positions[:, :2], planned[:, :2], atol=1e-15)  # the same path, at another pace
+    lift = positions[:, 2] - planned[:, 2]  # landing later, the sole lifts clear again (test_fuzz_band.py)
+    assert np.all(lift >= -1e-15) and (new_touch > 1.7 or np.all(lift == 0.0))
     if new_touch - 1.3 <= 3.0 * (1.7 - 1.3):
         assert sw.clock(new_touch - 1e-3)[0][0] < 1.7 - 1e-6  # not there before the new time on the path's clock
     speeds = np.linalg.norm(np.diff(positions, axis=0), axis=1) / np.diff(times)
