@@ -31,7 +31,8 @@ def test_the_bump_slope_constant_is_the_bumps_largest_slope():
 def test_a_swing_re_timed_later_near_touch_down_lifts_clear_and_lands_at_the_new_time():
     """Re-timed at 1.6 s (0.1 s before touch-down, the sole 5.9 mm up) to land at 1.8 s: a bump of
     min(height, max_speed * 0.2 s / LIFT_PEAK_RATE) = 4.66 cm less those 5.9 mm lifts it to 4.1 cm (not above
-    4.66 cm), no faster than max_speed, and is on the target at 1.8 s with zero velocity, continuous in position and velocity at 1.6 s."""
+    4.66 cm), no faster than max_speed, and is on the target at 1.8 s with zero velocity, continuous in position
+    and velocity at 1.6 s."""
     sw = swing()
     h = 1e-6
     before, v_before = sw.sample(1.6)[0], (sw.sample(1.6)[0] - sw.sample(1.6 - h)[0]) / h

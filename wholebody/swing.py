@@ -8,7 +8,8 @@ at 1 for tau = 1/2. Both have zero velocity and acceleration at lift-off and tou
 A swing whose straight path would sweep its sole over the stance sole (a cross-over step, landing behind the
 stance foot and past its centre line, or the step after it) takes :class:`AroundSwing`'s path instead: one axis
 of the stance foot's frame first, the other only once clear of it. A swing re-timed in the air
-(:meth:`RetargetedSwing.retime`) keeps its path and runs along it on a warped clock that lands at the new time.
+(:meth:`RetargetedSwing.retime`) keeps its path and runs along it on a warped clock that lands at the new time;
+landing later, its sole also lifts clear of the floor again.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import WholeBodyError
-
 
 LIFT_PEAK_RATE = 3.4346  # the largest slope of 64 tau^3 (1 - tau)^3 over tau in [0, 1] (at tau = (1 - 1/sqrt(5)) / 2)
 
@@ -348,7 +348,12 @@ class RetargetedSwing:
         return w, rate
 
     def retime(self, t_from: float, t_touch: float) -> None:
-        """Land at ``t_touch`` [s] instead, from time ``t_from`` [s] on (t_from < t_touch; the lift-off stays)."""
+        """Land at ``t_touch`` [s] instead, from time ``t_from`` [s] on (t_from < t_touch; the lift-off stays).
+
+        Landing later, a sole still in the air rises again to the clearance min(height, max_speed (t_touch - t_from)
+        / LIFT_PEAK_RATE) [m] above its target, less the height it has at t_from (:meth:`_lift`): on the slowed
+        clock alone the last part of the path, within 6 mm of the floor, would take the extra time, and the sole
+        touched down while the plan still had it in the air (MuJoCo fuzz, issue 11; tests/test_fuzz_band.py)."""
         if abs(t_touch - self.t_touch) <= 1e-9:
             return
         if not t_from < t_touch:
@@ -364,7 +369,7 @@ class RetargetedSwing:
         c2 = (3.0 * secant - 2.0 * r0 - r1) / duration
         c3 = (r0 + r1 - 2.0 * secant) / (duration * duration)
         lift = 0.0
-        if t_touch > self.t_touch:  # landing later: the sole, low near its touch-down, lifts clear again
+        if t_touch > self.t_touch and secant > 0.0:  # landing later, still in the air: it lifts clear again
             clearance = min(self.swing.height, self.max_speed * duration / LIFT_PEAK_RATE)
             lift = max(0.0, clearance - (float(self.sample(t_from)[0][2]) - float(self.p_touch[2])))
         if lift > 0.0 or self._lifts:
