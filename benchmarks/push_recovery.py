@@ -97,8 +97,9 @@ def reachable(plan, t: float, com: np.ndarray, limit: np.ndarray) -> bool:
     return True
 
 
-def survives(config: WpgConfig, force: float, direction: str, onset: float, reach: bool = False) -> bool:
-    """One episode of the WPG ``config`` (see the module docstring); True when it survives ((4) too with ``reach``)."""
+def lipm_fall(config: WpgConfig, force: float, direction: str, onset: float, reach: bool = False):
+    """One episode of the WPG ``config`` (see the module docstring): None when it survives ((4) too with ``reach``),
+    else (the criterion that failed, its time [s])."""
     wpg = WalkingPatternGenerator(config)
     half = np.array([config.feet.sole_half_length, config.feet.sole_half_width])
     limit = np.array([config.feet.reach_x, config.feet.reach_y]) + 0.01
@@ -110,7 +111,7 @@ def survives(config: WpgConfig, force: float, direction: str, onset: float, reac
         t = i * T
         wrench = push if t >= onset - 1e-9 else np.zeros(6)
         if reach and wpg.plan is not None and not reachable(wpg.plan, t, plant.state[:, 0], limit):
-            return False
+            return "a sole out of the leg's reach", t
         try:
             wpg.tick(t, plant.state, wrench, (SPEED, 0.0, 0.0))
         except QpError:
@@ -123,25 +124,27 @@ def survives(config: WpgConfig, force: float, direction: str, onset: float, reac
                 feet, hull = support(plan, tau, half)
                 plan.sample(tau)  # raises once the plan no longer covers tau
             except WpgError:
-                return False
+                return "no plan covers the time", tau
             com = plant.state[:, 0]
             if min(np.linalg.norm(foot.position - com) for foot in feet) > 1.0:
-                return False
+                return "CoM 1 m off the soles", tau
             if not onset <= tau < onset + T and distance_outside(plant.zmp(wrench), hull) > 0.01:
-                return False
+                return "ZMP off the support", tau
             plant.advance(jerk, T / substeps)
-    return True
+    return None
 
 
-def threshold(config: WpgConfig, direction: str, onset: float, tolerance: float, reach: bool) -> float:
-    """Largest surviving F [N] by bisection in [0, CEILING]."""
-    if survives(config, CEILING, direction, onset, reach):
-        return CEILING
-    lo, hi = 0.0, CEILING
-    while hi - lo > tolerance:
-        mid = (lo + hi) / 2.0
-        lo, hi = (mid, hi) if survives(config, mid, direction, onset, reach) else (lo, mid)
-    return lo
+def lipm_falls(config: WpgConfig, direction: str, onset: float, reach: bool):
+    """``fall(force, window)`` of :func:`mujoco_falls` on the ideal plant (one window, :data:`AFTER`)."""
+    episodes: dict[float, tuple[str, float] | None] = {}
+
+    def fall(force: float, window: float) -> dict | None:
+        if force not in episodes:
+            episodes[force] = lipm_fall(config, force, direction, onset, reach)
+        found = episodes[force]
+        return None if found is None else {"force_n": force, "cause": found[0], "time_s": round(found[1], 6)}
+
+    return fall
 
 
 def mujoco_overrides(case: str, force: float, direction: str, onset: float, after: float, overrides=()) -> list[str]:
@@ -167,38 +170,98 @@ def mujoco_episode(case: str, force: float, direction: str, onset: float, after:
     return episode(mujoco_overrides(case, force, direction, onset, after, overrides))
 
 
-def mujoco_threshold(
-    case: str, direction: str, onset: float, tolerance: float, windows: tuple[float, ...], overrides=()
-) -> dict[str, tuple[float, str | None]]:
-    """Per survival window w [s] (see the module docstring): the largest F [N] surviving w past the onset on MuJoCo
-    by bisection in [0, MUJOCO_CEILING], and the fall of the smallest push found to fell the robot within w (None
-    if even the ceiling was survived). Each episode runs to the longest window once; the windows' bisections share
-    the episodes (a fall at time t_f fells every window longer than t_f - onset)."""
+def mujoco_falls(case: str, direction: str, onset: float, after: float, overrides=()):
+    """``fall(force, window)``: the fall of the push ``force`` [N] within ``window`` [s] past the onset on MuJoCo
+    (``{"force_n", "cause", "time_s"}``; an error has no time and fails every window), None if it survived. Each
+    force's episode runs once, ``after`` past the onset; every window shares it."""
     episodes: dict[float, dict] = {}
 
-    def fall(force: float, window: float) -> str | None:
+    def fall(force: float, window: float) -> dict | None:
         if force not in episodes:
-            episodes[force] = mujoco_episode(case, force, direction, onset, max(windows), overrides)
+            episodes[force] = mujoco_episode(case, force, direction, onset, after, overrides)
         r = episodes[force]
         if r["error"]:
-            return f"{force:g} N: {r['error']}"
+            return {"force_n": force, "cause": r["error"], "time_s": None}
         if r["fell"] and r["fall_time_s"] < onset + window + 1e-9:
-            return f"{force:g} N: {r['fall_cause']} at {r['fall_time_s']:.2f} s"
+            return {"force_n": force, "cause": r["fall_cause"], "time_s": r["fall_time_s"]}
         return None
 
+    return fall
+
+
+def describe(fall: dict | None) -> str | None:
+    """A fall in one line: ``"50 N: trunk tilt at 3.40 s"``."""
+    if fall is None:
+        return None
+    at = "" if fall["time_s"] is None else f" at {fall['time_s']:.2f} s"
+    return f"{fall['force_n']:g} N: {fall['cause']}{at}"
+
+
+def bisection(fall, window: float, tolerance: float, ceiling: float) -> tuple[float, str | None]:
+    """The largest F [N] surviving ``window`` by bisection in [0, ceiling] to ``tolerance`` (survival taken as
+    monotone in F), and the smallest felling push found (None if the ceiling survived)."""
+    felled = fall(ceiling, window)
+    if felled is None:
+        return ceiling, None
+    lo, hi = 0.0, ceiling
+    while hi - lo > tolerance:
+        mid = (lo + hi) / 2.0
+        found = fall(mid, window)
+        lo, hi, felled = (lo, mid, found) if found else (mid, hi, felled)
+    return lo, describe(felled)
+
+
+def scan(fall, window: float, step: float, ceiling: float) -> dict:
+    """Forces ``step``, 2 ``step``, ... <= ``ceiling`` [N] upward until the first fall within ``window``: ``holds_n``
+    the largest grid force below it (every grid force up to it survived; 0 when ``step`` fells the robot, the grid's
+    top when none does), ``first_fall`` (None if none), ``forces_n`` the forces run."""
+    forces = [round(step * k, 9) for k in range(1, int(ceiling / step + 1e-9) + 1)]
+    for k, force in enumerate(forces):
+        felled = fall(force, window)
+        if felled:
+            return {"holds_n": forces[k - 1] if k else 0.0, "first_fall": felled, "forces_n": forces[: k + 1]}
+    return {"holds_n": forces[-1], "first_fall": None, "forces_n": forces}
+
+
+def thresholds(fall, windows, tolerance: float, step: float | None, ceiling: float) -> dict[str, dict]:
+    """Per window w [s] (key ``f"{w:g}"``): ``bisection`` (:func:`bisection`) and with ``step`` ``scan``
+    (:func:`scan`), on the same episodes."""
     found = {}
-    for window in windows:
-        cause = fall(MUJOCO_CEILING, window)
-        if cause is None:
-            found[f"{window:g}"] = (MUJOCO_CEILING, None)
-            continue
-        lo, hi = 0.0, MUJOCO_CEILING
-        while hi - lo > tolerance:
-            mid = (lo + hi) / 2.0
-            felled = fall(mid, window)
-            lo, hi, cause = (lo, mid, felled) if felled else (mid, hi, cause)
-        found[f"{window:g}"] = (lo, cause)
+    for w in windows:
+        found[f"{w:g}"] = {"bisection": bisection(fall, w, tolerance, ceiling)}
+        if step:
+            found[f"{w:g}"]["scan"] = scan(fall, w, step, ceiling)
     return found
+
+
+def lipm_thresholds(config: WpgConfig, direction: str, onset: float, tolerance: float, reach: bool, step=None):
+    """:func:`thresholds` on the ideal plant in [0, CEILING], one window (:data:`AFTER`)."""
+    return thresholds(lipm_falls(config, direction, onset, reach), (AFTER,), tolerance, step, CEILING)
+
+
+def mujoco_thresholds(case: str, direction: str, onset: float, tolerance: float, windows, overrides=(), step=None):
+    """:func:`thresholds` on MuJoCo in [0, MUJOCO_CEILING]; every episode runs to the longest window."""
+    fall = mujoco_falls(case, direction, onset, max(windows), overrides)
+    return thresholds(fall, windows, tolerance, step, MUJOCO_CEILING)
+
+
+def over_onsets(found: list[dict], onsets: list[float]) -> dict:
+    """One window's figures over the onsets (``found``: :func:`thresholds`' entries of that window, in the
+    onsets' order): the scan's when it ran (``method`` "scan", the bisection's under ``bisection``), else the
+    bisection's."""
+    keys = list(map(str, onsets))
+    bisected = summary([f["bisection"][0] for f in found], onsets)
+    bisected |= {"method": "bisection", "first_fall": dict(zip(keys, (f["bisection"][1] for f in found), strict=True))}
+    if "scan" not in found[0]:
+        return bisected
+    scanned = [f["scan"] for f in found]
+    return {
+        **summary([s["holds_n"] for s in scanned], onsets),
+        "method": "scan",
+        "first_fall": dict(zip(keys, (s["first_fall"] for s in scanned), strict=True)),
+        "forces_n": dict(zip(keys, (s["forces_n"] for s in scanned), strict=True)),
+        "bisection": bisected,
+    }
 
 
 def limits(config: WpgConfig, direction: str) -> dict[str, float]:
@@ -240,6 +303,9 @@ def main() -> None:
     )
     args_parser.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     args_parser.add_argument("--tolerance", type=float, default=None, help="[N] (2.5 lipm, 5 mujoco)")
+    args_parser.add_argument(
+        "--scan", type=float, default=None, metavar="STEP", help="[N] scan STEP, 2 STEP, ... up to the first fall"
+    )
     args_parser.add_argument("--reach", action="store_true", help="criterion (4): the leg's reach holds too (lipm)")
     args_parser.add_argument("--jobs", type=int, default=None, help="processes (default: every core)")
     args_parser.add_argument(
@@ -292,6 +358,9 @@ def main() -> None:
             f"--directions takes a comma-separated list of {','.join(DIRECTIONS)}, got {args.directions!r}"
         )
     windows = tuple(sorted(set(args.windows)))
+    ceiling = MUJOCO_CEILING if mujoco else CEILING
+    if args.scan is not None and not 0.0 < args.scan <= ceiling:
+        args_parser.error(f"--scan takes a force step in (0, {ceiling:g}] N (the {args.plant} ceiling), got {args.scan:g}")
     tolerance = args.tolerance or (5.0 if mujoco else 2.5)
     cycle = 2 * WpgConfig().gait.step_period
     onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in sorted(set(indices))]
@@ -311,31 +380,28 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         if mujoco:
             settings = ([tolerance] * len(jobs), [windows] * len(jobs), [overrides[c] for c, _, _ in jobs])
-            found = list(pool.map(mujoco_threshold, *zip(*jobs, strict=True), *settings))
+            found = list(pool.map(mujoco_thresholds, *zip(*jobs, strict=True), *settings, [args.scan] * len(jobs)))
         else:
-            settings = ([tolerance] * len(jobs), [args.reach] * len(jobs))
-            found = list(pool.map(threshold, *zip(*((configs[c], d, o) for c, d, o in jobs), strict=True), *settings))
+            settings = ([tolerance] * len(jobs), [args.reach] * len(jobs), [args.scan] * len(jobs))
+            configured = zip(*((configs[c], d, o) for c, d, o in jobs), strict=True)
+            found = list(pool.map(lipm_thresholds, *configured, *settings))
     results = []
     for case in cases:
         for direction in directions:
             picked = [k for k, (c, d, _) in enumerate(jobs) if c == case and d == direction]
             result = {"case": case, "plant": args.plant, "direction": direction, "default": case == "fixed"}
+            by_window = {w: over_onsets([found[k][w] for k in picked], onsets) for w in found[picked[0]]}
+            top = by_window[f"{windows[-1] if mujoco else AFTER:g}"]
             if mujoco:  # the longest (honest) window's figures on top, every window's below
-                by_window = {
-                    w: {
-                        **summary([found[k][w][0] for k in picked], onsets),
-                        "first_fall": {str(jobs[k][2]): found[k][w][1] for k in picked},
-                    }
-                    for w in found[picked[0]]
-                }
-                result |= {key: v for key, v in by_window[f"{windows[-1]:g}"].items() if key != "first_fall"}
+                result |= {key: v for key, v in top.items() if key not in ("first_fall", "forces_n", "bisection")}
                 result |= {"windows_s": list(windows), "by_window": by_window}
             else:
-                result |= summary([found[k] for k in picked], onsets)
+                result |= top
             result |= {
                 "overrides": [*CASES[case], *overrides[case]],
                 "limits_n": limits(configs[case], direction),
                 "tolerance_n": tolerance,
+                "scan_step_n": args.scan,
                 "reach_criterion": args.reach,
             }
             results.append(result)
@@ -344,7 +410,7 @@ def main() -> None:
         results,
         args.json,
         lambda r: (
-            f"{r['plant']} {r['case']:>8} {r['direction']}: "
+            f"{r['plant']} {r['case']:>8} {r['direction']} ({r['method']}): "
             + "; ".join(
                 f"{w} s: worst {v['worst_n']:.1f} N, median {v['median_n']:.1f} N, best {v['best_n']:.1f} N"
                 for w, v in r.get("by_window", {f"{AFTER:g}": r}).items()
