@@ -1,7 +1,7 @@
 """Push recovery: the largest step push held at the CoM that the walk survives, per direction, on either plant.
 
-Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed adaptive] [--tolerance 2.5]
-       python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--jobs 2]
+Usage: python benchmarks/push_recovery.py --json [--onsets 8] [--cases fixed adaptive] [--tolerance 2.5] [--scan 2.5]
+       python benchmarks/push_recovery.py --json --plant mujoco [--onsets 4] [--tolerance 5] [--scan 5] [--jobs 2]
            [--windows 4 8] [--state-feedback 0.3] [--swing-speed 0.8] [--set wpg.gait.retarget_speed=0.4 ...]
            [--directions +y,-x] [--onset-indices 0 3]
 
@@ -22,6 +22,13 @@ at every tick, every sole on the ground over the period that ends there within t
 and a least-bad plan may violate). The threshold is found by
 bisection on F in [0, 250] N to ``--tolerance`` (survival is taken as monotone in F): the largest F that survived.
 
+``--scan STEP``: survival is not monotone in F (MuJoCo, -x from 2.8 s: 50 N survives, 55 N falls, 85 N survives),
+so a bisection's figure can exceed a push that fells the robot. The scan runs F = STEP, 2 STEP, ... (<= the
+ceiling) upward per onset and window until its first fall: ``holds`` is the largest grid force below it, every grid
+force up to it survived (0 if STEP falls, the grid's top if none does). With it the figures (worst / median / best,
+per onset) are the scan's (``method`` "scan"; the first fall per onset with cause and time, the forces run), the
+bisection's, on the same episodes, under ``bisection``; without it, the bisection's (``method`` "bisection").
+
 Cases (:data:`CASES`, hydra overrides; on the ideal plant the WpgConfig they compose to, :func:`wpg_config`):
 ``fixed`` is the default WPG (``gait=fixed``: the paper's QP; an infeasible tick is solved again without the leg's
 reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
@@ -38,12 +45,12 @@ the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w =
 trunk tilt, base height, ...) up to w past the onset, nor error (its time is not recorded: one anywhere in the
 episode fails every window). Every episode runs to the longest window (``--windows``, default 4 and 8 s: 4 s hides
 falls of a robot that stumbles on over re-timed steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five
-steps with the push held), the windows' bisections share the episodes; the top-level figures are the longest
-window's, ``by_window`` has each (with the fall cause and time of the smallest push found to fell the robot within
-it). ``--state-feedback k`` sets ``plant.state_feedback`` (share of the measured CoM error fed into the WPG's state,
-default 0.1, the preset's 0.3) for every case, on top of the case's settings, ``--swing-speed v`` the adaptive
-gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for every case (on top too; on the ideal plant those
-of its WPG, ``wpg.*``); ``--directions`` and ``--onset-indices`` (k of the onsets) run a subset.
+steps with the push held), the windows' bisections (and scans) share the episodes; the top-level figures are the
+longest window's, ``by_window`` has each (with the fall cause and time of the smallest push found to fell the robot
+within it). ``--state-feedback k`` sets ``plant.state_feedback`` (share of the measured CoM error fed into the
+WPG's state, default 0.1, the preset's 0.3) for every case, on top of the case's settings, ``--swing-speed v`` the
+adaptive gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for every case (on top too; on the ideal
+plant those of its WPG, ``wpg.*``); ``--directions`` and ``--onset-indices`` (k of the onsets) run a subset.
 """
 
 from __future__ import annotations
@@ -360,7 +367,9 @@ def main() -> None:
     windows = tuple(sorted(set(args.windows)))
     ceiling = MUJOCO_CEILING if mujoco else CEILING
     if args.scan is not None and not 0.0 < args.scan <= ceiling:
-        args_parser.error(f"--scan takes a force step in (0, {ceiling:g}] N (the {args.plant} ceiling), got {args.scan:g}")
+        args_parser.error(
+            f"--scan takes a force step in (0, {ceiling:g}] N (the {args.plant} ceiling), got {args.scan}"
+        )
     tolerance = args.tolerance or (5.0 if mujoco else 2.5)
     cycle = 2 * WpgConfig().gait.step_period
     onsets = [round(FIRST_ONSET + k * cycle / onsets_count, 6) for k in sorted(set(indices))]

@@ -158,30 +158,123 @@ def test_on_mujoco_a_swing_retimed_in_the_air_stays_continuous(monkeypatch):
     assert path[window, 1][-1, 2] == pytest.approx(path[window, 1][0, 2], abs=1e-12)  # down at the new landing
 
 
-def test_the_mujoco_benchmark_bisects_every_survival_window_on_shared_episodes(monkeypatch):
-    """benchmarks/push_recovery.py's windows: a fake plant falls 1 s past the onset from 80 N and 5 s past it from
-    50 N: the 4 s window's threshold is 75 N, the 8 s one's 45 N (bisection to 5 N in [0, 160]); each force is run
-    once, to the longest window; the falls named are the smallest found within each window."""
-    import sys
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+@pytest.fixture
+def push_recovery(monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import push_recovery
 
+    return push_recovery
+
+
+def fake_episodes(monkeypatch, push_recovery, fall_after):
+    """MuJoCo episodes replaced: ``fall_after(force)`` is the fall's time past the onset [s] (None: survived, "error":
+    an error); returns the list of the episodes run, (force, after, overrides)."""
     runs = []
 
     def fake(case, force, direction, onset, after, overrides=()):
         runs.append((force, after, overrides))
-        fall = 1.0 if force >= 80.0 else 5.0 if force >= 50.0 else None
+        fall = fall_after(force)
+        error = "qp failed" if fall == "error" else None
         return {
-            "fell": fall is not None,
-            "fall_time_s": None if fall is None else onset + fall,
+            "fell": fall is not None and not error,
+            "fall_time_s": None if fall is None or error else onset + fall,
             "fall_cause": "trunk tilt",
-            "error": None,
+            "error": error,
         }
 
     monkeypatch.setattr(push_recovery, "mujoco_episode", fake)
-    found = push_recovery.mujoco_threshold("adaptive", "+y", 2.0, 5.0, (4.0, 8.0), ("plant.state_feedback=0.3",))
-    assert found == {"4": (75.0, "80 N: trunk tilt at 3.00 s"), "8": (45.0, "50 N: trunk tilt at 7.00 s")}
+    return runs
+
+
+def test_the_mujoco_benchmark_bisects_every_survival_window_on_shared_episodes(monkeypatch, push_recovery):
+    """benchmarks/push_recovery.py's windows: a fake plant falls 1 s past the onset from 80 N and 5 s past it from
+    50 N: the 4 s window's threshold is 75 N, the 8 s one's 45 N (bisection to 5 N in [0, 160]); each force is run
+    once, to the longest window; the falls named are the smallest found within each window."""
+    runs = fake_episodes(monkeypatch, push_recovery, lambda f: 1.0 if f >= 80.0 else 5.0 if f >= 50.0 else None)
+    found = push_recovery.mujoco_thresholds("adaptive", "+y", 2.0, 5.0, (4.0, 8.0), ("plant.state_feedback=0.3",))
+    assert found == {
+        "4": {"bisection": (75.0, "80 N: trunk tilt at 3.00 s")},
+        "8": {"bisection": (45.0, "50 N: trunk tilt at 7.00 s")},
+    }
     forces = [f for f, _, _ in runs]
     assert sorted(forces) == [40.0, 45.0, 50.0, 60.0, 70.0, 75.0, 80.0, 160.0]
     assert {(a, o) for _, a, o in runs} == {(8.0, ("plant.state_feedback=0.3",))}
+
+
+def test_the_scan_holds_every_force_up_to_the_first_fall_where_the_bisection_overshoots(monkeypatch, push_recovery):
+    """Survival not monotone: the fake plant falls 1 s past the onset from 80 N, 5 s past it at 50 and 55 N only
+    (60-75 N survive). ``--scan 5``: the 8 s window holds 45 N (first fall 50 N), where the bisection, on the same
+    episodes, reports 75 N (160, 80 fall; 40, 60, 70, 75 survive); the 4 s window holds 75 N (both methods). Each
+    force runs once."""
+    runs = fake_episodes(monkeypatch, push_recovery, lambda f: 1.0 if f >= 80.0 else 5.0 if f in (50.0, 55.0) else None)
+    found = push_recovery.mujoco_thresholds("adaptive", "-x", 2.8, 5.0, (4.0, 8.0), step=5.0)
+    grid = [5.0 * k for k in range(1, 17)]  # 5 .. 80 N
+    assert found["8"]["bisection"] == (75.0, "80 N: trunk tilt at 3.80 s")
+    assert found["8"]["scan"] == {
+        "holds_n": 45.0,
+        "first_fall": {"force_n": 50.0, "cause": "trunk tilt", "time_s": 7.8},
+        "forces_n": grid[:10],
+    }
+    assert found["4"]["bisection"] == (75.0, "80 N: trunk tilt at 3.80 s")
+    assert found["4"]["scan"] == {
+        "holds_n": 75.0,
+        "first_fall": {"force_n": 80.0, "cause": "trunk tilt", "time_s": 3.8},
+        "forces_n": grid,
+    }
+    assert sorted(f for f, _, _ in runs) == [*grid, 160.0]
+    other = push_recovery.mujoco_thresholds("adaptive", "-x", 2.0, 5.0, (4.0, 8.0), step=5.0)
+    window = push_recovery.over_onsets([found["8"], other["8"]], [2.8, 2.0])
+    assert window["method"] == "scan" and window["bisection"]["method"] == "bisection"
+    assert window["per_onset_n"] == {"2.8": 45.0, "2.0": 45.0}
+    assert (window["worst_n"], window["median_n"], window["best_n"]) == (45.0, 45.0, 45.0)
+    assert window["bisection"]["per_onset_n"] == {"2.8": 75.0, "2.0": 75.0}
+    assert window["first_fall"]["2.0"] == {"force_n": 50.0, "cause": "trunk tilt", "time_s": 7.0}
+
+
+def test_the_scan_stops_at_an_error_in_every_window_and_reaches_the_ceiling(monkeypatch, push_recovery):
+    """An episode's error (no time) fails every window: 30 N errs, the scan holds 20 N in both (step 10 N); a robot
+    that never falls holds the grid's top (160 N, step 40: 40, 80, 120, 160 N); a fall at the first step holds 0."""
+    fake_episodes(monkeypatch, push_recovery, lambda f: "error" if f == 30.0 else None)
+    found = push_recovery.mujoco_thresholds("fixed", "+y", 2.0, 5.0, (4.0, 8.0), step=10.0)
+    error = {"holds_n": 20.0, "first_fall": {"force_n": 30.0, "cause": "qp failed", "time_s": None}}
+    assert found["4"]["scan"] == found["8"]["scan"] == {**error, "forces_n": [10.0, 20.0, 30.0]}
+    assert found["8"]["bisection"] == (160.0, None)  # the ceiling survived: the bisection never saw 30 N
+    fake_episodes(monkeypatch, push_recovery, lambda f: None)
+    scan = push_recovery.mujoco_thresholds("fixed", "+y", 2.0, 5.0, (8.0,), step=40.0)["8"]["scan"]
+    assert scan == {"holds_n": 160.0, "first_fall": None, "forces_n": [40.0, 80.0, 120.0, 160.0]}
+    fake_episodes(monkeypatch, push_recovery, lambda f: 2.0)
+    scan = push_recovery.mujoco_thresholds("fixed", "+y", 2.0, 5.0, (8.0,), step=7.5)["8"]["scan"]
+    assert scan == {
+        "holds_n": 0.0,
+        "first_fall": {"force_n": 7.5, "cause": "trunk tilt", "time_s": 4.0},
+        "forces_n": [7.5],
+    }
+
+
+def test_the_ideal_plant_scan_and_bisection_share_the_criteria(push_recovery):
+    """Ideal plant, fixed gait, +y from 2.0 s: the scan (2.5 N) holds 25 N, 27.5 N falls (the CoM 1 m off the soles
+    at 3.72 s); the bisection (to 2.5 N in [0, 250]) reports 23.4375 N, its 25.39 N fell: between the two."""
+    found = push_recovery.lipm_thresholds(push_recovery.wpg_config("fixed"), "+y", 2.0, 2.5, False, step=2.5)
+    scan = found["4"]["scan"]
+    assert scan["holds_n"] == 25.0 and scan["forces_n"][-1] == 27.5
+    assert scan["first_fall"] == {"force_n": 27.5, "cause": "CoM 1 m off the soles", "time_s": 3.72}
+    assert found["4"]["bisection"] == (23.4375, "25.3906 N: CoM 1 m off the soles at 4.30 s")
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--plant", "mujoco", "--scan", "0"], "--scan takes a force step in (0, 160] N (the mujoco ceiling), got 0.0"),
+        (["--scan", "-2.5"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got -2.5"),
+        (["--scan", "250.5"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got 250.5"),
+        (["--scan", "nan"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got nan"),
+    ],
+)
+def test_a_bad_scan_step_is_one_line_exit_2(args, message):
+    import subprocess
+    import sys
+
+    script = str(Path(__file__).resolve().parents[1] / "benchmarks" / "push_recovery.py")
+    proc = subprocess.run([sys.executable, script, *args], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines()[-1] == f"push_recovery.py: error: {message}"
