@@ -180,21 +180,27 @@ def test_an_unpushed_adaptive_walk_has_no_touch_down_and_the_same_rows_as_withou
 
 
 @pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
-def test_the_backward_push_at_3_2_s_that_felled_the_robot_is_survived_with_the_touch_down(monkeypatch):
-    """75 N along -x from 3.2 s, held (the robot tips back onto its left foot at ~3.31 s, the plan landing that step
-    at 3.6 s): without the detector it falls at 4.4 s; with it, the step lands at the tick at 3.4 s where the sole
-    touched down (the sole held there: 0.1 mm measured, 3.36-3.5 s), the walk re-steps from it and stands the 8 s
-    window past the onset."""
+def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(monkeypatch):
+    """75 N along -x from 3.2 s, held: the detector fires twice (two swing soles carry the robot more than a period
+    before their planned landing); each time the WPG lands that step at the tick, at the sole's measured position.
+    (With the swing's re-lift, wholebody.swing, the same -x pushes survive with and without the detector: this tests
+    what it does, not a survival it buys. The sole is not held still after: the robot rocks, and it slides 1.4 cm.)"""
+    calls = []
+    original = WalkingPatternGenerator.touch_down
+
+    def recorded(self, side, footprint, t):
+        calls.append((side, footprint.position.copy(), t))
+        return original(self, side, footprint, t)
+
+    monkeypatch.setattr(WalkingPatternGenerator, "touch_down", recorded)
     episode, metrics = mujoco_walk(-75.0, 11.2)
     assert not metrics["fell"], metrics["fall_cause"]
     assert metrics["duration_s"] == pytest.approx(11.2)
-    assert metrics["touch_downs"] == episode.wpg.touch_downs == 1
-    step = next(s for s in episode.wpg.landed if s.index == 3)
-    assert step.side == "left" and step.landing_time == pytest.approx(3.4)
+    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == 2
     rows = episode.rows
-    at = np.argmin(np.abs(rows.t - 3.4))
-    assert np.linalg.norm(step.target.position - rows.feet[at, 0, :2]) < 0.005  # the measured sole
-    held = (rows.t >= 3.36) & (rows.t <= 3.5)  # from the touch-down (~3.31 s) + its settling to the lift-off after
-    assert np.linalg.norm(rows.feet[held, 0, :2] - rows.feet[at, 0, :2], axis=1).max() < 0.001
-    without, metrics = mujoco_walk(-75.0, 6.0, touch_down=False, monkeypatch=monkeypatch)
-    assert metrics["fell"] and metrics["fall_time_s"] == pytest.approx(4.4) and metrics["touch_downs"] == 0
+    for side, position, t in calls:
+        step = next(s for s in episode.wpg.landed if s.side == side and abs(s.landing_time - t) < 1e-9)
+        assert np.array_equal(step.target.position, position)
+        j = 0 if side == "left" else 1
+        period = (rows.t > t - 0.1 - 1e-9) & (rows.t <= t + 1e-9)  # the sole where it was at the touch-down
+        assert np.linalg.norm(rows.feet[period, j, :2] - position, axis=1).min() < 1e-3
