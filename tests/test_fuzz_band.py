@@ -44,7 +44,7 @@ def test_a_swing_re_timed_later_near_touch_down_lifts_clear_and_lands_at_the_new
     z = sw.sample(times)[0][:, 2]
     clearance = min(HEIGHT, SPEED * 0.2 / LIFT_PEAK_RATE)
     assert clearance - before[2] <= z.max() <= clearance  # the bump's apex plus what is left of the path's height
-    assert np.all(np.abs(np.diff(z) / np.diff(times)) <= SPEED + 0.05)
+    assert np.all(np.abs(np.diff(z) / np.diff(times)) <= SPEED)  # (measured: 0.70 m/s at most)
     assert np.all(z >= -1e-12)
     p_end = sw.sample(1.8)[0]
     np.testing.assert_allclose(p_end, P1, atol=1e-12)

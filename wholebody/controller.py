@@ -188,8 +188,7 @@ class WalkingController:
         self._sole_z = 0.0
         self._touch = None  # the early touch-down detector (options.touch_down)
         if options.touch_down:
-            weight = float(robot.mj_model.body_subtreemass[1]) * -float(robot.mj_model.opt.gravity[2])  # [N]
-            self._touch = TouchDownDetector(TOUCH_LOAD * weight)
+            self._touch = TouchDownDetector(TOUCH_LOAD * robot.mass * -float(robot.gravity[2]))  # [N]
         self._held: dict[tuple[int, str], tuple[np.ndarray, float]] = {}  # (index, side) -> sole (3,) [m], yaw [rad]
         self._touched: dict[str, Footprint] = {}  # touch-downs not reported yet
         self._step_index = 0  # the period's control step played last

@@ -290,10 +290,13 @@ class WalkingPatternGenerator:
         self._warm = None
         self._anchor: np.ndarray | None = None  # the follower's spring anchor, set at its first tick
 
-    def land(self, side: str, footprint: Footprint) -> None:
-        """Replace a known footprint by its measured pose (closed loop, after touch-down)."""
+    def _check_side(self, side: str) -> None:
         if side not in self.feet:
             raise ConfigError(f"unknown foot {side!r}; valid: ['left', 'right']")
+
+    def land(self, side: str, footprint: Footprint) -> None:
+        """Replace a known footprint by its measured pose (closed loop, after touch-down)."""
+        self._check_side(side)
         self.feet[side] = footprint
 
     def touch_down(self, side: str, footprint: Footprint, t: float) -> None:
@@ -314,8 +317,7 @@ class WalkingPatternGenerator:
                 "touch_down needs the adaptive gait (wpg.gait.adapt=true): the fixed gait lands every "
                 "step at its planned time"
             )
-        if side not in self.feet:
-            raise ConfigError(f"unknown foot {side!r}; valid: ['left', 'right']")
+        self._check_side(side)
         if footprint.side != side:
             raise ConfigError(f"touch_down of the {side} foot got a footprint of the {footprint.side} foot")
         a, timing, now = self.steps_done, self.timeline, t - self.start_time
@@ -332,9 +334,7 @@ class WalkingPatternGenerator:
             raise ModelError(f"no {side} step in the air at {t:.3f} s to touch down")
         lift = timing.liftoff_time(a)
         self.timeline = Timeline(gait, a, lift, (now - lift,), getattr(timing, "swapped", False))
-        self.feet[side] = footprint
-        self.landed.append(dataclasses.replace(step, landing_time=t, target=footprint))
-        self.steps_done += 1
+        self._commit(dataclasses.replace(step, landing_time=t, target=footprint))
         self.touch_downs += 1
         self._warm = None  # the QP's step variables change meaning
 
@@ -348,9 +348,13 @@ class WalkingPatternGenerator:
             step = self._planned(self.steps_done)
             if step is None:
                 raise ModelError(f"step {self.steps_done} landed at {landing:.3f} s but no plan holds it")
-            self.feet[step.side] = step.target
-            self.landed.append(step)
-            self.steps_done += 1
+            self._commit(step)
+
+    def _commit(self, step: PlannedStep) -> None:
+        """Step ``steps_done`` has landed on ``step.target``: a known footprint from now on."""
+        self.feet[step.side] = step.target
+        self.landed.append(step)
+        self.steps_done += 1
 
     def _planned(self, j: int) -> PlannedStep | None:
         """Step j as the last plan holds it, or None."""
@@ -409,7 +413,7 @@ class WalkingPatternGenerator:
         problem = self._problem(tick)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (tick.layout.size,) else None
-        viable = True
+        viable, retimed_now = True, False  # (a tick counts once in retimings)
         try:
             solution = self.solver.solve(problem, warm)
             relaxed = False
@@ -420,7 +424,7 @@ class WalkingPatternGenerator:
                 retimed, tried = self._retimed(t, state, wrench, command) if self.config.gait.adapt else (None, [])
                 if retimed is not None:
                     tick, problem, solution = retimed
-                    self.retimings += 1
+                    retimed_now = True
                 else:
                     tick, solution, problem = self._least_bad([(tick, problem), *tried])
                     viable = False
@@ -441,7 +445,8 @@ class WalkingPatternGenerator:
             if later is not None:
                 tick, problem, solution = later
                 self.timeline = tick.timeline
-                self.retimings += 1
+                retimed_now = True
+        self.retimings += int(retimed_now)
         self._warm = (solution.x, solution.y) if not relaxed and viable else None
         plan = self._plan(tick, state, solution)
         plan.relaxed, plan.viable = relaxed, viable

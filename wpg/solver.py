@@ -203,26 +203,29 @@ class DaqpBackend(QpBackend):
             self._models.pop(next(iter(self._models)))
         if model is not None:
             x, _, flag, info = model.solve()
-        elif problem.size[0] >= self.factorise_from and ONE_BLAS_THREAD.available:  # (threaded: slower, wpg.threads)
-            x, flag, info = self._least_distance(problem, upper, lower, sense)
-        else:
-            x, _, flag, info = self._daqp.solve(
-                problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
-            )
+        else:  # one-off: the least-distance path for large problems (threaded: slower, wpg.threads), else DAQP's
+            large = problem.size[0] >= self.factorise_from and ONE_BLAS_THREAD.available
+            answer = self._least_distance(problem, upper, lower, sense) if large else None
+            x, flag, info = answer or self._once(problem, upper, lower, sense)
         if flag != 1:
             self._models.pop(key, None)  # set up afresh next time
             raise QpError(f"daqp: exit flag {flag} ({'infeasible' if flag == -1 else 'not solved'})", problem)
         return np.asarray(x), np.asarray(info["lam"]), int(info["iterations"])
 
+    def _once(self, problem, upper, lower, sense):
+        """DAQP's own one-off solve: (x, flag, info)."""
+        x, _, flag, info = self._daqp.solve(
+            problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
+        )
+        return x, flag, info
+
     def _least_distance(self, problem, upper, lower, sense):
-        """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info)."""
+        """A one-off solve through the least-distance problem (see the class docstring): (x, flag, info), or None
+        when H is not positive definite (DAQP's own setup then says how it fails)."""
         with ONE_BLAS_THREAD:  # (threaded, this factorisation took 1-15 ms instead of 0.15 ms: wpg.threads)
             R, failed = self._lapack.dpotrf(problem.H, lower=0, clean=1)
-            if failed:  # not positive definite: DAQP's own setup says how it fails
-                x, _, flag, info = self._daqp.solve(
-                    problem.H, problem.g, problem.C, upper, lower, sense, primal_tol=self.primal_tol, eps_prox=0.0
-                )
-                return x, flag, info
+            if failed:
+                return None
             M = self._blas.dtrsm(1.0, R, problem.C.T, trans_a=1).T  # C R^{-1}, C-ordered: (R^{-T} C^T)^T
             v = self._lapack.dtrtrs(R, problem.g, trans=1)[0]
             shift = M @ v

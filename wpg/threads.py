@@ -43,9 +43,7 @@ class OneBlasThread:
 
     def __enter__(self) -> OneBlasThread:
         with self._lock:
-            if self._depth == 0:
-                if self._libraries is None:
-                    self._libraries = self._find()
+            if self._depth == 0 and self.available:  # (finds the libraries at the first entry)
                 # (threadpoolctl's limit() does the same, and collects each library's info: 11 us against 4 us)
                 self._saved = [library.get_num_threads() for library in self._libraries]
                 try:
