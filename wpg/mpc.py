@@ -413,7 +413,7 @@ class WalkingPatternGenerator:
         problem = self._problem(tick)
         build_us = (time.perf_counter() - build_start) * 1e6
         warm = self._warm if self._warm is not None and self._warm[0].shape == (tick.layout.size,) else None
-        viable, retimed_now = True, False  # (a tick counts once in retimings)
+        viable, retimed_now, tried = True, False, []  # (a tick counts once in retimings)
         try:
             solution = self.solver.solve(problem, warm)
             relaxed = False
@@ -441,7 +441,8 @@ class WalkingPatternGenerator:
                 relaxed = True
                 self.relaxations += 1
         if viable and not relaxed and self.config.gait.adapt and self.config.gait.retarget_speed is not None:
-            later = self._later(t, state, wrench, command, tick, solution)
+            failed = {candidate.timeline for candidate, _ in tried}  # (found infeasible by _retimed)
+            later = self._later(t, state, wrench, command, tick, solution, failed)
             if later is not None:
                 tick, problem, solution = later
                 self.timeline = tick.timeline
@@ -493,21 +494,30 @@ class WalkingPatternGenerator:
         cost = float(np.linalg.norm(moved)) + (self.config.gait.retarget_against - 1.0) * against
         return cost / left - self.config.gait.retarget_speed
 
-    def _later(self, t0: float, state: np.ndarray, wrench: np.ndarray, command: np.ndarray, tick: _Tick, solution):
+    def _later(
+        self,
+        t0: float,
+        state: np.ndarray,
+        wrench: np.ndarray,
+        command: np.ndarray,
+        tick: _Tick,
+        solution,
+        failed: set[Timeline],
+    ):
         """``GaitTiming.retarget_speed``'s law: when the tick's answer moves the target of the step in the air too fast,
-        the first later landing of that step (candidate timings, nearest first; same order, no cross-over) whose
-        plan ends capturable and moves it within the law, else the one that moves it the slowest if slower than the
-        tick's answer: (its tick, QP, solution), else None."""
+        the first later landing of that step (candidate timings, nearest first; no cross-over; the step being in the
+        air, none swaps the order) whose plan ends capturable and moves it within the law, else the one that moves it
+        the slowest if slower than the tick's answer: (its tick, QP, solution), else None. The timings in ``failed``
+        (infeasible at this tick, :meth:`_retimed`) are not solved again."""
         excess = self._retarget(t0, tick, solution)
         if excess <= 0.0:
             return None
         a, land = self.steps_done, tick.timeline.landing_time(self.steps_done)
-        swapped = getattr(tick.timeline, "swapped", False)
         best = None
         timelines = (
             timeline
             for timeline in self._candidates(t0)
-            if timeline.landing_time(a) > land + 1e-9 and not timeline.crossing and timeline.swapped == swapped
+            if timeline.landing_time(a) > land + 1e-9 and not timeline.crossing and timeline not in failed
         )
         for later, problem, answer in self._solved_candidates(t0, state, wrench, command, timelines):
             if answer is None:
