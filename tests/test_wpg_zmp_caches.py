@@ -69,7 +69,7 @@ def test_a_new_fz_every_tick_gives_the_qp_of_a_wpg_that_caches_nothing_and_keeps
     # and nothing is kept under them: what is kept is the first tick's (no plan before it to differ from)
     assert len(wpg._kinematics) == len(wpg._costs) == len(wpg._seen) == 1
     # what does not read the ZMP is kept: the structures of a straight walk come back every step
-    for cache in (wpg._motion, wpg._term_costs, wpg._constraint_maps, wpg._zmp_pieces):
+    for cache in (wpg._motion, wpg._term_costs, wpg._kept_without_zmp):
         assert cache.hits > 0.5 * (cache.hits + cache.misses), (cache.hits, cache.misses)
 
 

@@ -131,6 +131,18 @@ class _Maps:
     rows: int
 
 
+@dataclass(frozen=True)
+class _WithoutZmp:
+    """What a QP structure keeps without its ZMP heights, per term (None where it does not apply): of each active
+    objective and each constraint reading the ZMP row by row, its pieces at heights 0 and 1 (``objectives``,
+    ``constraints``: :meth:`WalkingPatternGenerator._without_zmp`); of each constraint that does not read the ZMP,
+    its map (C, B, cols) with ``[lower; upper] = B P[cols]`` (``constraint_maps``)."""
+
+    objectives: tuple
+    constraints: tuple
+    constraint_maps: tuple
+
+
 _WRENCH_CHANNELS = np.array([0, 1, 3, 4])  # f^x, f^y, n^x, n^y of a wrench [f, n]: the leader's variables
 
 
@@ -257,9 +269,8 @@ class WalkingPatternGenerator:
         self._zmp_base: BoundedCache[np.ndarray] = BoundedCache(cache_size)  # the ZMP's Jacobian at h = 0
         self._costs: BoundedCache[tuple] = BoundedCache(cache_size)
         self._term_costs: BoundedCache[tuple] = BoundedCache(cache_size)  # per objective not reading the ZMP
-        self._constraint_maps: BoundedCache[tuple] = BoundedCache(cache_size)  # per constraint not reading it
-        self._zmp_pieces: BoundedCache[tuple] = BoundedCache(cache_size)  # of those reading it row by row
-        self._met_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)  # (their maps the second time)
+        self._kept_without_zmp: BoundedCache[_WithoutZmp] = BoundedCache(cache_size)
+        self._met_without_zmp: BoundedCache[bool] = BoundedCache(16 * cache_size)  # (kept the second time)
         self._maps: BoundedCache[_Maps] = BoundedCache(cache_size)
         self._seen: BoundedCache[bool] = BoundedCache(16 * cache_size)  # structures met once (maps the second time)
         self._references: BoundedCache[np.ndarray] = BoundedCache(min(cache_size, 4))
@@ -931,7 +942,7 @@ class WalkingPatternGenerator:
         evaluated at this tick's P instead, which costs less than building its maps. So is a tick whose ZMP heights
         differ from the last plan's (a measured f^z), but for the terms that do not read the ZMP: their parts of ``H``
         and ``g`` and their rows come from what is kept for the structure without the heights, and so do those of the
-        terms that read the ZMP row by row, as their pieces at heights 0 and 1 (:meth:`_zmp_affine`), both from the
+        terms that read the ZMP row by row, as their pieces at heights 0 and 1 (:meth:`_without_zmp`), both from the
         structure's second such tick on. Nothing is kept under the tick's own heights (the next tick brings others)."""
         form, p, column = self.formulation, tick.p, tick.p[:, None]
         moved = self.plan is not None and bool((tick.zmp_height != self.plan.zmp_height).any())
@@ -943,15 +954,26 @@ class WalkingPatternGenerator:
                 built[zmp] = self._data(tick, zmp, keep=not moved)
             return built[zmp]
 
-        affine_objectives = affine_constraints = None
         if moved:
-            # what is kept for the structure without the heights is built the second time it is met (on MuJoCo,
-            # of 26 structures in fig3_leader_hands 18 are met once, 8 twelve or thirteen times)
+            # what is kept for the structure without the heights is built the second time it is met, by the first
+            # part of the QP that needs it (on MuJoCo, of 26 structures in fig3_leader_hands 18 are met once, 8
+            # twelve or thirteen times)
             kept_key = (form.key, relax, tick.structure_without_zmp)
             again = kept_key in self._met_without_zmp
             self._met_without_zmp.put(kept_key, True)
-            h = tick.zmp_height  # the pieces of the terms reading the ZMP row by row (wpg.terms.zmp_rows)
-            affine_objectives, affine_constraints = self._zmp_affine(tick, relax, again)
+            h = tick.zmp_height  # (scales the pieces of the terms reading the ZMP row by row, wpg.terms.zmp_rows)
+
+        looked_up: list[_WithoutZmp | None] = []
+
+        def without_zmp() -> _WithoutZmp | None:  # looked up (or built) once, when first needed
+            if not moved:
+                return None
+            if not looked_up:
+                kept = self._kept_without_zmp.lookup(kept_key)
+                if kept is None and again:
+                    kept = self._kept_without_zmp.put(kept_key, self._without_zmp(tick, relax, data(False)))
+                looked_up.append(kept)
+            return looked_up[0]
 
         def term_costs() -> tuple:
             """Of each objective that does not read the ZMP (else None): W J^T, W J^T J, and its residual's map
@@ -980,8 +1002,9 @@ class WalkingPatternGenerator:
                 if i < leading:
                     continue
                 if part is None:
-                    if affine_objectives and affine_objectives[i] is not None:
-                        J0, J1, R0, R1, cols, rows = affine_objectives[i]
+                    kept = without_zmp()
+                    if kept is not None and kept.objectives[i] is not None:
+                        J0, J1, R0, R1, cols, rows = kept.objectives[i]
                         hr = h[rows]
                         J = J0 + hr[:, None] * J1
                         residuals[i] = (R0 @ p[cols] + hr * (R1 @ p[cols]))[:, None]
@@ -1016,13 +1039,11 @@ class WalkingPatternGenerator:
             else:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])
-        constraints, pieces = self._constraints(relax), []
-        kept = self._constraint_maps.lookup(kept_key) if moved else None
-        if moved and kept is None and again:  # for the next ticks of this structure
-            kept = self._constraint_maps.put(kept_key, self._constraint_maps_of(data(False), constraints))
-        for j, (c, part) in enumerate(zip(constraints, kept or (None,) * len(constraints), strict=True)):
-            if part is None and affine_constraints and affine_constraints[j] is not None:
-                C0, C1, B0, B1, cols, rows = affine_constraints[j]
+        constraints, pieces, kept = self._constraints(relax), [], without_zmp()
+        maps_of = kept.constraint_maps if kept is not None else (None,) * len(constraints)
+        for j, (c, part) in enumerate(zip(constraints, maps_of, strict=True)):
+            if part is None and kept is not None and kept.constraints[j] is not None:
+                C0, C1, B0, B1, cols, rows = kept.constraints[j]
                 hr = h[rows]
                 C = C0 + hr[:, None] * C1
                 bounds = B0 @ p[cols] + np.concatenate([hr, hr]) * (B1 @ p[cols])
@@ -1038,49 +1059,40 @@ class WalkingPatternGenerator:
         lower, upper = (np.concatenate([b[i] for b in pieces]) for i in (1, 2))
         return QpProblem(H, g, C, lower, upper)
 
-    def _zmp_affine(self, tick: _Tick, relax: bool, build_now: bool) -> tuple[tuple | None, tuple | None]:
-        """Of each active objective and each constraint reading the ZMP row by row (``zmp_rows``; else None), on the
-        identity: ``(J0, J1, R0, R1, cols, rows)``, ``J = J0 + diag(h[rows]) J1`` and ``r = (R0 + diag(h[rows]) R1)
-        P[cols]``; ``(C0, C1, B0, B1, cols, rows)``, likewise for C and ``[lower; upper]``. From the terms at ZMP
-        heights 0 and 1, cached under the structure without the heights (built if absent and ``build_now``);
-        (None, None) when absent, and for a WPG that caches nothing (its terms are evaluated at the tick's heights)."""
+    def _without_zmp(self, tick: _Tick, relax: bool, motion: TickData) -> _WithoutZmp:
+        """What the tick's structure keeps without its ZMP heights (``motion``: its data without the ZMP). Of each
+        active objective and each constraint reading the ZMP row by row (``zmp_rows``), on the identity:
+        ``(J0, J1, R0, R1, cols, rows)``, ``J = J0 + diag(h[rows]) J1`` and ``r = (R0 + diag(h[rows]) R1) P[cols]``;
+        ``(C0, C1, B0, B1, cols, rows)``, likewise for C and ``[lower; upper]``: from the terms at ZMP heights 0
+        and 1. Of each constraint that does not read the ZMP, its map (:meth:`_constraint_maps_of`)."""
         form = self.formulation
-        key = (form.key, relax, tick.structure_without_zmp)
-        pieces = self._zmp_pieces.lookup(key)
-        if pieces is not None:
-            return pieces
-        if self._zmp_pieces.capacity == 0 or not build_now:
-            return None, None
-
-        def build() -> tuple[tuple, tuple]:
-            N, identity = tick.layout.horizon, np.eye(tick.params.size)
-            at = []
-            for value in (0.0, 1.0):
-                h = np.full(N, value)
-                at_h = dataclasses.replace(tick, zmp_height=h, kinematics_key=(tick.motion_key, h.tobytes()))
-                at.append(self._data(at_h, keep=False))
-            objectives = []
-            for term in form.active_objectives:
-                rows = term.zmp_rows(at[0]) if term.reads_zmp else None
-                if rows is None:
-                    objectives.append(None)
-                    continue
-                (J0, R0), (J1, R1) = (term.residual(d, identity) for d in at)
-                R, cols = _trimmed(np.vstack([R0, R1 - R0]))
-                objectives.append((J0, J1 - J0, R[: len(R0)], R[len(R0) :], cols, rows))
-            constraints = []
-            for c in self._constraints(relax):
-                rows = c.zmp_rows(at[0]) if c.reads_zmp else None
-                if rows is None:
-                    constraints.append(None)
-                    continue
-                (C0, lo0, up0), (C1, lo1, up1) = (c.bounds(d, identity) for d in at)
-                B0, B1 = np.vstack([lo0, up0]), np.vstack([lo1, up1])
-                B, cols = _trimmed(np.vstack([B0, B1 - B0]))
-                constraints.append((C0, C1 - C0, B[: len(B0)], B[len(B0) :], cols, rows))
-            return tuple(objectives), tuple(constraints)
-
-        return self._zmp_pieces.put(key, build())
+        N, identity = tick.layout.horizon, np.eye(tick.params.size)
+        at = []
+        for value in (0.0, 1.0):
+            h = np.full(N, value)
+            at_h = dataclasses.replace(tick, zmp_height=h, kinematics_key=(tick.motion_key, h.tobytes()))
+            at.append(self._data(at_h, keep=False))
+        objectives = []
+        for term in form.active_objectives:
+            rows = term.zmp_rows(at[0]) if term.reads_zmp else None
+            if rows is None:
+                objectives.append(None)
+                continue
+            (J0, R0), (J1, R1) = (term.residual(d, identity) for d in at)
+            R, cols = _trimmed(np.vstack([R0, R1 - R0]))
+            objectives.append((J0, J1 - J0, R[: len(R0)], R[len(R0) :], cols, rows))
+        constraints = []
+        for c in self._constraints(relax):
+            rows = c.zmp_rows(at[0]) if c.reads_zmp else None
+            if rows is None:
+                constraints.append(None)
+                continue
+            (C0, lo0, up0), (C1, lo1, up1) = (c.bounds(d, identity) for d in at)
+            B0, B1 = np.vstack([lo0, up0]), np.vstack([lo1, up1])
+            B, cols = _trimmed(np.vstack([B0, B1 - B0]))
+            constraints.append((C0, C1 - C0, B[: len(B0)], B[len(B0) :], cols, rows))
+        maps = self._constraint_maps_of(motion, self._constraints(relax))
+        return _WithoutZmp(tuple(objectives), tuple(constraints), maps)
 
     @staticmethod
     def _constraint_maps_of(data: TickData, constraints: tuple) -> tuple:
