@@ -11,6 +11,8 @@ ground), and it meets the ground ~0.04-0.07 s before its landing time with 140-2
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from .errors import WholeBodyError
 
 # A touch-down: the sole carries at least TOUCH_LOAD of the robot's weight for TOUCH_STEPS control steps in a row.
@@ -20,9 +22,19 @@ TOUCH_LOAD = 0.3
 TOUCH_STEPS = 3
 
 
+@dataclass
+class _Swing:
+    """A sole's step in the air: its index, its loaded control steps in a row once armed (None before), fired."""
+
+    index: int
+    loaded: int | None = None
+    fired: bool = False
+
+
 class TouchDownDetector:
     """Per step in the air: fires once when its sole, after it has left the ground, carries at least ``load`` [N]
-    for ``steps`` control steps in a row while its planned landing is more than the guard away.
+    for ``steps`` control steps in a row while its planned landing is more than the guard away. A sole has one
+    step in the air at a time (its steps come in order): each side keeps only its latest.
 
     Args:
         load: the normal force of a touch-down [N].
@@ -33,28 +45,26 @@ class TouchDownDetector:
         if not (load > 0.0 and steps >= 1):
             raise WholeBodyError(f"need load > 0 [N] and steps >= 1, got load {load:g}, steps {steps}")
         self.load, self.steps = float(load), int(steps)
-        self._loaded: dict[tuple[int, str], int] = {}  # armed steps (index, side): loaded control steps in a row
-        self._fired: set[tuple[int, str]] = set()
+        self._swings: dict[str, _Swing] = {}  # per side
 
     def reset(self) -> None:
         """Forget every step (a new episode)."""
-        self._loaded.clear()
-        self._fired.clear()
+        self._swings.clear()
 
     def update(self, step: tuple[int, str], force: float, off_ground: bool, early: bool) -> bool:
         """One control step of the step ``(index, side)`` in the air: its sole's normal force ``force`` [N], whether
         the sole is off the ground now (``off_ground``: arms the step) and whether its planned landing is more than
         the guard away (``early``). True once: at its touch-down."""
-        count = self._loaded.get(step)
-        if count is None:  # not armed: the sole has not left the ground yet in this swing
-            if off_ground and step not in self._fired:
-                self._loaded = {k: v for k, v in self._loaded.items() if k[0] >= step[0] - 1}
-                self._loaded[step] = 0
+        index, side = step
+        swing = self._swings.get(side)
+        if swing is None or swing.index != index:  # the side's next step
+            swing = self._swings[side] = _Swing(index)
+        if swing.fired:
             return False
-        count = count + 1 if force >= self.load else 0
-        if count >= self.steps and early:
-            del self._loaded[step]
-            self._fired = {k for k in self._fired if k[0] >= step[0] - 1} | {step}
-            return True
-        self._loaded[step] = count
-        return False
+        if swing.loaded is None:  # not armed: the sole has not left the ground yet in this swing
+            if off_ground:
+                swing.loaded = 0
+            return False
+        swing.loaded = swing.loaded + 1 if force >= self.load else 0
+        swing.fired = swing.loaded >= self.steps and early
+        return swing.fired
