@@ -16,7 +16,7 @@ from sim.config import compose_run
 from sim.loop import Loop
 from sim.metrics import run_metrics
 from sim.plant import make_plant
-from wholebody.controller import ControllerOptions
+from wholebody.controller import ControllerOptions, WalkingController
 from wholebody.errors import WholeBodyError
 from wholebody.touchdown import TouchDownDetector
 from wpg.errors import ConfigError, ModelError
@@ -182,25 +182,52 @@ def test_an_unpushed_adaptive_walk_has_no_touch_down_and_the_same_rows_as_withou
 @pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
 def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(monkeypatch):
     """75 N along -x from 3.2 s, held: the detector fires twice (two swing soles carry the robot more than a period
-    before their planned landing); each time the WPG lands that step at the tick, at the sole's measured position.
+    before their planned landing). Each time the sole is where it was measured then, and the IK holds it there: its
+    target from the next control step on is the footprint reported, up to the tick's first control step, where the
+    WPG has landed that step on it (so a planned target reported, or a held one other than the measured, fails).
     (With the swing's re-lift, wholebody.swing, the same -x pushes survive with and without the detector: this tests
-    what it does, not a survival it buys. The sole is not held still after: the robot rocks, and it slides 1.4 cm.)"""
-    calls = []
+    what it does, not a survival it buys. The sole is not held still after: the robot rocks, and it slides 1.4 cm;
+    the second touched-down foot, the right, lifts off again at the tick.)"""
+    calls, fired, targets, sensed = [], [], [], [0.0]
     original = WalkingPatternGenerator.touch_down
 
     def recorded(self, side, footprint, t):
         calls.append((side, footprint.position.copy(), t))
         return original(self, side, footprint, t)
 
+    detect, step, sense = (getattr(WalkingController, name) for name in ("_detect_touch_down", "step", "sense"))
+
+    def detected(self, now):  # the control steps at whose end the detector fired: (time [s], side)
+        before = set(self._touched)
+        detect(self, now)
+        fired.extend((now, side) for side in set(self._touched) - before)
+
+    def stepped(self, i):  # each control step's IK sole targets (SIDES order), from its start time [s]
+        q = step(self, i)
+        targets.append((sensed[0], self._targets[1].position[:2].copy(), self._targets[2].position[:2].copy()))
+        return q
+
+    def sensing(self, readings, now):
+        sensed[0] = now
+        return sense(self, readings, now)
+
     monkeypatch.setattr(WalkingPatternGenerator, "touch_down", recorded)
+    monkeypatch.setattr(WalkingController, "_detect_touch_down", detected)
+    monkeypatch.setattr(WalkingController, "step", stepped)
+    monkeypatch.setattr(WalkingController, "sense", sensing)
     episode, metrics = mujoco_walk(-75.0, 11.2)
     assert not metrics["fell"], metrics["fall_cause"]
     assert metrics["duration_s"] == pytest.approx(11.2)
-    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == 2
-    rows = episode.rows
-    for side, position, t in calls:
+    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == len(fired) == 2
+    rows, period = episode.rows, episode.wpg.config.period
+    for (side, position, t), (now, fired_side) in zip(calls, fired, strict=True):
+        assert fired_side == side and t - period < now <= t + 1e-9  # reported at the next tick
         step = next(s for s in episode.wpg.landed if s.side == side and abs(s.landing_time - t) < 1e-9)
         assert np.array_equal(step.target.position, position)
         j = 0 if side == "left" else 1
-        period = (rows.t > t - 0.1 - 1e-9) & (rows.t <= t + 1e-9)  # the sole where it was at the touch-down
-        assert np.linalg.norm(rows.feet[period, j, :2] - position, axis=1).min() < 1e-3
+        at = np.flatnonzero(np.abs(rows.t - now) < 1e-9)  # the true sole at the touch-down
+        assert len(at) == 1 and np.linalg.norm(rows.feet[at[0], j, :2] - position) < 1e-3
+        held = [soles[j] for start, *soles in targets if now - 1e-9 < start < t + 1e-9]
+        assert len(held) == round((t - now) / 0.005) + 1  # each control step (5 ms) from the touch-down's to the tick's
+        for sole in held:
+            assert np.array_equal(sole, position)
