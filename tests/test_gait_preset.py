@@ -15,12 +15,6 @@ from sim.config import compose_run, register_configs
 from wpg.mpc import WpgConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-PRESET = {  # the four settings of configs/gait/adaptive.yaml, as the README's push recovery table measured them
-    "wpg.gait.adapt": True,
-    "wpg.gait.retarget_against": 2.0,
-    "wpg.feet.margin_y": 0.01,
-    "plant.state_feedback": 0.3,
-}
 
 
 def composed(*overrides: str) -> dict:
@@ -38,24 +32,34 @@ def leaves(tree: dict, prefix: str = "") -> dict:
     return out
 
 
-def test_the_preset_file_holds_the_four_settings():
-    """The yaml is the one source of the values: every tool composes it (below), none repeats them."""
-    assert leaves(OmegaConf.to_container(OmegaConf.load(configs_dir() / "gait" / "adaptive.yaml"))) == PRESET
-    assert leaves(OmegaConf.to_container(OmegaConf.load(configs_dir() / "gait" / "fixed.yaml"))) == {
-        "wpg.gait.adapt": False
-    }
+def preset(name: str) -> dict:
+    """The dotted keys that configs/gait/NAME.yaml sets and their values, as the file says (loaded)."""
+    return leaves(OmegaConf.to_container(OmegaConf.load(configs_dir() / "gait" / f"{name}.yaml")))
 
 
-@pytest.mark.parametrize("plant", ["mujoco", "mujoco_realistic"])
-def test_gait_adaptive_sets_the_four_values_on_mujoco(plant):
+def typed(run, key: str):
+    """The value of a dotted key (``wpg.*``: the typed WpgConfig; ``plant.*``: the plant's mapping) in a run."""
+    group, *path = key.split(".")
+    value = getattr(run, group)
+    for name in path:
+        value = value[name] if isinstance(value, dict) else getattr(value, name)
+    return value
+
+
+@pytest.mark.parametrize("plant", ["mujoco", "mujoco_realistic", "lipm"])
+def test_gait_adaptive_composes_to_what_its_file_says_and_nothing_else(plant):
+    """The yaml is the one source of the values: composed with it, the config differs from the plant's default in
+    exactly the keys the file sets, each to the file's value (the plant's other keys, mujoco_realistic's noise,
+    delays and estimator, are the plant's), and the typed run reads them. Every tool composes it (below), none
+    repeats them."""
+    settings = preset("adaptive")
+    assert settings["wpg.gait.adapt"] is True
+    adaptive, default = leaves(composed(f"plant={plant}", "gait=adaptive")), leaves(composed(f"plant={plant}"))
+    assert set(default) <= set(adaptive)
+    assert {k: v for k, v in adaptive.items() if k not in default or default[k] != v} == settings
     run = compose_run([f"plant={plant}", "gait=adaptive"])
-    assert run.wpg.gait.adapt and run.wpg.viability
-    assert run.wpg.gait.retarget_against == 2.0 and run.wpg.feet.margin_y == 0.01
-    assert run.plant["state_feedback"] == 0.3
-    default = compose_run([f"plant={plant}"])
-    assert {k: v for k, v in run.plant.items() if k != "state_feedback"} == {
-        k: v for k, v in default.plant.items() if k != "state_feedback"
-    }  # the plant's other keys (mujoco_realistic's noise, delays, estimator) are the plant's
+    assert {key: typed(run, key) for key in settings} == settings
+    assert run.wpg.viability  # (the adaptive gait sets the WPG's viability condition)
 
 
 def test_the_command_line_overrides_the_preset():
@@ -74,7 +78,7 @@ def test_gait_fixed_is_the_default_and_leaves_every_default():
 def test_plant_lipm_accepts_the_preset_and_ignores_the_feedback():
     """The ideal plant hands the WPG its exact state: the feedback has nothing to correct; the WPG is the preset's."""
     run = compose_run(["plant=lipm", "gait=adaptive"])
-    assert run.plant == {"name": "lipm", "state_feedback": 0.3}
+    assert run.plant == {"name": "lipm", "state_feedback": preset("adaptive")["plant.state_feedback"]}
     assert run.wpg == compose_run(["plant=mujoco", "gait=adaptive"]).wpg
 
 
@@ -120,9 +124,10 @@ def test_the_mujoco_benchmark_runs_the_preset_and_overrides_on_top(push_recovery
     assert run.wpg == compose_run(["gait=adaptive"]).wpg
     assert run.scenario.duration == 10.0 and run.scenario.wrenches.events[0].force[1] == 40.0
     bare = compose_run(["viz=none", *push_recovery.mujoco_overrides("adaptive_bare", 40.0, "+y", 2.0, 8.0)])
-    assert bare.wpg.gait.adapt and bare.wpg.feet.margin_y == 0.02 and bare.plant["state_feedback"] == 0.1
+    default = compose_run(["viz=none", "plant=mujoco"])
+    assert bare.wpg == compose_run(["wpg.gait.adapt=true"]).wpg and bare.plant == default.plant  # adapt alone
     fixed = compose_run(["viz=none", *push_recovery.mujoco_overrides("fixed", 40.0, "+y", 2.0, 8.0)])
-    assert fixed.wpg == WpgConfig() and fixed.plant["state_feedback"] == 0.1
+    assert fixed.wpg == WpgConfig() and fixed.plant == default.plant
 
 
 @pytest.mark.parametrize("adapt", [False, True])
