@@ -23,7 +23,7 @@ from collections import deque
 import mujoco
 import numpy as np
 
-from wholebody.controller import SOLES, ControllerOptions, WalkingController
+from wholebody.controller import ControllerOptions, WalkingController
 from wholebody.errors import WholeBodyError
 from wholebody.hands import HandGains
 from wholebody.ik import IKWeights
@@ -34,7 +34,7 @@ from wpg.plan import Plan
 from .assets import scene_path
 from .errors import SimError
 from .partner import MujocoPartner, add_partner
-from .plant import SIDES, Measurement, Plant, Rows
+from .plant import Measurement, Plant, Rows
 from .sensing import SensorChannel, SensorNoise
 from .world import World
 
@@ -183,7 +183,6 @@ class MujocoPlant(Plant):
             and int(m.geom_type[g]) in _SHAPES
         ]
         self._logged_bodies = np.unique(m.geom_bodyid[self._geoms])  # the bodies that carry them
-        self._logged_sites = np.array([self.world.site_id(SOLES[side]) for side in SIDES])  # simulator's soles
 
     def _control_steps(self, options: dict, name: str) -> int:
         """A delay option [s] as a whole number of control steps."""
@@ -235,13 +234,12 @@ class MujocoPlant(Plant):
         rows.ik_ms = ik_ms = np.zeros(n)
         com, vel, wrench, zmp = rows.com, rows.com_velocity, rows.wrench, rows.zmp_measured
         contact = rows.contact
-        sole_xpos, sole_xmat = np.zeros((n, 2, 3)), np.zeros((n, 2, 9))
         translation, body_quat = np.zeros((n, nb, 3)), np.zeros((n, nb, 4))
         controller = self.controller
         states, planned_zmps = controller.follow(plan, t, t0 + n * self.dt)
         rows.com_planned[:] = states[1:, :, 0]  # the plan at the rows' times
         rows.zmp_planned[:] = planned_zmps[1:]
-        sole_sites, bodies = self._logged_sites, self._logged_bodies
+        bodies = self._logged_bodies
         log_wrench = self.com_events or self.hand_events
         d = self.world.data
         truth = self.world.sensor_readings  # the sensors' noise-free period means (view)
@@ -250,7 +248,7 @@ class MujocoPlant(Plant):
         qpos_xy, d_qpos_xy, estimated_xy, true_xy = controller.qpos[:2], d.qpos[:2], np.zeros((n, 2)), np.zeros((n, 2))
         # Views into the simulator's data (fixed for its lifetime) and bound methods, looked up once; their rows are
         # copied with take in mode "clip" (the indices are valid; mode "raise" with out= copies through a temporary).
-        site_xpos, site_xmat, xpos, xquat = d.site_xpos, d.site_xmat, d.xpos, d.xquat
+        site_xpos, xpos, xquat = d.site_xpos, d.xpos, d.xquat
         world, read, control, sense = self.world, self.sensing.read, controller.step, controller.sense
         zmps = controller.zmp_estimator  # the true ZMP rows: at the end, from each row's sole poses and readings
         sole_rot, sole_pos, sole_beyond = np.zeros((n, 2, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
@@ -295,8 +293,6 @@ class MujocoPlant(Plant):
                 if self._table is not None:
                     rows.object_tilt[i] = math.degrees(math.acos(min(1.0, d.xmat[self._table][8])))
                     site_xpos.take(self._handles, 0, handle_xpos[i], "clip")
-            site_xpos.take(sole_sites, 0, sole_xpos[i], "clip")
-            site_xmat.take(sole_sites, 0, sole_xmat[i], "clip")
             xpos.take(bodies, 0, translation[i], "clip")
             xquat.take(bodies, 0, body_quat[i], "clip")
         self._cause = self.world.fall_cause()
@@ -309,16 +305,16 @@ class MujocoPlant(Plant):
             if self._table is not None:
                 rows.object_gap[:] = np.linalg.norm(handle_xpos[:, :2] - handle_xpos[:, 2:], axis=2).max(axis=1)
         feet = rows.feet
-        feet[:, :, :2] = sole_xpos[:, :, :2]
+        feet[:, :, :2] = sole_pos[:, :, :2]  # (the sole sensors' sites are the soles': their poses, copied above)
         # math.atan2 row by row (np.arctan2 may differ in the last bit): the yaw of each sole's rotation
         feet[:, :, 2] = np.reshape(
             [
                 math.atan2(s, c)
-                for s, c in zip(sole_xmat[:, :, 3].ravel().tolist(), sole_xmat[:, :, 0].ravel().tolist(), strict=True)
+                for s, c in zip(sole_rot[:, :, 3].ravel().tolist(), sole_rot[:, :, 0].ravel().tolist(), strict=True)
             ],
             (n, 2),
         )
-        rows.feet_z[:] = sole_xpos[:, :, 2]
+        rows.feet_z[:] = sole_pos[:, :, 2]
         rows.extra = {
             "body_translation": translation,
             "body_quaternion": body_quat[:, :, [1, 2, 3, 0]],  # MuJoCo's wxyz -> xyzw
