@@ -31,13 +31,17 @@ bisection's, on the same episodes, under ``bisection``; without it, the bisectio
 
 Cases (:data:`CASES`, hydra overrides; on the ideal plant the WpgConfig they compose to, :func:`wpg_config`):
 ``fixed`` is the default WPG (``gait=fixed``: the paper's QP; an infeasible tick is solved again without the leg's
-reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of
-dropped bounds; ideal plant only); ``adaptive`` is the push-recovery preset ``gait=adaptive`` (configs/gait/
-adaptive.yaml: ``wpg.gait.adapt`` (the next steps re-timed when no plan of the timing in force ends capturable),
+reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of dropped
+bounds; ideal plant only); ``adaptive`` is the push-recovery preset ``gait=adaptive`` (configs/gait/adaptive.yaml:
+``wpg.gait.adapt`` (the next steps re-timed when no plan of the timing in force ends capturable),
 ``wpg.gait.retarget_against`` 2, ``wpg.feet.margin_y`` 0.01, and on MuJoCo ``plant.state_feedback`` 0.3);
-``adaptive_bare`` is ``wpg.gait.adapt=true`` alone. Per case and direction: worst / median / best threshold over
-the onsets [N], and the thresholds per onset. ``limits`` gives the capture-point arithmetic of the issue for
-comparison, from the case's feet (the preset's lateral margin widens the ZMP box).
+``adaptive_bare`` is ``wpg.gait.adapt=true`` alone. Per case and direction: worst / median / best threshold over the
+onsets [N], and the thresholds per onset, of the longest window on top; ``windows_s`` and ``by_window``, each
+window's figures (with the fall cause and time of the smallest push found to fell the robot within it, and with
+``--scan`` the forces run and the bisection's figures; the ideal plant has one window, 4 s; its older JSON files,
+benchmarks/results/push_recovery_lipm_preset*.json, have that window's entries on top and no ``by_window``).
+``limits`` gives the capture-point arithmetic of the issue for comparison, from the case's feet (the preset's lateral
+margin widens the ZMP box).
 
 ``--plant mujoco``: the same walk and push on the MuJoCo robot (``scenario=walk_forward``, command 0.1 m/s, the push
 a step wrench at the CoM from the onset on, held; cases ``fixed``, ``adaptive``, ``adaptive_bare``), 4 onsets over
@@ -45,17 +49,16 @@ the gait cycle by default, bisection in [0, 160] N to 5 N; survives a window w =
 trunk tilt, base height, ...) up to w past the onset, nor error (its time is not recorded: one anywhere in the
 episode fails every window). Every episode runs to the longest window (``--windows``, default 4 and 8 s: 4 s hides
 falls of a robot that stumbles on over re-timed steps, 35 N +y from 2.0 s fell 4.5 s past the onset; 8 s is five
-steps with the push held), the windows' bisections (and scans) share the episodes; the top-level figures are the
-longest window's, ``by_window`` has each (with the fall cause and time of the smallest push found to fell the robot
-within it). ``--state-feedback k`` sets ``plant.state_feedback`` (share of the measured CoM error fed into the
-WPG's state, default 0.1, the preset's 0.3) for every case, on top of the case's settings, ``--swing-speed v`` the
-adaptive gaits' ``wpg.gait.swing_speed``, ``--set`` any hydra overrides for every case (on top too; on the ideal
-plant those of its WPG, ``wpg.*``); ``--directions`` and ``--onset-indices`` (k of the onsets) run a subset.
-"""
+steps with the push held), the windows' bisections (and scans) share the episodes. ``--state-feedback k`` sets
+``plant.state_feedback`` (share of the measured CoM error fed into the WPG's state, default 0.1, the preset's 0.3)
+for every case, on top of the case's settings, ``--swing-speed v`` the adaptive gaits' ``wpg.gait.swing_speed``,
+``--set`` any hydra overrides for every case (on top too; on the ideal plant those of its WPG, ``wpg.*``);
+``--directions`` and ``--onset-indices`` (k of the onsets) run a subset."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -141,15 +144,18 @@ def lipm_fall(config: WpgConfig, force: float, direction: str, onset: float, rea
     return None
 
 
-def lipm_falls(config: WpgConfig, direction: str, onset: float, reach: bool):
-    """``fall(force, window)`` of :func:`mujoco_falls` on the ideal plant (one window, :data:`AFTER`)."""
-    episodes: dict[float, tuple[str, float] | None] = {}
+def falls(episode, onset: float):
+    """``fall(force, window)``: the fall of the push ``force`` [N] within ``window`` [s] past the onset [s]
+    (``{"force_n", "cause", "time_s"}``), None if it survived. ``episode(force)`` runs once per force, whatever the
+    windows asked: None (it survived), or the cause and time [s] of its fall (None for an error: it fails every
+    window)."""
+    run = functools.cache(episode)
 
     def fall(force: float, window: float) -> dict | None:
-        if force not in episodes:
-            episodes[force] = lipm_fall(config, force, direction, onset, reach)
-        found = episodes[force]
-        return None if found is None else {"force_n": force, "cause": found[0], "time_s": round(found[1], 6)}
+        found = run(force)
+        if found is None or (found[1] is not None and found[1] >= onset + window + 1e-9):
+            return None
+        return {"force_n": force, "cause": found[0], "time_s": found[1]}
 
     return fall
 
@@ -177,23 +183,13 @@ def mujoco_episode(case: str, force: float, direction: str, onset: float, after:
     return episode(mujoco_overrides(case, force, direction, onset, after, overrides))
 
 
-def mujoco_falls(case: str, direction: str, onset: float, after: float, overrides=()):
-    """``fall(force, window)``: the fall of the push ``force`` [N] within ``window`` [s] past the onset on MuJoCo
-    (``{"force_n", "cause", "time_s"}``; an error has no time and fails every window), None if it survived. Each
-    force's episode runs once, ``after`` past the onset; every window shares it."""
-    episodes: dict[float, dict] = {}
-
-    def fall(force: float, window: float) -> dict | None:
-        if force not in episodes:
-            episodes[force] = mujoco_episode(case, force, direction, onset, after, overrides)
-        r = episodes[force]
-        if r["error"]:
-            return {"force_n": force, "cause": r["error"], "time_s": None}
-        if r["fell"] and r["fall_time_s"] < onset + window + 1e-9:
-            return {"force_n": force, "cause": r["fall_cause"], "time_s": r["fall_time_s"]}
-        return None
-
-    return fall
+def mujoco_fall(case: str, force: float, direction: str, onset: float, after: float, overrides=()):
+    """One MuJoCo episode (:func:`mujoco_episode`): None when it survives, else (its fall cause, time [s]), or (its
+    error, None)."""
+    r = mujoco_episode(case, force, direction, onset, after, overrides)
+    if r["error"]:
+        return r["error"], None
+    return (r["fall_cause"], r["fall_time_s"]) if r["fell"] else None
 
 
 def describe(fall: dict | None) -> str | None:
@@ -243,12 +239,17 @@ def thresholds(fall, windows, tolerance: float, step: float | None, ceiling: flo
 
 def lipm_thresholds(config: WpgConfig, direction: str, onset: float, tolerance: float, reach: bool, step=None):
     """:func:`thresholds` on the ideal plant in [0, CEILING], one window (:data:`AFTER`)."""
-    return thresholds(lipm_falls(config, direction, onset, reach), (AFTER,), tolerance, step, CEILING)
+
+    def episode(force: float):
+        found = lipm_fall(config, force, direction, onset, reach)
+        return None if found is None else (found[0], round(found[1], 6))
+
+    return thresholds(falls(episode, onset), (AFTER,), tolerance, step, CEILING)
 
 
 def mujoco_thresholds(case: str, direction: str, onset: float, tolerance: float, windows, overrides=(), step=None):
     """:func:`thresholds` on MuJoCo in [0, MUJOCO_CEILING]; every episode runs to the longest window."""
-    fall = mujoco_falls(case, direction, onset, max(windows), overrides)
+    fall = falls(lambda force: mujoco_fall(case, force, direction, onset, max(windows), overrides), onset)
     return thresholds(fall, windows, tolerance, step, MUJOCO_CEILING)
 
 
@@ -364,7 +365,7 @@ def main() -> None:
         args_parser.error(
             f"--directions takes a comma-separated list of {','.join(DIRECTIONS)}, got {args.directions!r}"
         )
-    windows = tuple(sorted(set(args.windows)))
+    windows = tuple(sorted(set(args.windows))) if mujoco else (AFTER,)
     ceiling = MUJOCO_CEILING if mujoco else CEILING
     if args.scan is not None and not 0.0 < args.scan <= ceiling:
         args_parser.error(
@@ -400,12 +401,9 @@ def main() -> None:
             picked = [k for k, (c, d, _) in enumerate(jobs) if c == case and d == direction]
             result = {"case": case, "plant": args.plant, "direction": direction, "default": case == "fixed"}
             by_window = {w: over_onsets([found[k][w] for k in picked], onsets) for w in found[picked[0]]}
-            top = by_window[f"{windows[-1] if mujoco else AFTER:g}"]
-            if mujoco:  # the longest (honest) window's figures on top, every window's below
-                result |= {key: v for key, v in top.items() if key not in ("first_fall", "forces_n", "bisection")}
-                result |= {"windows_s": list(windows), "by_window": by_window}
-            else:
-                result |= top
+            top = by_window[f"{windows[-1]:g}"]  # the longest (honest) window's figures on top, every window's below
+            result |= {key: v for key, v in top.items() if key not in ("first_fall", "forces_n", "bisection")}
+            result |= {"windows_s": list(windows), "by_window": by_window}
             result |= {
                 "overrides": [*CASES[case], *overrides[case]],
                 "limits_n": limits(configs[case], direction),
@@ -422,7 +420,7 @@ def main() -> None:
             f"{r['plant']} {r['case']:>8} {r['direction']} ({r['method']}): "
             + "; ".join(
                 f"{w} s: worst {v['worst_n']:.1f} N, median {v['median_n']:.1f} N, best {v['best_n']:.1f} N"
-                for w, v in r.get("by_window", {f"{AFTER:g}": r}).items()
+                for w, v in r["by_window"].items()
             )
         ),
     )
