@@ -20,7 +20,7 @@
              damping b = 2 / timeconst). solref 0.002 (the 2 ms floor at a 1 ms step) and solimp 0.99 hold it
              (README, "Contact"): with 0.005 / 0.95 it crept 2-3 mm/s at |f_t| / f_z = 0.35. -->
         <default class="foot">
-          <geom type="box" size="0.112 0.065 0.01" condim="3" friction="1.0 0.02 0.001" solref="0.002 1" solimp="0.99 0.999 0.001" priority="1"/>
+          <geom type="box" size="0.112 0.065 0.01" condim="4" friction="1.0 0.02 0.001" solref="0.002 1" solimp="0.99 0.999 0.001" priority="1"/>
         </default>
       </default>
       <default class="hip">
