@@ -1,5 +1,5 @@
 # carry_follow with the baseline of earlier work: the standard WPG blind to the wrench (Herdt 2010) following the
-# partner through a damping controller giving the velocity reference, c'_ref = f / b (b = 100 N s/m, carry_follow's).
+# partner through a damping controller giving the velocity reference, c'_ref = f / b (b = 150 N s/m, carry_follow's).
 name: carry_follow_baseline
 duration: 14.0
 formulation: baseline
@@ -7,7 +7,7 @@ command:
   velocity: [0.0, 0.0, 0.0]
 wrenches: []
 seed: 0
-damping_command: 100.0
+damping_command: 150.0
 partner:
   kind: spring
   stiffness: 200.0

@@ -210,9 +210,19 @@ def test_fig5_switch_with_hands():
     assert rows.com[-1, 0] - start == pytest.approx(-0.2, abs=0.03)
 
 
-@pytest.mark.parametrize("name", ["carry_follow", "carry_lead"])
-def test_carrying_a_table(name):
-    run, ep, m = episode(f"scenario={name}")
+@pytest.mark.parametrize(
+    ("name", "perturbation"),
+    [
+        ("carry_follow", ()),
+        ("carry_lead", ()),
+        # each felled the carry with the follower's former b = 100 N s/m, m = 10 kg (at 7.3 and 9.3 s)
+        ("carry_follow", ("plant.swing_height=0.055",)),
+        ("carry_follow", ("plant=mujoco_realistic",)),
+    ],
+    ids=["carry_follow", "carry_lead", "carry_follow-swing_height", "carry_follow-realistic"],
+)
+def test_carrying_a_table(name, perturbation):
+    run, ep, m = episode(f"scenario={name}", *perturbation)
     assert not m["fell"], m["fall_cause"]
     assert m["object_dropped"] is False
     assert m["object_tilt_max_deg"] <= 10.0
