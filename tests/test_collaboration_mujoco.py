@@ -215,7 +215,7 @@ def test_fig5_switch_with_hands():
     [
         ("carry_follow", ()),
         ("carry_lead", ()),
-        # each felled the carry with the follower's former b = 100 N s/m, m = 10 kg (condim 3: at 7.3, 9.3 s; 4: 8.1, 9.4 s)
+        # each felled it with the former b = 100 N s/m, m = 10 kg (condim 3: at 7.3, 9.3 s; condim 4: 8.1, 9.4 s)
         ("carry_follow", ("plant.swing_height=0.055",)),
         ("carry_follow", ("plant=mujoco_realistic",)),
     ],
