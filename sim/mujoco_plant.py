@@ -108,6 +108,8 @@ class MujocoPlant(Plant):
                 ik_weights=IKWeights(**(options.get("ik_weights") or {})),
                 sag_gain=float(options.get("sag_gain", 5.0)),
                 touch_down=run.wpg.gait.adapt,  # the adaptive gait's WPG lands a step that touched down early
+                # and plans from the soles a fast swing spun or slid (off for the fixed gait: its episodes stay)
+                sole_feedback=run.wpg.gait.adapt,
             )
         except TypeError as exc:  # an unknown gain or weight name
             raise SimError(f"plant option: {exc}") from None

@@ -19,6 +19,16 @@ corrected by ``state_feedback`` times the measured error), the external wrench a
 sensors see (quasi-static transformation, paper IV-A), the measured poses of the soles that just landed, and
 (``touch_down``, the adaptive gait) those of the soles that touched down before their planned landing.
 
+Sole feedback (``ControllerOptions.sole_feedback``, the adaptive gait): a fast swing can spin the stance sole
+(0.14-0.36 rad) and slide it (2-5 cm) on one corner, where the plan keeps it. :meth:`WalkingController.measure` then
+also reports each sole the plan has on the ground whose measured pose (position and yaw) is more than ``SOLE_MOVED`` /
+``SOLE_TURNED`` from the footprint the WPG knows (the plan's, or the last one reported for that stance), and a landing
+sole's measured yaw when it is more than ``LANDING_TURNED`` from the planned one; the WPG plans its ZMP rectangles
+around them from the next tick (``wpg.land``). The IK held the sole's target at the old footprint while the real sole
+moved: its model of the robot is the real one displaced by the slip (so are the CoM and the swing sole). Once a plan
+has the reported footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most,
+done by the sole's next lift-off (a jump moves the stance leg's joint targets in one control step: a kick).
+
 Early touch-down (``ControllerOptions.touch_down``; :mod:`wholebody.touchdown`): after each control step, a sole
 the plan has in the air, that has left the ground and now carries ``TOUCH_LOAD`` of the weight for ``TOUCH_STEPS``
 control steps while its planned landing is more than a WPG period away, has touched down. Its IK target is then held
@@ -62,6 +72,15 @@ SOLE_CLEARANCE = 0.02  # [m] a swing sole's path keeps this far from the stance 
 SETTLE = 0.1
 SWING_SPEED = 0.8
 SETTLE_TOLERANCE = 0.045
+# Sole feedback (ControllerOptions.sole_feedback, the module docstring): a sole on the ground is reported once its
+# measured pose is SOLE_MOVED [m] or SOLE_TURNED [rad] from the footprint the WPG knows; a landing sole's yaw is the
+# measured one beyond LANDING_TURNED [rad] (below it a settling sole's yaw is noise). The IK's target of a reported
+# stance sole moves to it at BLEND_SPEED [m/s] and BLEND_RATE [rad/s] at most, and is there by the sole's lift-off.
+SOLE_MOVED = 0.005
+SOLE_TURNED = 0.02
+LANDING_TURNED = 0.1
+BLEND_SPEED = 0.2
+BLEND_RATE = 1.0
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -83,6 +102,8 @@ class ControllerOptions:
         sag_limit: bound of that integral [rad].
         touch_down: detect and report a swing sole that carries load before its planned landing (the module
             docstring); for the adaptive gait (``wpg.gait.adapt``), whose WPG can land the step then.
+        sole_feedback: report the soles on the ground that moved from their footprint (and a landing sole's
+            measured yaw), and move the IK's target of such a stance sole to its report (the module docstring).
     """
 
     estimator: str = "ground_truth"
@@ -94,6 +115,7 @@ class ControllerOptions:
     sag_gain: float = 5.0
     sag_limit: float = 0.1
     touch_down: bool = False
+    sole_feedback: bool = False
 
     def __post_init__(self):
         if not self.sag_gain >= 0.0:
@@ -110,7 +132,9 @@ class ControllerMeasurement:
         com_state: (2, 3) CoM ``[[x, x', x''], [y, y', y'']]`` for the WPG [m, m/s, m/s^2].
         wrench: (6,) external wrench at the CoM seen by the wrist F/T sensors ``[f, n]`` [N, N m] (zero when the
             controller reads no hand sensor).
-        feet: measured footprints of the steps that landed since the last period.
+        feet: measured footprints of the steps that landed since the last period (the planned yaw, or with
+            ``sole_feedback`` the measured one beyond ``LANDING_TURNED``); with ``sole_feedback``, also the measured
+            pose of each sole on the ground that moved from the footprint the WPG knows.
         touched_down: with ``ControllerOptions.touch_down``, the footprints of the steps that touched down since the
             last period before their planned landing, the plan still having them in the air: the sole's position
             measured at the touch-down [m] and the yaw its IK target had then [rad] (where the controller holds it).
@@ -191,6 +215,10 @@ class WalkingController:
             self._touch = TouchDownDetector(TOUCH_LOAD * robot.mass * -float(robot.gravity[2]))  # [N]
         self._held: dict[tuple[int, str], tuple[np.ndarray, float]] = {}  # (index, side) -> sole (3,) [m], yaw [rad]
         self._touched: dict[str, Footprint] = {}  # touch-downs not reported yet
+        # sole_feedback: side -> the footprint the WPG knows for the sole's stance (the last one reported for it)
+        self._told: dict[str, Footprint] = {}
+        self._pending: dict[str, Footprint] = {}  # reported, the IK's target not moved yet (no plan had it)
+        self._blending: set[str] = set()  # sides whose stance target is moving to its footprint
         self._step_index = 0  # the period's control step played last
         self._plan: Plan | None = None
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
@@ -262,6 +290,9 @@ class WalkingController:
         self._short.clear()
         self._held.clear()
         self._touched.clear()
+        self._told.clear()
+        self._pending.clear()
+        self._blending.clear()
         if self._touch is not None:
             self._touch.reset()
         self._zmp_measured, self._stance, self._anchor = None, "left", None
@@ -300,12 +331,17 @@ class WalkingController:
             w = self.hand_estimator.estimate(self._vector, com.position)
             wrench[:3], wrench[3:] = w.force, w.torque
         touched, self._touched = self._touched, {}
-        return ControllerMeasurement(state, wrench, self._landed(t), touched)
+        feet = self._landed(t)
+        if self.options.sole_feedback and self._plan is not None:
+            self._moved(t, feet)
+            self._told.update(touched)  # (the WPG lands them at its tick)
+        return ControllerMeasurement(state, wrench, feet, touched)
 
     def _landed(self, t: float) -> dict[str, Footprint]:
         """Measured sole positions of the steps that touched down since the last period (the kinematics of the
         estimated configuration), for the WPG to plan from where the feet really are; the yaw stays the planned
-        one (the measured yaw of a sole that is still settling is noise)."""
+        one (the measured yaw of a sole that is still settling is noise), with ``sole_feedback`` unless the
+        measured one differs by more than ``LANDING_TURNED`` (the IK's target then turns to it, :meth:`_blend`)."""
         feet = {}
         if self._plan is None:
             return feet
@@ -313,8 +349,35 @@ class WalkingController:
         for step in self._plan.steps:
             if t - self._plan.period < step.landing_time <= t + 1e-9:
                 sid = self._sole_site[step.side]
-                feet[step.side] = Footprint(step.side, d.site_xpos[sid][:2].copy(), step.target.yaw)
+                yaw = step.target.yaw
+                if self.options.sole_feedback:
+                    measured = _yaw(d.site_xmat[sid].reshape(3, 3))
+                    if abs(math.remainder(measured - yaw, math.tau)) > LANDING_TURNED:
+                        yaw = measured
+                feet[step.side] = footprint = Footprint(step.side, d.site_xpos[sid][:2].copy(), yaw)
+                if yaw != step.target.yaw:
+                    self._pending[step.side] = footprint
         return feet
+
+    def _moved(self, t: float, feet: dict[str, Footprint]) -> None:
+        """Add to ``feet`` (the landings :meth:`_landed` reports at t [s]) the measured pose of each sole the plan
+        has on the ground at t, not landing, that is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint
+        the WPG knows for it; every footprint reported becomes the one the WPG knows."""
+        d = self.robot.mj_data
+        for side in SIDES:
+            if side in feet:
+                continue
+            kind, where = self._plan.foot(side, t)
+            if kind != "stance":  # in the air: its next stance starts from the plan's footprint
+                self._told.pop(side, None)
+                continue
+            known = self._told.get(side, where)
+            sid = self._sole_site[side]
+            position, yaw = d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3))
+            moved = math.hypot(position[0] - known.position[0], position[1] - known.position[1])
+            if moved > SOLE_MOVED or abs(math.remainder(yaw - known.yaw, math.tau)) > SOLE_TURNED:
+                feet[side] = self._pending[side] = Footprint(side, position.copy(), yaw)
+        self._told.update(feet)
 
     def follow(self, plan: Plan, times: np.ndarray, end: float) -> tuple[np.ndarray, np.ndarray]:
         """Play ``plan`` at the control steps starting at ``times`` (n,) [s] (the period ends at ``end`` [s]).
@@ -331,6 +394,8 @@ class WalkingController:
         # where the next measure() starts from: sampled here with the rest (a lone sample costs as much as 21)
         self._plan_end = (float(end), states[n])
         soles, sole_yaws = self._sole_paths(plan, times)
+        if self.options.sole_feedback and self._period:
+            self._blend(plan, times, soles, sole_yaws)
         # the per-step scalars as Python floats (cheaper to compute with than numpy scalars)
         references = np.concatenate([states[:n, :, :2].reshape(n, 4), planned_zmps[:n]], axis=1).tolist()
         wrenches = None
@@ -338,6 +403,38 @@ class WalkingController:
             wrenches = plan.sample_wrench(times).tolist()  # the wrench the hands realise (the leader's, eq. 27-30)
         self._period = (references, soles, sole_yaws.tolist(), wrenches)
         return states, planned_zmps
+
+    def _blend(self, plan: Plan, times: np.ndarray, soles: np.ndarray, yaws: np.ndarray) -> None:
+        """Move the targets ``soles`` (n, 2, 3) [m] and ``yaws`` (n, 2) [rad] of :meth:`_sole_paths` of a stance
+        sole whose footprint a report moved from the last period's last target, linearly at ``BLEND_SPEED`` /
+        ``BLEND_RATE`` at most, there by the sole's lift-off (in place; over several periods if it takes them)."""
+        _, last_soles, last_yaws, _ = self._period
+        first = float(times[0])
+        for j, side in enumerate(SIDES):
+            kind, where = plan.foot(side, first)
+            if kind != "stance":
+                self._pending.pop(side, None)
+                self._blending.discard(side)
+                continue
+            pending = self._pending.get(side)
+            if pending is not None and np.array_equal(where.position, pending.position) and where.yaw == pending.yaw:
+                del self._pending[side]  # the plan has the report: blend from the last target
+                self._blending.add(side)
+            if side not in self._blending:
+                continue
+            dx, dy = (last_soles[-1, j, :2] - soles[0, j, :2]).tolist()
+            turn = math.remainder(last_yaws[-1][j] - float(yaws[0, j]), math.tau)
+            distance = math.hypot(dx, dy)
+            if distance < 1e-9 and abs(turn) < 1e-9:
+                self._blending.discard(side)
+                continue
+            start = first - self.dt  # the last target's time
+            lift = next((s.liftoff_time for s in plan.steps if s.side == side and s.liftoff_time > start), math.inf)
+            duration = min(max(distance / BLEND_SPEED, abs(turn) / BLEND_RATE), lift - start)
+            left = np.maximum(0.0, 1.0 - (times - start) / duration)  # the share of the offset left (0 from lift)
+            soles[:, j, 0] += left * dx
+            soles[:, j, 1] += left * dy
+            yaws[:, j] += left * turn
 
     def step(self, i: int) -> np.ndarray:
         """Joint targets (nu,) [rad] of the period's control step i: stabiliser (on the CoM estimate of the last
