@@ -217,7 +217,7 @@ class WalkingController:
         self._touched: dict[str, Footprint] = {}  # touch-downs not reported yet
         # sole_feedback: side -> the footprint the WPG knows for the sole's stance (the last one reported for it)
         self._told: dict[str, Footprint] = {}
-        self._pending: dict[str, Footprint] = {}  # reported, the IK's target not moved yet (no plan had it)
+        self._reported: dict[str, list[Footprint]] = {"left": [], "right": []}  # in the sole's stance
         self._blending: set[str] = set()  # sides whose stance target is moving to its footprint
         self._step_index = 0  # the period's control step played last
         self._plan: Plan | None = None
@@ -291,7 +291,8 @@ class WalkingController:
         self._held.clear()
         self._touched.clear()
         self._told.clear()
-        self._pending.clear()
+        for reported in self._reported.values():
+            reported.clear()
         self._blending.clear()
         if self._touch is not None:
             self._touch.reset()
@@ -356,27 +357,33 @@ class WalkingController:
                         yaw = measured
                 feet[step.side] = footprint = Footprint(step.side, d.site_xpos[sid][:2].copy(), yaw)
                 if yaw != step.target.yaw:
-                    self._pending[step.side] = footprint
+                    self._reported[step.side] = [footprint]
         return feet
 
     def _moved(self, t: float, feet: dict[str, Footprint]) -> None:
         """Add to ``feet`` (the landings :meth:`_landed` reports at t [s]) the measured pose of each sole the plan
         has on the ground at t, not landing, that is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint
-        the WPG knows for it; every footprint reported becomes the one the WPG knows."""
-        d = self.robot.mj_data
+        the WPG knows for it; every footprint reported becomes the one the WPG knows. Not a sole that lifts off
+        within a period: the first plan that has the report (the next tick's) has it in the air already, and its
+        swing would start from the report (a jump of the IK's target, no time to blend)."""
+        d, plan = self.robot.mj_data, self._plan
         for side in SIDES:
             if side in feet:
                 continue
-            kind, where = self._plan.foot(side, t)
+            kind, where = plan.foot(side, t)
             if kind != "stance":  # in the air: its next stance starts from the plan's footprint
                 self._told.pop(side, None)
+                self._reported[side].clear()
+                continue
+            if plan.foot(side, t + plan.period)[0] != "stance":
                 continue
             known = self._told.get(side, where)
             sid = self._sole_site[side]
             position, yaw = d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3))
             moved = math.hypot(position[0] - known.position[0], position[1] - known.position[1])
             if moved > SOLE_MOVED or abs(math.remainder(yaw - known.yaw, math.tau)) > SOLE_TURNED:
-                feet[side] = self._pending[side] = Footprint(side, position.copy(), yaw)
+                feet[side] = footprint = Footprint(side, position.copy(), yaw)
+                self._reported[side].append(footprint)
         self._told.update(feet)
 
     def follow(self, plan: Plan, times: np.ndarray, end: float) -> tuple[np.ndarray, np.ndarray]:
@@ -413,12 +420,9 @@ class WalkingController:
         for j, side in enumerate(SIDES):
             kind, where = plan.foot(side, first)
             if kind != "stance":
-                self._pending.pop(side, None)
                 self._blending.discard(side)
                 continue
-            pending = self._pending.get(side)
-            if pending is not None and np.array_equal(where.position, pending.position) and where.yaw == pending.yaw:
-                del self._pending[side]  # the plan has the report: blend from the last target
+            if any(where is footprint for footprint in self._reported[side]):  # the plan has a report
                 self._blending.add(side)
             if side not in self._blending:
                 continue
