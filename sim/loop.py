@@ -3,7 +3,9 @@
 Every WPG period T: the plant's measurement (CoM state, wrench at the CoM) -> ``wpg.tick`` -> the plant runs
 one period under the plan (at its own control / physics rates) and returns the rows it logged. A step the plant
 measured touching down before its planned landing (``Measurement.touched_down``: the adaptive gait on MuJoCo) lands
-before the tick (``wpg.touch_down``). Policies:
+before the tick (``wpg.touch_down``), and so does the measured pose of a sole on the ground that moved
+(``Measurement.moved``, ``wpg.land``); the measured landings (``Measurement.feet``) replace the planned ones after
+it. Policies:
 
 - QP failure (:class:`wpg.errors.QpError`): counted; the previous plan keeps playing (it covers N T ahead);
   when it runs out, or when the very first tick fails, the episode ends with ``fall_cause`` saying so.
@@ -186,6 +188,8 @@ class Loop:
                     outcome.switch_time = round(switch.time, 9)
                 for side, footprint in m.touched_down.items():  # (the adaptive gait on MuJoCo only)
                     wpg.touch_down(side, footprint, t)
+                for side, footprint in m.moved.items():  # stance soles that moved (the adaptive gait on MuJoCo)
+                    wpg.land(side, footprint)
                 start = time.perf_counter()
                 try:
                     plan = wpg.tick(t, m.com_state, m.wrench, self._command(wpg, m.wrench))

@@ -219,7 +219,14 @@ class MujocoPlant(Plant):
         wrench = seen.wrench
         if self.known_wrench and self.com_events:
             wrench += self.world.schedule.wrenches_at(t)[0]  # the scheduled pushes at the CoM
-        return Measurement(t=t, com_state=seen.com_state, wrench=wrench, feet=seen.feet, touched_down=seen.touched_down)
+        return Measurement(
+            t=t,
+            com_state=seen.com_state,
+            wrench=wrench,
+            feet=seen.feet,
+            touched_down=seen.touched_down,
+            moved=seen.moved,
+        )
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each: the state at

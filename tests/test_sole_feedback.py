@@ -82,16 +82,16 @@ def test_a_sole_moved_1_cm_or_turned_0_05_rad_is_reported_one_within_the_thresho
     for off in (moved(left, dx=0.01), moved(left, dyaw=0.05)):
         standing.restart()
         standing.follow(WalkingPatternGenerator(standing.run.wpg, feet={**standing.true, "left": off}), 0.0)
-        feet = standing.plant.measure(0.1).feet
+        feet = standing.plant.measure(0.1).moved
         assert set(feet) == {"left"}
         assert feet["left"].side == "left"
         assert np.allclose(feet["left"].position, d.site_xpos[sid][:2], atol=1e-12)
         assert feet["left"].yaw == pytest.approx(true_yaw, abs=1e-12)
-        assert standing.plant.measure(0.2).feet == {}  # the same plan: the WPG knows the reported pose now
+        assert standing.plant.measure(0.2).moved == {}  # the same plan: the WPG knows the reported pose now
     inside = moved(left, dx=0.8 * SOLE_MOVED, dyaw=0.75 * SOLE_TURNED)
     standing.restart()
     standing.follow(WalkingPatternGenerator(standing.run.wpg, feet={**standing.true, "left": inside}), 0.0)
-    assert standing.plant.measure(0.1).feet == {}
+    assert standing.plant.measure(0.1).moved == {}
 
 
 def test_a_sole_that_lifts_off_within_a_period_is_not_reported(standing):
@@ -101,10 +101,10 @@ def test_a_sole_that_lifts_off_within_a_period_is_not_reported(standing):
     plan = standing.follow(WalkingPatternGenerator(standing.run.wpg, feet=off), 0.0)
     first = plan.steps[0]
     assert first.liftoff_time == pytest.approx(0.3)
-    assert set(standing.plant.measure(0.1).feet) == {"left", "right"}
+    assert set(standing.plant.measure(0.1).moved) == {"left", "right"}
     standing.restart()
     standing.follow(WalkingPatternGenerator(standing.run.wpg, feet=off), 0.0)
-    assert set(standing.plant.measure(0.2).feet) == set(SIDES) - {first.side}
+    assert set(standing.plant.measure(0.2).moved) == set(SIDES) - {first.side}
 
 
 def test_the_fixed_gait_reports_nothing_extra():
@@ -114,7 +114,7 @@ def test_the_fixed_gait_reports_nothing_extra():
         assert not robot.controller.options.sole_feedback
         off = {side: moved(foot, dx=0.02, dyaw=0.1) for side, foot in robot.true.items()}
         robot.follow(WalkingPatternGenerator(robot.run.wpg, feet=off), 0.0)
-        assert robot.plant.measure(0.1).feet == {}
+        assert robot.plant.measure(0.1).moved == {}
     finally:
         robot.close()
 
@@ -129,7 +129,7 @@ def test_the_ik_target_of_a_reported_stance_sole_moves_to_it_at_the_blend_speed(
     _, soles, yaws, _ = standing.controller._period  # the period's IK sole targets (n, 2, 3) and yaws (n, 2)
     old = soles[-1, 0, :2].copy(), yaws[-1][0]
     assert np.allclose(old[0], left.position + [0.01, 0.0]) and old[1] == pytest.approx(left.yaw + 0.05)
-    reported = standing.plant.measure(0.1).feet["left"]
+    reported = standing.plant.measure(0.1).moved["left"]
     wpg.land("left", reported)
     standing.follow(wpg, 0.1)
     _, soles, yaws, _ = standing.controller._period
@@ -182,25 +182,23 @@ def episode(push: tuple[float, float] | None, duration: float, feedback: bool = 
 
 
 def deviations(result, known) -> np.ndarray:
-    """(position [m], yaw [rad]) offsets of each sole that the controller's plan at a measure at t has on the ground
-    at t and t + T, not landing since t - T: its true pose at t against the footprint the WPG knows at the start of
-    the next tick (the measure's report goes to wpg.land after the tick at t)."""
+    """(position [m], yaw [rad]) offsets of each sole that the controller's plan at the measure at t has on the
+    ground at t and t + T, not landing since t - T: its true pose at t against the footprint the WPG knows at the
+    start of the tick at t (the measure's report goes to wpg.land before it)."""
     rows, out = result.rows, []
-    for (t, _, plan), (_, feet, _) in zip(known[:-1], known[1:], strict=True):
+    for t, feet, plan in known:
         i = np.flatnonzero(np.abs(rows.t - t) < 1e-9)
         if plan is None or len(i) == 0:
             continue
         for j, side in enumerate(SIDES):
             on_ground = plan.foot(side, t)[0] == plan.foot(side, t + plan.period)[0] == "stance"
-            if not on_ground or any(
-                s.side == side and t - plan.period < s.landing_time <= t + 1e-9 for s in plan.steps
-            ):
+            landing = any(s.side == side and t - plan.period < s.landing_time <= t + 1e-9 for s in plan.steps)
+            if not on_ground or landing:
                 continue
             x, y, yaw = rows.feet[i[0], j]
             foot = feet[side]
-            out.append(
-                (math.hypot(x - foot.position[0], y - foot.position[1]), abs(math.remainder(yaw - foot.yaw, math.tau)))
-            )
+            offset = math.hypot(x - foot.position[0], y - foot.position[1])
+            out.append((offset, abs(math.remainder(yaw - foot.yaw, math.tau))))
     return np.array(out)
 
 

@@ -21,10 +21,11 @@ sensors see (quasi-static transformation, paper IV-A), the measured poses of the
 
 Sole feedback (``ControllerOptions.sole_feedback``, the adaptive gait): a fast swing can spin the stance sole
 (0.14-0.36 rad) and slide it (2-5 cm) on one corner, where the plan keeps it. :meth:`WalkingController.measure` then
-also reports each sole the plan has on the ground whose measured pose (position and yaw) is more than ``SOLE_MOVED`` /
-``SOLE_TURNED`` from the footprint the WPG knows (the plan's, or the last one reported for that stance), and a landing
-sole's measured yaw when it is more than ``LANDING_TURNED`` from the planned one; the WPG plans its ZMP rectangles
-around them from the next tick (``wpg.land``). The IK held the sole's target at the old footprint while the real sole
+also reports (``ControllerMeasurement.moved``) each sole the plan has on the ground whose measured pose (position and
+yaw) is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint the WPG knows (the plan's, or the last one
+reported for that stance), for the WPG to plan its ZMP rectangles around it at this tick (``wpg.land`` before the
+tick), and a landing sole's measured yaw when it is more than ``LANDING_TURNED`` from the planned one (from the next
+tick, as the landing). The IK held the sole's target at the old footprint while the real sole
 moved: its model of the robot is the real one displaced by the slip (so are the CoM and the swing sole). Once a plan
 has the reported footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most,
 done by the sole's next lift-off (a jump moves the stance leg's joint targets in one control step: a kick).
@@ -133,17 +134,19 @@ class ControllerMeasurement:
         wrench: (6,) external wrench at the CoM seen by the wrist F/T sensors ``[f, n]`` [N, N m] (zero when the
             controller reads no hand sensor).
         feet: measured footprints of the steps that landed since the last period (the planned yaw, or with
-            ``sole_feedback`` the measured one beyond ``LANDING_TURNED``); with ``sole_feedback``, also the measured
-            pose of each sole on the ground that moved from the footprint the WPG knows.
+            ``sole_feedback`` the measured one beyond ``LANDING_TURNED``).
         touched_down: with ``ControllerOptions.touch_down``, the footprints of the steps that touched down since the
             last period before their planned landing, the plan still having them in the air: the sole's position
             measured at the touch-down [m] and the yaw its IK target had then [rad] (where the controller holds it).
+        moved: with ``sole_feedback``, the measured pose of each sole on the ground (already a known footprint of
+            the WPG) that moved from the footprint the WPG knows, for the WPG's tick.
     """
 
     com_state: np.ndarray
     wrench: np.ndarray
     feet: dict[str, Footprint]
     touched_down: dict[str, Footprint] = field(default_factory=dict)
+    moved: dict[str, Footprint] = field(default_factory=dict)
 
 
 class WalkingController:
@@ -332,11 +335,11 @@ class WalkingController:
             w = self.hand_estimator.estimate(self._vector, com.position)
             wrench[:3], wrench[3:] = w.force, w.torque
         touched, self._touched = self._touched, {}
-        feet = self._landed(t)
+        feet, moved = self._landed(t), {}
         if self.options.sole_feedback and self._plan is not None:
-            self._moved(t, feet)
+            moved = self._moved(t, feet)
             self._told.update(touched)  # (the WPG lands them at its tick)
-        return ControllerMeasurement(state, wrench, feet, touched)
+        return ControllerMeasurement(state, wrench, feet, touched, moved)
 
     def _landed(self, t: float) -> dict[str, Footprint]:
         """Measured sole positions of the steps that touched down since the last period (the kinematics of the
@@ -360,13 +363,13 @@ class WalkingController:
                     self._reported[step.side] = [footprint]
         return feet
 
-    def _moved(self, t: float, feet: dict[str, Footprint]) -> None:
-        """Add to ``feet`` (the landings :meth:`_landed` reports at t [s]) the measured pose of each sole the plan
-        has on the ground at t, not landing, that is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint
-        the WPG knows for it; every footprint reported becomes the one the WPG knows. Not a sole that lifts off
-        within a period: the first plan that has the report (the next tick's) has it in the air already, and its
-        swing would start from the report (a jump of the IK's target, no time to blend)."""
-        d, plan = self.robot.mj_data, self._plan
+    def _moved(self, t: float, feet: dict[str, Footprint]) -> dict[str, Footprint]:
+        """The measured pose of each sole the plan has on the ground at t [s], not landing (``feet``: the landings
+        :meth:`_landed` reports), that is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint the WPG
+        knows for it; every footprint reported becomes the one the WPG knows. Not a sole that lifts off within a
+        period: the plan of the tick at t may have it in the air already, and its swing would start from the
+        report (a jump of the IK's target, no time to blend)."""
+        d, plan, moved = self.robot.mj_data, self._plan, {}
         for side in SIDES:
             if side in feet:
                 continue
@@ -380,11 +383,13 @@ class WalkingController:
             known = self._told.get(side, where)
             sid = self._sole_site[side]
             position, yaw = d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3))
-            moved = math.hypot(position[0] - known.position[0], position[1] - known.position[1])
-            if moved > SOLE_MOVED or abs(math.remainder(yaw - known.yaw, math.tau)) > SOLE_TURNED:
-                feet[side] = footprint = Footprint(side, position.copy(), yaw)
+            distance = math.hypot(position[0] - known.position[0], position[1] - known.position[1])
+            if distance > SOLE_MOVED or abs(math.remainder(yaw - known.yaw, math.tau)) > SOLE_TURNED:
+                moved[side] = footprint = Footprint(side, position.copy(), yaw)
                 self._reported[side].append(footprint)
         self._told.update(feet)
+        self._told.update(moved)
+        return moved
 
     def follow(self, plan: Plan, times: np.ndarray, end: float) -> tuple[np.ndarray, np.ndarray]:
         """Play ``plan`` at the control steps starting at ``times`` (n,) [s] (the period ends at ``end`` [s]).
