@@ -206,7 +206,7 @@ def test_after_a_push_the_wpg_knows_every_stance_sole_within_the_threshold(monke
     """-x 55 N from 2.8 s (the worst -x onset by the scan, which fell at 6.5 s without sole feedback): the swings
     spin and slide the stance soles, and at every tick the WPG's footprint of each sole on the ground is within
     5 mm / 0.02 rad of its true pose at the measure; the walk survives. Without the feedback the WPG's footprints are
-    3 cm and 0.16 rad off and the robot falls."""
+    3 cm and 0.18 rad off a second before the robot falls (more as it falls)."""
     result, known = episode((-55.0, 2.8), 10.8, monkeypatch=monkeypatch)
     assert not result.outcome.fell, result.outcome.fall_cause
     offsets = deviations(result, known)
