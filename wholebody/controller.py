@@ -25,10 +25,10 @@ also reports (``ControllerMeasurement.moved``) each sole the plan has on the gro
 yaw) is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint the WPG knows (the plan's, or the last one
 reported for that stance), for the WPG to plan its ZMP rectangles around it at this tick (``wpg.land`` before the
 tick), and a landing sole's measured yaw when it is more than ``LANDING_TURNED`` from the planned one (from the next
-tick, as the landing). The IK held the sole's target at the old footprint while the real sole
-moved: its model of the robot is the real one displaced by the slip (so are the CoM and the swing sole). Once a plan
-has the reported footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most,
-done by the sole's next lift-off (a jump moves the stance leg's joint targets in one control step: a kick).
+tick, as the landing). The IK held the sole's target at the old footprint while the real sole moved: its model of the
+robot is the real one displaced by the slip (so are the CoM and the swing sole). Once a plan has the reported
+footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most, done by the sole's
+next lift-off (a jump moves the stance leg's joint targets in one control step: a kick).
 
 Early touch-down (``ControllerOptions.touch_down``; :mod:`wholebody.touchdown`): after each control step, a sole
 the plan has in the air, that has left the ground and now carries ``TOUCH_LOAD`` of the weight for ``TOUCH_STEPS``
