@@ -181,8 +181,9 @@ def test_an_unpushed_adaptive_walk_has_no_touch_down_and_the_same_rows_as_withou
 
 @pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
 def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(monkeypatch):
-    """75 N along -x from 3.2 s, held: the detector fires twice (two swing soles carry the robot more than a period
-    before their planned landing); each time the WPG lands that step at the tick, at the sole's measured position.
+    """75 N along -x from 3.2 s, held: the detector fires once (a swing sole carries the robot more than a period
+    before its planned landing; twice before the stance soles' measured poses reached the WPG, wholebody.controller
+    sole feedback); each time the WPG lands that step at the tick, at the sole's measured position.
     (With the swing's re-lift, wholebody.swing, the same -x pushes survive with and without the detector: this tests
     what it does, not a survival it buys. The sole is not held still after: the robot rocks, and it slides 1.4 cm.)"""
     calls = []
@@ -196,7 +197,7 @@ def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(mon
     episode, metrics = mujoco_walk(-75.0, 11.2)
     assert not metrics["fell"], metrics["fall_cause"]
     assert metrics["duration_s"] == pytest.approx(11.2)
-    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == 2
+    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == 1
     rows = episode.rows
     for side, position, t in calls:
         step = next(s for s in episode.wpg.landed if s.side == side and abs(s.landing_time - t) < 1e-9)
