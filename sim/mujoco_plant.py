@@ -108,6 +108,8 @@ class MujocoPlant(Plant):
                 ik_weights=IKWeights(**(options.get("ik_weights") or {})),
                 sag_gain=float(options.get("sag_gain", 5.0)),
                 touch_down=run.wpg.gait.adapt,  # the adaptive gait's WPG lands a step that touched down early
+                # and plans from the soles a fast swing spun or slid (off for the fixed gait: its episodes stay)
+                sole_feedback=run.wpg.gait.adapt,
             )
         except TypeError as exc:  # an unknown gain or weight name
             raise SimError(f"plant option: {exc}") from None
@@ -216,7 +218,14 @@ class MujocoPlant(Plant):
         wrench = seen.wrench
         if self.known_wrench and self.com_events:
             wrench += self.world.schedule.wrenches_at(t)[0]  # the scheduled pushes at the CoM
-        return Measurement(t=t, com_state=seen.com_state, wrench=wrench, feet=seen.feet, touched_down=seen.touched_down)
+        return Measurement(
+            t=t,
+            com_state=seen.com_state,
+            wrench=wrench,
+            feet=seen.feet,
+            touched_down=seen.touched_down,
+            moved=seen.moved,
+        )
 
     def run(self, plan: Plan, t0: float, t1: float) -> Rows:
         """Play ``plan`` over [t0, t1) [s], one control step every ``dt``, and log a row after each: the state at
