@@ -11,6 +11,10 @@ wpg:
     retarget_against: 2    # a late move of the swing foot's target back against the swing counts twice in the
                            # retarget law: -x at 3.2 s lands 0.3 s later instead of 0.1 s, 35 -> 55 N
   feet:
+    margin_x: 0.01         # [m] longitudinal ZMP margin (default 0.02): the ZMP may reach 10.2 cm from the
+                           # sole's centre instead of 9.2 (MuJoCo, with the soles' torsional friction and the
+                           # sole feedback: -x worst 85 -> 90 N by the scan, -x 90 N from 2.0 / 2.8 / 3.2 s fell
+                           # at 3.0 / 4.1 / 4.9 s; the ideal plant's +x / -x 90 / 115 -> 95 / 120 N)
     margin_y: 0.01         # [m] lateral ZMP margin inside the sole (default 0.02): the ZMP may reach 5.5 cm
                            # from the sole's centre line instead of 4.5: +y / -y worst 40 / 35 -> 45 / 45 N
                            # (with the feedback 0.3; the ideal plant's 52.7 -> 58.6 N)
