@@ -203,19 +203,19 @@ def deviations(result, known) -> np.ndarray:
 
 
 def test_after_a_push_the_wpg_knows_every_stance_sole_within_the_threshold(monkeypatch):
-    """-x 55 N from 2.8 s (the worst -x onset by the scan, which fell at 6.5 s without sole feedback): the swings
-    spin and slide the stance soles, and at every tick the WPG's footprint of each sole on the ground is within
-    5 mm / 0.02 rad of its true pose at the measure; the walk survives. Without the feedback the WPG's footprints are
-    3 cm and 0.18 rad off a second before the robot falls (more as it falls)."""
-    result, known = episode((-55.0, 2.8), 10.8, monkeypatch=monkeypatch)
+    """-x 90 N from 2.0 s (the worst -x onset of the preset by the scan, which falls at 4.6 s without sole feedback):
+    the swings spin and slide the stance soles, and at every tick the WPG's footprint of each sole on the ground is
+    within 5 mm / 0.02 rad of its true pose at the measure; the walk survives. Without the feedback the WPG's
+    footprints are 4 cm and 0.38 rad off a second before the robot falls (5.5 cm as it falls)."""
+    result, known = episode((-90.0, 2.0), 10.0, monkeypatch=monkeypatch)
     assert not result.outcome.fell, result.outcome.fall_cause
     offsets = deviations(result, known)
     assert len(offsets) > 80
     assert offsets[:, 0].max() <= SOLE_MOVED and offsets[:, 1].max() <= SOLE_TURNED
-    before, known_before = episode((-55.0, 2.8), 10.8, feedback=False, monkeypatch=monkeypatch)
-    assert before.outcome.fell and before.outcome.fall_time == pytest.approx(6.5)
-    offsets = deviations(before, known_before)
-    assert offsets[:, 0].max() > 0.025 and offsets[:, 1].max() > 0.15
+    before, known_before = episode((-90.0, 2.0), 10.0, feedback=False, monkeypatch=monkeypatch)
+    assert before.outcome.fell and before.outcome.fall_time == pytest.approx(4.6)
+    offsets = deviations(before, [k for k in known_before if k[0] <= before.outcome.fall_time - 1.0])
+    assert offsets[:, 0].max() > 0.035 and offsets[:, 1].max() > 0.3
 
 
 def test_an_unpushed_adaptive_walk_reports_no_stance_sole_and_keeps_its_rows(monkeypatch):
