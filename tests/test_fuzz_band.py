@@ -1,9 +1,10 @@
 """The MuJoCo fuzz's 15-45 N band (issue 11): a swing re-timed to land later lifts its sole clear again.
 
-Fuzz episode 108 (seed 0, pushes from 2 s, ``gait=adaptive``) fell because its left swing, re-timed 0.1 s before
-touch-down to land 0.1, then 0.2, then 0.3 s later, ran the rest of its path on a slowed clock: the last 15 % of
-the path lies within 6 mm of the floor, so the sole touched down at once (4.575 s) while the plan still had it in
-the air and kept the ZMP on the other sole, which the robot then rolled off.
+Fuzz episode 108 (seed 0, pushes from 2 s, ``gait=adaptive``, condim 3 soles) fell because its left swing, re-timed
+0.1 s before touch-down to land 0.1, then 0.2, then 0.3 s later, ran the rest of its path on a slowed clock: the
+last 15 % of the path lies within 6 mm of the floor, so the sole touched down at once (4.575 s) while the plan still
+had it in the air and kept the ZMP on the other sole, which the robot then rolled off. With the soles' torsional
+friction and the sole feedback that episode no longer re-times; episode 18 re-times a swing near touch-down.
 """
 
 import math
@@ -73,45 +74,70 @@ def test_a_swing_re_timed_later_at_its_apex_keeps_its_height():
     np.testing.assert_allclose(sw.sample(times)[0], plain, atol=1e-15)
 
 
-def _fuzz_episode_108() -> list[str]:
-    """The overrides of fuzz episode 108 (seed 0, 200 episodes, pushes from 2 s) as sim.sweep.fuzz draws them."""
+def _fuzz_episode(index: int) -> tuple[dict, list[str]]:
+    """The draw and the overrides of fuzz episode ``index`` (seed 0, 200 episodes, pushes from 2 s) as sim.sweep.fuzz
+    draws them."""
     from sim.sweep import _wrench, draw
 
     rng = np.random.default_rng(0)
-    push = [draw(rng, "mujoco", 150.0, 6.0, 2.0) for _ in range(109)][108]
+    push = [draw(rng, "mujoco", 150.0, 6.0, 2.0) for _ in range(index + 1)][index]
     a = math.radians(push["direction_deg"])
     force = (push["force_n"] * math.cos(a), push["force_n"] * math.sin(a), 0.0)
     vx, vy, w = push["command"]
-    assert push["point"] == "left_hand" and push["force_n"] == pytest.approx(39.1, abs=0.05)
-    return [
+    return push, [
         "plant=mujoco",
         "scenario=walk_forward",
         "scenario.duration=6",
-        "scenario.seed=108",
+        f"scenario.seed={index}",
         f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
         f"scenario.wrenches=[{_wrench(push['point'], force, push['torque'], push['start_s'], 0.0, push['end_s'])}]",
         "gait=adaptive",
     ]
 
 
-def test_fuzz_episode_108_survives_and_its_left_swing_lands_when_the_plan_says():
-    """The push (39.1 N at the left hand, -y) is released at 4.47 s, the left swing re-timed at 4.5 s to land at
-    4.7 s instead of 4.6 s. Before: the sole touched down at 4.575 s, the plan re-timed it twice more, the right
-    sole lifted 3.6 cm and the robot fell at 5.7 s. Now the sole stays up (> 2 cm at 4.6 s) and lands at 4.7 s."""
+def _episode_18(monkeypatch, relift: bool = True):
     from sim.config import compose_run
     from sim.loop import Loop
     from sim.plant import make_plant
 
-    run = compose_run(["viz=none", *_fuzz_episode_108()])
+    push, overrides = _fuzz_episode(18)
+    assert push["point"] == "left_hand" and push["force_n"] == pytest.approx(26.6, abs=0.05)
+    if not relift:
+        monkeypatch.setattr(RetargetedSwing, "_lift", lambda self, times: np.zeros_like(times))
+    run = compose_run(["viz=none", *overrides])
     plant = make_plant(run)
-    episode = Loop(plant, run.wpg, run.scenario).run()
-    plant.close()
+    try:
+        return Loop(plant, run.wpg, run.scenario).run()
+    finally:
+        plant.close()
+
+
+def test_fuzz_episode_18s_right_swing_re_timed_later_stays_up_and_lands_when_the_plan_says(monkeypatch):
+    """Fuzz episode 18 (26.6 N at the left hand, -y, from 2.06 s to 2.42 s, turning): the tick at 2.5 s re-times the
+    right swing, its path 5.9 mm above the floor, to land at 2.7 s instead of 2.6 s. The sole rises again (> 3 cm at
+    2.6 s), touches down at the new landing and the walk goes on. Without the re-lift the sole runs the rest of its
+    path on the slowed clock, never rises again (7.5 mm at 2.505 s, descending) and touches the floor before 2.6 s,
+    while the plan has it in the air until 2.7 s (there the touch-down detector catches it, and the step lands at
+    2.6 s)."""
+    episode = _episode_18(monkeypatch)
     assert not episode.outcome.fell, episode.outcome.fall_cause
     rows = episode.rows
-    left = rows.contact[:, 0]
-    window = (rows.t > 4.5 + 1e-9) & (rows.t < 4.7 - 1e-9)
-    assert not left[window].any()  # in the air until the planned landing
-    assert rows.feet_z[np.argmin(np.abs(rows.t - 4.6)), 0] > 0.02
-    assert left[(rows.t > 4.7 - 1e-9) & (rows.t < 4.75)].any()
+    step = next(s for s in episode.wpg.landed if s.side == "right" and abs(s.liftoff_time - 1.9) < 1e-9)
+    assert step.landing_time == pytest.approx(2.7)
     right = rows.contact[:, 1]
-    assert right[window].all()  # the plan's stance sole stays down
+    window = (rows.t > 2.5 + 1e-9) & (rows.t < 2.7 - 1e-9)
+    assert not right[window].any()  # in the air until the planned landing
+    assert rows.feet_z[np.argmin(np.abs(rows.t - 2.6)), 1] > 0.03
+    assert right[(rows.t > 2.7 - 1e-9) & (rows.t < 2.75)].any()
+    assert rows.contact[window, 0].all()  # the plan's stance sole stays down
+    assert episode.wpg.touch_downs == 0
+
+    monkeypatch.undo()
+    without = _episode_18(monkeypatch, relift=False)
+    rows = without.rows
+    right = rows.contact[:, 1]
+    early = (rows.t > 2.5 + 1e-9) & (rows.t < 2.6 - 1e-9)
+    assert right[early].any() and rows.feet_z[early, 1].max() < 0.008  # descends from 7.5 mm; touches before 2.6 s
+    assert without.wpg.touch_downs >= 1
+    step = next(s for s in without.wpg.landed if s.side == "right" and abs(s.liftoff_time - 1.9) < 1e-9)
+    assert step.landing_time == pytest.approx(2.6)

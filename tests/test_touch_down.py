@@ -131,7 +131,7 @@ def test_the_detector_fires_once_on_a_sole_that_takes_the_weight_after_leaving_t
 
 # ---- MuJoCo ---------------------------------------------------------------------------------------------------
 def mujoco_walk(push_x: float, duration: float, touch_down: bool = True, monkeypatch=None):
-    """walk_forward at 0.1 m/s, the adaptive gait with the push-recovery settings, a step push of ``push_x`` [N]
+    """walk_forward at 0.1 m/s, the push-recovery preset (gait=adaptive), a step push of ``push_x`` [N]
     along x at the CoM from 3.2 s, held: (the episode, its metrics.json). ``touch_down`` False: the controller
     without the detector (the code before it)."""
     push = f"{{point:com,force:[{push_x:g},0,0],torque:[0,0,0],start:3.2,ramp:0,end:null}}"
@@ -143,10 +143,7 @@ def mujoco_walk(push_x: float, duration: float, touch_down: bool = True, monkeyp
             f"scenario.duration={duration:g}",
             "scenario.command.velocity=[0.1,0.0,0.0]",
             f"scenario.wrenches=[{push}]" if push_x else "scenario.wrenches=[]",
-            "wpg.gait.adapt=true",
-            "plant.state_feedback=0.3",
-            "wpg.feet.margin_y=0.01",
-            "wpg.gait.retarget_against=2",
+            "gait=adaptive",
         ]
     )
     if not touch_down:
@@ -181,13 +178,13 @@ def test_an_unpushed_adaptive_walk_has_no_touch_down_and_the_same_rows_as_withou
 
 @pytest.mark.skipif(not SCENE.is_file(), reason="models/hrp4like/scene.xml not there yet")
 def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(monkeypatch):
-    """75 N along -x from 3.2 s, held: the detector fires twice (two swing soles carry the robot more than a period
-    before their planned landing). Each time the sole is where it was measured then, and the IK holds it there: its
+    """80 N along +x from 3.2 s, held: the detector fires once (a swing sole carries the robot more than a period
+    before its planned landing; on the soles without torsional friction and without the sole feedback, -75 N fired
+    it twice). Each time the sole is where it was measured then, and the IK holds it there: its
     target from the next control step on is the footprint reported, up to the tick's first control step, where the
     WPG has landed that step on it (so a planned target reported, or a held one other than the measured, fails).
-    (With the swing's re-lift, wholebody.swing, the same -x pushes survive with and without the detector: this tests
-    what it does, not a survival it buys. The sole is not held still after: the robot rocks, and it slides 1.4 cm;
-    the second touched-down foot, the right, lifts off again at the tick.)"""
+    (This tests what the detector does, not a survival it buys: with the swing's re-lift, wholebody.swing, no
+    survival measured depends on it.)"""
     calls, fired, targets, sensed = [], [], [], [0.0]
     original = WalkingPatternGenerator.touch_down
 
@@ -215,10 +212,10 @@ def test_a_sole_that_touches_down_early_lands_its_step_where_it_touched_down(mon
     monkeypatch.setattr(WalkingController, "_detect_touch_down", detected)
     monkeypatch.setattr(WalkingController, "step", stepped)
     monkeypatch.setattr(WalkingController, "sense", sensing)
-    episode, metrics = mujoco_walk(-75.0, 11.2)
+    episode, metrics = mujoco_walk(80.0, 11.2)
     assert not metrics["fell"], metrics["fall_cause"]
     assert metrics["duration_s"] == pytest.approx(11.2)
-    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == len(fired) == 2
+    assert metrics["touch_downs"] == episode.wpg.touch_downs == len(calls) == len(fired) == 1
     rows, period = episode.rows, episode.wpg.config.period
     for (side, position, t), (now, fired_side) in zip(calls, fired, strict=True):
         assert fired_side == side and t - period < now <= t + 1e-9  # reported at the next tick
