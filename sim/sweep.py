@@ -305,27 +305,30 @@ def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float
     }
 
 
-def fuzz_episode(task: tuple) -> dict:
-    """One fuzz episode: (index, plant, draw, duration [s], seed) -> the draw and the episode's result."""
-    index, plant, push, duration, seed, *rest = task
-    adapt = bool(rest and rest[0])
+def fuzz_overrides(index: int, plant: str, push: dict, duration: float, seed: int, adapt: bool) -> list[str]:
+    """The hydra overrides of fuzz episode ``index``: walk_forward on ``plant`` for ``duration`` [s] with the
+    draw's walking command and push (:func:`draw`), ``gait=adaptive`` when ``adapt``."""
     a = math.radians(push["direction_deg"])
     force = (push["force_n"] * math.cos(a), push["force_n"] * math.sin(a), 0.0)
     wrench = _wrench(push["point"], force, push["torque"], push["start_s"], push["ramp_s"], push["end_s"])
     vx, vy, w = push["command"]
+    return [
+        f"plant={plant}",
+        "scenario=walk_forward",
+        f"scenario.name=fuzz_{index}",
+        f"scenario.duration={duration:g}",
+        f"scenario.seed={seed}",
+        f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
+        f"scenario.wrenches=[{wrench}]",
+        f"gait={gait(adapt)}",
+    ]
+
+
+def fuzz_episode(task: tuple) -> dict:
+    """One fuzz episode: (index, plant, draw, duration [s], seed[, adapt]) -> the draw and the episode's result."""
+    index, plant, push, duration, seed, *rest = task
     try:
-        result = episode(
-            [
-                f"plant={plant}",
-                "scenario=walk_forward",
-                f"scenario.name=fuzz_{index}",
-                f"scenario.duration={duration:g}",
-                f"scenario.seed={seed}",
-                f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
-                f"scenario.wrenches=[{wrench}]",
-                f"gait={gait(adapt)}",
-            ]
-        )
+        result = episode(fuzz_overrides(index, plant, push, duration, seed, bool(rest and rest[0])))
     except Exception as exc:  # noqa: BLE001 - a crash of the episode's set-up is what the fuzz reports
         result = {"fell": False, "nan": False, "error": f"{type(exc).__name__}: {exc}", "qp_relaxed": 0, "wall_s": 0.0}
     return {"episode": index, **{k: v for k, v in push.items() if k != "torque"}, **result}

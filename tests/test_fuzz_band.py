@@ -75,24 +75,13 @@ def test_a_swing_re_timed_later_at_its_apex_keeps_its_height():
 
 
 def _fuzz_episode(index: int) -> tuple[dict, list[str]]:
-    """The draw and the overrides of fuzz episode ``index`` (seed 0, 200 episodes, pushes from 2 s) as sim.sweep.fuzz
-    draws them."""
-    from sim.sweep import _wrench, draw
+    """The draw and the overrides of fuzz episode ``index`` of ``python -m sim.sweep fuzz --after 2 --adapt`` (seed 0,
+    MuJoCo, 6 s episodes)."""
+    from sim.sweep import draw, fuzz_overrides
 
     rng = np.random.default_rng(0)
     push = [draw(rng, "mujoco", 150.0, 6.0, 2.0) for _ in range(index + 1)][index]
-    a = math.radians(push["direction_deg"])
-    force = (push["force_n"] * math.cos(a), push["force_n"] * math.sin(a), 0.0)
-    vx, vy, w = push["command"]
-    return push, [
-        "plant=mujoco",
-        "scenario=walk_forward",
-        "scenario.duration=6",
-        f"scenario.seed={index}",
-        f"scenario.command.velocity=[{vx:.6g},{vy:.6g},{w:.6g}]",
-        f"scenario.wrenches=[{_wrench(push['point'], force, push['torque'], push['start_s'], 0.0, push['end_s'])}]",
-        "gait=adaptive",
-    ]
+    return push, fuzz_overrides(index, "mujoco", push, 6.0, index, adapt=True)
 
 
 def _episode_18(monkeypatch, relift: bool = True):
@@ -101,7 +90,7 @@ def _episode_18(monkeypatch, relift: bool = True):
     from sim.plant import make_plant
 
     push, overrides = _fuzz_episode(18)
-    assert push["point"] == "left_hand" and push["force_n"] == pytest.approx(26.6, abs=0.05)
+    assert push["point"] == "left_hand" and push["kind"] == "step" and push["force_n"] == pytest.approx(26.6, abs=0.05)
     if not relift:
         monkeypatch.setattr(RetargetedSwing, "_lift", lambda self, times: np.zeros_like(times))
     run = compose_run(["viz=none", *overrides])
