@@ -8,8 +8,9 @@
 # the follower asked +0.2-0.3 m/s after each landing: the next step longer and faster (at wpg.feet.step_x_max),
 # landing harder, until the CoM outran the feet (condim 4, or swing_height 0.055, or plant=mujoco_realistic: fell
 # at 7-9 s). 1 / |b + i w m| at the landing rate: 1/217 with 150 / 20 against 1/127 (59 %); with the table's
-# 5 kg and the partner's spring the following stays overdamped, zeta = (b + 60) / (2 sqrt((m + 5) 200)) = 1.48
-# (1.46 before); the partner now feels 42 N at its path's 0.28 m/s peak (the spring 0.21 m stretched). Measured
+# 5 kg and the partner's spring the following stays overdamped, zeta = (b + b_p) / (2 sqrt((m + m_t) k_p)) = 1.48
+# (1.46 before; partner damper b_p = 60 N s/m, spring k_p = 200 N/m, table m_t = 5 kg); the partner now feels 42 N
+# at its path's 0.28 m/s peak (the spring 0.21 m stretched). Measured
 # (condim 4, 0.8-3 Hz band over 3-7 s): the wrist force's swing 11.7 -> 5.2 N RMS, the CoM speed's 0.061 -> 0.031
 # m/s, the landing foot 0.37 -> 0.24 m/s. m = 1 kg had run ahead of the partner at 0.5 m/s and fallen.
 # carry_follow_baseline: the same with the standard WPG blind to the wrench, walking at c'_ref = f / b.

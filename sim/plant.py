@@ -34,9 +34,9 @@ class Measurement:
         touched_down: the footprints of the steps that touched down before their planned landing since the last
             measurement (the adaptive gait on MuJoCo: :class:`wholebody.controller.ControllerMeasurement`), which
             the loop hands to ``wpg.touch_down`` before the tick; the ideal plant never reports one.
-        moved: the measured poses of the soles on the ground that moved from the footprints the WPG knows (the
-            adaptive gait on MuJoCo: ``ControllerMeasurement.moved``), which the loop hands to ``wpg.land`` before
-            the tick; the ideal plant never reports one.
+        moved: the measured poses (position [m], yaw [rad]) of the soles on the ground that moved from the
+            footprints the WPG knows (the adaptive gait on MuJoCo: ``ControllerMeasurement.moved``), which the loop
+            hands to ``wpg.land`` before the tick; the ideal plant never reports one.
     """
 
     t: float

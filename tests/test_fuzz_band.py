@@ -127,6 +127,6 @@ def test_fuzz_episode_18s_right_swing_re_timed_later_stays_up_and_lands_when_the
     right = rows.contact[:, 1]
     early = (rows.t > 2.5 + 1e-9) & (rows.t < 2.6 - 1e-9)
     assert right[early].any() and rows.feet_z[early, 1].max() < 0.008  # descends from 7.5 mm; touches before 2.6 s
-    assert without.wpg.touch_downs >= 1
+    assert without.wpg.touch_downs == 1
     step = next(s for s in without.wpg.landed if s.side == "right" and abs(s.liftoff_time - 1.9) < 1e-9)
     assert step.landing_time == pytest.approx(2.6)

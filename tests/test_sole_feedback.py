@@ -120,15 +120,16 @@ def test_the_fixed_gait_reports_nothing_extra():
 
 
 def test_the_ik_target_of_a_reported_stance_sole_moves_to_it_at_the_blend_speed(standing):
-    """The left footprint 1 cm off and turned 0.05 rad: the IK's target holds it there for the first period; the
+    """The left footprint 1 cm off and turned 0.075 rad: the IK's target holds it there for the first period; the
     plan after the report has the true pose, and the target moves to it linearly, 0.2 m/s and 1 rad/s at most
-    (the slower of the two sets the time, 0.05 s), and then stays; the right sole's target does not move."""
+    (the slower of the two sets the time: 0.075 s for the turn, the distance alone would take 0.05 s), and then
+    stays; the right sole's target does not move."""
     left = standing.true["left"]
-    wpg = WalkingPatternGenerator(standing.run.wpg, feet={**standing.true, "left": moved(left, 0.01, 0.05)})
+    wpg = WalkingPatternGenerator(standing.run.wpg, feet={**standing.true, "left": moved(left, 0.01, 0.075)})
     standing.follow(wpg, 0.0)
     _, soles, yaws, _ = standing.controller._period  # the period's IK sole targets (n, 2, 3) and yaws (n, 2)
     old = soles[-1, 0, :2].copy(), yaws[-1][0]
-    assert np.allclose(old[0], left.position + [0.01, 0.0]) and old[1] == pytest.approx(left.yaw + 0.05)
+    assert np.allclose(old[0], left.position + [0.01, 0.0]) and old[1] == pytest.approx(left.yaw + 0.075)
     reported = standing.plant.measure(0.1).moved["left"]
     wpg.land("left", reported)
     standing.follow(wpg, 0.1)
@@ -136,7 +137,7 @@ def test_the_ik_target_of_a_reported_stance_sole_moves_to_it_at_the_blend_speed(
     yaws = np.array(yaws)
     distance = math.hypot(*(reported.position - old[0]))
     duration = max(distance / BLEND_SPEED, abs(reported.yaw - old[1]) / BLEND_RATE)
-    assert duration == pytest.approx(0.05, rel=0.02)
+    assert duration == pytest.approx(0.075, rel=0.02)
     for i in range(len(soles)):
         left_share = max(0.0, 1.0 - (i + 1) * standing.dt / duration)
         assert np.allclose(soles[i, 0, :2], reported.position + left_share * (old[0] - reported.position), atol=1e-12)
@@ -149,7 +150,7 @@ def test_the_ik_target_of_a_reported_stance_sole_moves_to_it_at_the_blend_speed(
 
 
 # ---- closed loop on MuJoCo -------------------------------------------------------------------------------------
-def episode(push: tuple[float, float] | None, duration: float, feedback: bool = True, monkeypatch=None):
+def episode(push: tuple[float, float] | None, duration: float, monkeypatch, feedback: bool = True):
     """walk_forward at 0.1 m/s, gait=adaptive, a step push (fx [N], start [s]) at the CoM held on, or none: (the
     episode, [(tick time, the WPG's footprints at its start)]). ``feedback`` False: the controller without sole
     feedback (the code before it)."""
@@ -207,24 +208,24 @@ def test_after_a_push_the_wpg_knows_every_stance_sole_within_the_threshold(monke
     the swings spin and slide the stance soles, and at every tick the WPG's footprint of each sole on the ground is
     within 5 mm / 0.02 rad of its true pose at the measure; the walk survives. Without the feedback the WPG's
     footprints are 4 cm and 0.38 rad off a second before the robot falls (5.5 cm as it falls)."""
-    result, known = episode((-90.0, 2.0), 10.0, monkeypatch=monkeypatch)
+    result, known = episode((-90.0, 2.0), 10.0, monkeypatch)
     assert not result.outcome.fell, result.outcome.fall_cause
     offsets = deviations(result, known)
     assert len(offsets) > 80
     assert offsets[:, 0].max() <= SOLE_MOVED and offsets[:, 1].max() <= SOLE_TURNED
-    before, known_before = episode((-90.0, 2.0), 10.0, feedback=False, monkeypatch=monkeypatch)
+    before, known_before = episode((-90.0, 2.0), 10.0, monkeypatch, feedback=False)
     assert before.outcome.fell and before.outcome.fall_time == pytest.approx(4.6)
     offsets = deviations(before, [k for k in known_before if k[0] <= before.outcome.fall_time - 1.0])
     assert offsets[:, 0].max() > 0.035 and offsets[:, 1].max() > 0.3
 
 
 def test_an_unpushed_adaptive_walk_reports_no_stance_sole_and_keeps_its_rows(monkeypatch):
-    """No push: every stance sole stays within 0.2 mm and 0.003 rad of its footprint (far inside the threshold), so
+    """No push: every stance sole stays within 0.3 mm and 0.004 rad of its footprint (far inside the threshold), so
     nothing more is reported and the walk is the one without sole feedback, row for row."""
-    result, known = episode(None, 6.0, monkeypatch=monkeypatch)
+    result, known = episode(None, 6.0, monkeypatch)
     offsets = deviations(result, known)
     assert not result.outcome.fell and offsets[:, 0].max() < 3e-4 and offsets[:, 1].max() < 4e-3
-    without, _ = episode(None, 6.0, feedback=False, monkeypatch=monkeypatch)
+    without, _ = episode(None, 6.0, monkeypatch, feedback=False)
     for column in dataclasses.fields(result.rows):
         value = getattr(result.rows, column.name)
         if isinstance(value, np.ndarray) and column.name != "ik_ms":  # (the IK steps' wall times)

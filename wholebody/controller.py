@@ -20,15 +20,17 @@ sensors see (quasi-static transformation, paper IV-A), the measured poses of the
 (``touch_down``, the adaptive gait) those of the soles that touched down before their planned landing.
 
 Sole feedback (``ControllerOptions.sole_feedback``, the adaptive gait): a fast swing can spin the stance sole
-(0.14-0.36 rad) and slide it (2-5 cm) on one corner, where the plan keeps it. :meth:`WalkingController.measure` then
+(0.14-0.36 rad) and slide it (2-5 cm) on one corner (measured on soles without torsional friction), where the plan
+keeps it. :meth:`WalkingController.measure` then
 also reports (``ControllerMeasurement.moved``) each sole the plan has on the ground whose measured pose (position and
 yaw) is more than ``SOLE_MOVED`` / ``SOLE_TURNED`` from the footprint the WPG knows (the plan's, or the last one
 reported for that stance), for the WPG to plan its ZMP rectangles around it at this tick (``wpg.land`` before the
 tick), and a landing sole's measured yaw when it is more than ``LANDING_TURNED`` from the planned one (from the next
 tick, as the landing). The IK held the sole's target at the old footprint while the real sole moved: its model of the
 robot is the real one displaced by the slip (so are the CoM and the swing sole). Once a plan has the reported
-footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most, done by the sole's
-next lift-off (a jump moves the stance leg's joint targets in one control step: a kick).
+footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most (faster when the
+sole lifts off sooner), done by the sole's next lift-off (a jump moves the stance leg's joint targets in one control
+step: a kick); a swing that lifts the sole at once starts from its last target.
 
 Early touch-down (``ControllerOptions.touch_down``; :mod:`wholebody.touchdown`): after each control step, a sole
 the plan has in the air, that has left the ground and now carries ``TOUCH_LOAD`` of the weight for ``TOUCH_STEPS``
@@ -76,7 +78,8 @@ SETTLE_TOLERANCE = 0.045
 # Sole feedback (ControllerOptions.sole_feedback, the module docstring): a sole on the ground is reported once its
 # measured pose is SOLE_MOVED [m] or SOLE_TURNED [rad] from the footprint the WPG knows; a landing sole's yaw is the
 # measured one beyond LANDING_TURNED [rad] (below it a settling sole's yaw is noise). The IK's target of a reported
-# stance sole moves to it at BLEND_SPEED [m/s] and BLEND_RATE [rad/s] at most, and is there by the sole's lift-off.
+# stance sole moves to it at BLEND_SPEED [m/s] and BLEND_RATE [rad/s] at most, and is there by the sole's lift-off
+# (faster when that comes sooner).
 SOLE_MOVED = 0.005
 SOLE_TURNED = 0.02
 LANDING_TURNED = 0.1
@@ -138,8 +141,8 @@ class ControllerMeasurement:
         touched_down: with ``ControllerOptions.touch_down``, the footprints of the steps that touched down since the
             last period before their planned landing, the plan still having them in the air: the sole's position
             measured at the touch-down [m] and the yaw its IK target had then [rad] (where the controller holds it).
-        moved: with ``sole_feedback``, the measured pose of each sole on the ground (already a known footprint of
-            the WPG) that moved from the footprint the WPG knows, for the WPG's tick.
+        moved: with ``sole_feedback``, the measured pose (position [m], yaw [rad]) of each sole on the ground
+            (already a known footprint of the WPG) that moved from the footprint the WPG knows, for the WPG's tick.
     """
 
     com_state: np.ndarray
@@ -293,6 +296,7 @@ class WalkingController:
         self._short.clear()
         self._held.clear()
         self._touched.clear()
+        self._period = ()
         self._told.clear()
         for reported in self._reported.values():
             reported.clear()
@@ -419,7 +423,8 @@ class WalkingController:
     def _blend(self, plan: Plan, times: np.ndarray, soles: np.ndarray, yaws: np.ndarray) -> None:
         """Move the targets ``soles`` (n, 2, 3) [m] and ``yaws`` (n, 2) [rad] of :meth:`_sole_paths` of a stance
         sole whose footprint a report moved from the last period's last target, linearly at ``BLEND_SPEED`` /
-        ``BLEND_RATE`` at most, there by the sole's lift-off (in place; over several periods if it takes them)."""
+        ``BLEND_RATE`` at most, there by the sole's lift-off (faster if that comes sooner; in place; over several
+        periods if it takes them)."""
         _, last_soles, last_yaws, _ = self._period
         first = float(times[0])
         for j, side in enumerate(SIDES):
@@ -521,21 +526,23 @@ class WalkingController:
                 self._touched[step.side] = Footprint(step.side, position[:2].copy(), yaw)
                 self._short.pop(step.side, None)
 
-    def _swing(self, plan: Plan, step) -> RetargetedSwing:
+    def _swing(self, plan: Plan, step, start: tuple[np.ndarray, float] | None = None) -> RetargetedSwing:
         """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
-        the straight path would pass over it: :func:`wholebody.swing.swing_path`), then from each new plan's t0
-        re-timed to that plan's landing time and re-targeted to its landing spot (complete ``SETTLE`` before
-        touch-down, at most ``SWING_SPEED``: it may land short, :meth:`_landing`)."""
+        the straight path would pass over it: :func:`wholebody.swing.swing_path`) from ``start`` (sole position (3,)
+        [m], yaw [rad]; default the step's lift-off footprint), then from each new plan's t0 re-timed to that plan's
+        landing time and re-targeted to its landing spot (complete ``SETTLE`` before touch-down, at most
+        ``SWING_SPEED``: it may land short, :meth:`_landing`)."""
         target = np.array([*step.target.position, self._sole_z])
         key = (step.index, step.side)
         swing = self._swings.get(key)
         stance = plan.foot("right" if step.side == "left" else "left", step.liftoff_time)[1]
         if swing is None:
+            p0, yaw0 = start if start is not None else (np.array([*step.start.position, self._sole_z]), step.start.yaw)
             swing = RetargetedSwing(
                 swing_path(
                     step.liftoff_time,
-                    np.array([*step.start.position, self._sole_z]),
-                    step.start.yaw,
+                    p0,
+                    yaw0,
                     step.landing_time,
                     target,
                     step.target.yaw,
@@ -563,6 +570,19 @@ class WalkingController:
         else:
             self._short.pop(step.side, None)
         return swing
+
+    def _swing_start(self, step, j: int) -> tuple[np.ndarray, float] | None:
+        """With ``sole_feedback``, where a swing that lifts off at the period's first control step starts: the sole's
+        last IK target, when a report moved its footprint (``step.start``) and no plan had it in stance to blend to
+        (a re-timing lifted the reported sole at once): else the target would jump by the report. None: the
+        step's lift-off footprint."""
+        if not (self.options.sole_feedback and self._period) or (step.index, step.side) in self._swings:
+            return None
+        _, soles, yaws, _ = self._period
+        position, yaw = soles[-1, j].copy(), float(yaws[-1][j])
+        if abs(position[0] - step.start.position[0]) < 1e-9 and abs(position[1] - step.start.position[1]) < 1e-9:
+            return None
+        return position, yaw
 
     def _landing(self, side: str, planned: np.ndarray) -> np.ndarray:
         """Where a sole the plan has landed at ``planned`` (2,) [m] is: short of it if its swing landed short
@@ -595,7 +615,8 @@ class WalkingController:
                 # the steps of the period in the air and landed: slices, as the times increase
                 lift, land = bisect_left(moments, step.liftoff_time), bisect_left(moments, step.landing_time)
                 if lift < land:
-                    positions[lift:land, j], yaws[lift:land, j] = self._swing(plan, step).sample(times[lift:land])
+                    swing = self._swing(plan, step, self._swing_start(step, j) if lift == 0 else None)
+                    positions[lift:land, j], yaws[lift:land, j] = swing.sample(times[lift:land])
                 if land < n:
                     positions[land:, j, :2] = self._landing(side, step.target.position)
                     yaws[land:, j] = step.target.yaw

@@ -306,7 +306,8 @@ class WalkingPatternGenerator:
             raise ConfigError(f"unknown foot {side!r}; valid: ['left', 'right']")
 
     def land(self, side: str, footprint: Footprint) -> None:
-        """Replace a known footprint by its measured pose (closed loop, after touch-down)."""
+        """Replace a known footprint by its measured pose (closed loop: a step that landed, or with the controller's
+        sole feedback a sole on the ground that slid or turned, reported before the tick)."""
         self._check_side(side)
         self.feet[side] = footprint
 
