@@ -305,6 +305,11 @@ def draw(rng: np.random.Generator, plant: str, max_force: float, duration: float
     }
 
 
+def fuzz_seed(seed: int, index: int) -> int:
+    """The scenario seed of fuzz episode ``index`` drawn from ``seed`` (each episode its own)."""
+    return seed * 100_003 + index
+
+
 def fuzz_overrides(index: int, plant: str, push: dict, duration: float, seed: int, adapt: bool) -> list[str]:
     """The hydra overrides of fuzz episode ``index``: walk_forward on ``plant`` for ``duration`` [s] with the
     draw's walking command and push (:func:`draw`), ``gait=adaptive`` when ``adapt``."""
@@ -349,7 +354,7 @@ def map_tolerance(table: list[dict], point: str, direction_deg: float) -> float 
 def fuzz(args) -> dict:
     rng = np.random.default_rng(args.seed)
     draws = [draw(rng, args.plant, args.max_force, args.duration, args.after) for _ in range(args.episodes)]
-    tasks = [(i, args.plant, d, args.duration, args.seed * 100_003 + i, args.adapt) for i, d in enumerate(draws)]
+    tasks = [(i, args.plant, d, args.duration, fuzz_seed(args.seed, i), args.adapt) for i, d in enumerate(draws)]
     start = time.perf_counter()
     results = launch(fuzz_episode, tasks, args.launcher, args.jobs, args.address)
     table = []

@@ -77,11 +77,11 @@ def test_a_swing_re_timed_later_at_its_apex_keeps_its_height():
 def _fuzz_episode(index: int) -> tuple[dict, list[str]]:
     """The draw and the overrides of fuzz episode ``index`` of ``python -m sim.sweep fuzz --after 2 --adapt`` (seed 0,
     MuJoCo, 6 s episodes)."""
-    from sim.sweep import draw, fuzz_overrides
+    from sim.sweep import draw, fuzz_overrides, fuzz_seed
 
     rng = np.random.default_rng(0)
     push = [draw(rng, "mujoco", 150.0, 6.0, 2.0) for _ in range(index + 1)][index]
-    return push, fuzz_overrides(index, "mujoco", push, 6.0, index, adapt=True)
+    return push, fuzz_overrides(index, "mujoco", push, 6.0, fuzz_seed(0, index), adapt=True)
 
 
 def _episode_18(monkeypatch, relift: bool = True):

@@ -77,7 +77,8 @@ SWING_SPEED = 0.8
 SETTLE_TOLERANCE = 0.045
 # Sole feedback (ControllerOptions.sole_feedback, the module docstring): a sole on the ground is reported once its
 # measured pose is SOLE_MOVED [m] or SOLE_TURNED [rad] from the footprint the WPG knows; a landing sole's yaw is the
-# measured one beyond LANDING_TURNED [rad] (below it a settling sole's yaw is noise). The IK's target of a reported
+# measured one beyond LANDING_TURNED [rad] (below it a settling sole's yaw is noise; once settled, from the next
+# period, SOLE_TURNED applies to it as to any sole on the ground). The IK's target of a reported
 # stance sole moves to it at BLEND_SPEED [m/s] and BLEND_RATE [rad/s] at most, and is there by the sole's lift-off
 # (faster when that comes sooner).
 SOLE_MOVED = 0.005
@@ -85,6 +86,11 @@ SOLE_TURNED = 0.02
 LANDING_TURNED = 0.1
 BLEND_SPEED = 0.2
 BLEND_RATE = 1.0
+
+
+def _turn(a: float, b: float) -> float:
+    """The yaw a minus b, wrapped into [-pi, pi] [rad]."""
+    return math.remainder(a - b, math.tau)
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -357,13 +363,13 @@ class WalkingController:
         for step in self._plan.steps:
             if t - self._plan.period < step.landing_time <= t + 1e-9:
                 sid = self._sole_site[step.side]
-                yaw = step.target.yaw
+                yaw, turned = step.target.yaw, False
                 if self.options.sole_feedback:
                     measured = _yaw(d.site_xmat[sid].reshape(3, 3))
-                    if abs(math.remainder(measured - yaw, math.tau)) > LANDING_TURNED:
-                        yaw = measured
+                    turned = abs(_turn(measured, yaw)) > LANDING_TURNED
+                    yaw = measured if turned else yaw
                 feet[step.side] = footprint = Footprint(step.side, d.site_xpos[sid][:2].copy(), yaw)
-                if yaw != step.target.yaw:
+                if turned:
                     self._reported[step.side] = [footprint]
         return feet
 
@@ -388,7 +394,7 @@ class WalkingController:
             sid = self._sole_site[side]
             position, yaw = d.site_xpos[sid][:2], _yaw(d.site_xmat[sid].reshape(3, 3))
             distance = math.hypot(position[0] - known.position[0], position[1] - known.position[1])
-            if distance > SOLE_MOVED or abs(math.remainder(yaw - known.yaw, math.tau)) > SOLE_TURNED:
+            if distance > SOLE_MOVED or abs(_turn(yaw, known.yaw)) > SOLE_TURNED:
                 moved[side] = footprint = Footprint(side, position.copy(), yaw)
                 self._reported[side].append(footprint)
         self._told.update(feet)
@@ -437,7 +443,7 @@ class WalkingController:
             if side not in self._blending:
                 continue
             dx, dy = (last_soles[-1, j, :2] - soles[0, j, :2]).tolist()
-            turn = math.remainder(last_yaws[-1][j] - float(yaws[0, j]), math.tau)
+            turn = _turn(last_yaws[-1][j], float(yaws[0, j]))
             distance = math.hypot(dx, dy)
             if distance < 1e-9 and abs(turn) < 1e-9:
                 self._blending.discard(side)
@@ -465,7 +471,7 @@ class WalkingController:
         targets, left, right = self._targets  # (the same objects every step, rewritten)
         left.position, left.yaw = soles[i, 0], left_yaw
         right.position, right.yaw = soles[i, 1], right_yaw
-        targets.torso_yaw = left_yaw + 0.5 * math.remainder(right_yaw - left_yaw, math.tau)
+        targets.torso_yaw = left_yaw + 0.5 * _turn(right_yaw, left_yaw)
         if self.hands is not None:
             targets.left_hand, targets.right_hand = self.hands.step(
                 self.dt,
