@@ -192,17 +192,10 @@ def mujoco_fall(case: str, force: float, direction: str, onset: float, after: fl
     return (r["fall_cause"], r["fall_time_s"]) if r["fell"] else None
 
 
-def describe(fall: dict | None) -> str | None:
-    """A fall in one line: ``"50 N: trunk tilt at 3.40 s"``."""
-    if fall is None:
-        return None
-    at = "" if fall["time_s"] is None else f" at {fall['time_s']:.2f} s"
-    return f"{fall['force_n']:g} N: {fall['cause']}{at}"
-
-
-def bisection(fall, window: float, tolerance: float, ceiling: float) -> tuple[float, str | None]:
+def bisection(fall, window: float, tolerance: float, ceiling: float) -> tuple[float, dict | None]:
     """The largest F [N] surviving ``window`` by bisection in [0, ceiling] to ``tolerance`` (survival taken as
-    monotone in F), and the smallest felling push found (None if the ceiling survived)."""
+    monotone in F), and the smallest felling push found (as :func:`scan`'s ``first_fall``; None if the ceiling
+    survived)."""
     felled = fall(ceiling, window)
     if felled is None:
         return ceiling, None
@@ -211,7 +204,7 @@ def bisection(fall, window: float, tolerance: float, ceiling: float) -> tuple[fl
         mid = (lo + hi) / 2.0
         found = fall(mid, window)
         lo, hi, felled = (lo, mid, found) if found else (mid, hi, felled)
-    return lo, describe(felled)
+    return lo, felled
 
 
 def scan(fall, window: float, step: float, ceiling: float) -> dict:
@@ -324,8 +317,8 @@ def main() -> None:
         "--windows",
         type=float,
         nargs="+",
-        default=list(MUJOCO_WINDOWS),
-        help="survival windows past the onset [s] (mujoco)",
+        default=None,
+        help=f"survival windows past the onset [s] (mujoco; default {' '.join(map(str, MUJOCO_WINDOWS))})",
     )
     args_parser.add_argument(
         "--set",
@@ -354,7 +347,11 @@ def main() -> None:
         args_parser.error(
             f"--onset-indices must lie in 0 .. {onsets_count - 1} (--onsets {onsets_count}), got {indices}"
         )
-    if not all(w > 0.0 for w in args.windows):
+    if args.windows is not None and not mujoco:
+        args_parser.error(
+            f"--windows are MuJoCo's survival windows; the ideal plant has one, {AFTER:g} s past the onset"
+        )
+    if args.windows is not None and not all(w > 0.0 for w in args.windows):
         args_parser.error(f"--windows must be durations > 0 [s], got {args.windows}")
     if args.state_feedback is not None and not mujoco:
         args_parser.error("--state-feedback sets plant.state_feedback, a MuJoCo option (the ideal plant has none)")
@@ -365,7 +362,7 @@ def main() -> None:
         args_parser.error(
             f"--directions takes a comma-separated list of {','.join(DIRECTIONS)}, got {args.directions!r}"
         )
-    windows = tuple(sorted(set(args.windows))) if mujoco else (AFTER,)
+    windows = tuple(sorted(set(args.windows or MUJOCO_WINDOWS))) if mujoco else (AFTER,)
     ceiling = MUJOCO_CEILING if mujoco else CEILING
     if args.scan is not None and not 0.0 < args.scan <= ceiling:
         args_parser.error(

@@ -193,8 +193,8 @@ def test_the_mujoco_benchmark_bisects_every_survival_window_on_shared_episodes(m
     runs = fake_episodes(monkeypatch, push_recovery, lambda f: 1.0 if f >= 80.0 else 5.0 if f >= 50.0 else None)
     found = push_recovery.mujoco_thresholds("adaptive", "+y", 2.0, 5.0, (4.0, 8.0), ("plant.state_feedback=0.3",))
     assert found == {
-        "4": {"bisection": (75.0, "80 N: trunk tilt at 3.00 s")},
-        "8": {"bisection": (45.0, "50 N: trunk tilt at 7.00 s")},
+        "4": {"bisection": (75.0, {"force_n": 80.0, "cause": "trunk tilt", "time_s": 3.0})},
+        "8": {"bisection": (45.0, {"force_n": 50.0, "cause": "trunk tilt", "time_s": 7.0})},
     }
     forces = [f for f, _, _ in runs]
     assert sorted(forces) == [40.0, 45.0, 50.0, 60.0, 70.0, 75.0, 80.0, 160.0]
@@ -209,13 +209,13 @@ def test_the_scan_holds_every_force_up_to_the_first_fall_where_the_bisection_ove
     runs = fake_episodes(monkeypatch, push_recovery, lambda f: 1.0 if f >= 80.0 else 5.0 if f in (50.0, 55.0) else None)
     found = push_recovery.mujoco_thresholds("adaptive", "-x", 2.8, 5.0, (4.0, 8.0), step=5.0)
     grid = [5.0 * k for k in range(1, 17)]  # 5 .. 80 N
-    assert found["8"]["bisection"] == (75.0, "80 N: trunk tilt at 3.80 s")
+    assert found["8"]["bisection"] == (75.0, {"force_n": 80.0, "cause": "trunk tilt", "time_s": 3.8})
     assert found["8"]["scan"] == {
         "holds_n": 45.0,
         "first_fall": {"force_n": 50.0, "cause": "trunk tilt", "time_s": 7.8},
         "forces_n": grid[:10],
     }
-    assert found["4"]["bisection"] == (75.0, "80 N: trunk tilt at 3.80 s")
+    assert found["4"]["bisection"] == found["8"]["bisection"]
     assert found["4"]["scan"] == {
         "holds_n": 75.0,
         "first_fall": {"force_n": 80.0, "cause": "trunk tilt", "time_s": 3.8},
@@ -258,7 +258,7 @@ def test_the_ideal_plant_scan_and_bisection_share_the_criteria(push_recovery):
     scan = found["4"]["scan"]
     assert scan["holds_n"] == 25.0 and scan["forces_n"][-1] == 27.5
     assert scan["first_fall"] == {"force_n": 27.5, "cause": "CoM 1 m off the soles", "time_s": 3.72}
-    assert found["4"]["bisection"] == (23.4375, "25.3906 N: CoM 1 m off the soles at 4.30 s")
+    assert found["4"]["bisection"] == (23.4375, {"force_n": 25.390625, "cause": "CoM 1 m off the soles", "time_s": 4.3})
 
 
 @pytest.mark.parametrize(
@@ -268,6 +268,8 @@ def test_the_ideal_plant_scan_and_bisection_share_the_criteria(push_recovery):
         (["--scan", "-2.5"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got -2.5"),
         (["--scan", "250.5"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got 250.5"),
         (["--scan", "nan"], "--scan takes a force step in (0, 250] N (the lipm ceiling), got nan"),
+        (["--windows", "8"], "--windows are MuJoCo's survival windows; the ideal plant has one, 4 s past the onset"),
+        (["--plant", "mujoco", "--windows", "0"], "--windows must be durations > 0 [s], got [0.0]"),
     ],
 )
 def test_a_bad_scan_step_is_one_line_exit_2(args, message):
