@@ -23,7 +23,7 @@ from collections import deque
 import mujoco
 import numpy as np
 
-from wholebody.controller import ControllerOptions, WalkingController
+from wholebody.controller import SOLES, ControllerOptions, WalkingController
 from wholebody.errors import WholeBodyError
 from wholebody.hands import HandGains
 from wholebody.ik import IKWeights
@@ -173,6 +173,14 @@ class MujocoPlant(Plant):
             )
         except WholeBodyError as exc:
             raise SimError(str(exc)) from None
+        # The true ZMP and soles are logged from the simulator's data at the controller's sole-sensor sites: the
+        # same sites, in both models, as the soles' (left, right), or the rows would be another body's.
+        soles = [self.world.site_id(SOLES[side]) for side in ("left", "right")]
+        if self.controller.zmp_estimator.sites != soles:
+            raise SimError(
+                f"the sole force sensors must sit at the sites {list(SOLES.values())} (ids {soles} in the simulator), "
+                f"got site ids {self.controller.zmp_estimator.sites}"
+            )
         self._cause: str | None = None
         m = self.world.model
         # The robot's visual geoms, for the recording (their bodies' poses logged at the control rate).

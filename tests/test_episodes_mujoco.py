@@ -138,6 +138,23 @@ def test_bad_plant_options_name_the_valid_ones(override, message):
     assert str(err.value) == message
 
 
+def test_sole_sensors_at_other_sites_than_the_soles_are_refused(monkeypatch):
+    """The true ZMP and soles are logged at the sole sensors' sites: sensors swapped (right, left) would log each
+    foot as the other, so the plant refuses them in one line."""
+    from sim.errors import SimError
+    from wholebody.estimation import ZmpEstimator
+
+    run = compose_run(["plant=mujoco", "viz=none"])
+    ids = make_plant(run).controller.zmp_estimator.sites
+    monkeypatch.setattr(ZmpEstimator, "sites", property(lambda self: self._sites.tolist()[::-1]))
+    with pytest.raises(SimError) as err:
+        make_plant(run)
+    assert str(err.value) == (
+        f"the sole force sensors must sit at the sites ['left_sole', 'right_sole'] (ids {ids} in the simulator), "
+        f"got site ids {ids[::-1]}"
+    )
+
+
 def test_a_row_holds_the_state_and_the_plan_at_its_time():
     """Rows of a MuJoCo period: the state after each control step, at t0 + dt .. t1, with the plan sampled at
     the same times; the last row is the simulator's state at t1."""

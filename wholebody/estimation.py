@@ -246,6 +246,11 @@ class ZmpEstimator:
             wrenches += [(fx, fy, fz), (nx, ny, 0.0)]  # n^z does not enter the ZMP
         return zmp_from_foot_wrenches(*wrenches, self.min_normal_force)
 
+    @property
+    def sites(self) -> list[int]:
+        """Ids of the (left, right) sensors' sites in the controller's model."""
+        return self._sites.tolist()
+
     def poses(self, poses: mujoco.MjData, rotations: np.ndarray, positions: np.ndarray, beyond: np.ndarray) -> None:
         """Copy the (left, right) sensors' poses in ``poses`` (as :meth:`estimate` reads them) into (2, 9) site
         rotations, (2, 3) site positions [m] and (2, 3) CoMs of what lies below each sensor [m], for
