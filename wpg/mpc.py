@@ -970,10 +970,10 @@ class WalkingPatternGenerator:
             if not moved:
                 return None
             if not looked_up:
-                kept = self._kept_without_zmp.lookup(kept_key)
-                if kept is None and again:
-                    kept = self._kept_without_zmp.put(kept_key, self._without_zmp(tick, relax, data(False)))
-                looked_up.append(kept)
+                found = self._kept_without_zmp.lookup(kept_key)
+                if found is None and again:
+                    found = self._kept_without_zmp.put(kept_key, self._without_zmp(tick, relax, data(False)))
+                looked_up.append(found)
             return looked_up[0]
 
         def term_costs() -> tuple:
@@ -1003,9 +1003,9 @@ class WalkingPatternGenerator:
                 if i < leading:
                     continue
                 if part is None:
-                    kept = without_zmp()
-                    if kept is not None and kept.objectives[i] is not None:
-                        J0, J1, R0, R1, cols, rows = kept.objectives[i]
+                    without = without_zmp()
+                    if without is not None and without.objectives[i] is not None:
+                        J0, J1, R0, R1, cols, rows = without.objectives[i]
                         hr = h[rows]
                         J = J0 + hr[:, None] * J1
                         residuals[i] = (R0 @ p[cols] + hr * (R1 @ p[cols]))[:, None]
@@ -1030,8 +1030,8 @@ class WalkingPatternGenerator:
         if not moved:
             self._seen.put(key, True)
         # new ZMP heights (a measured f^z): the objectives that do not read the ZMP from their residuals' maps
-        kept = self._term_costs.lookup(costs_key) if moved else None
-        parts = kept[0] if kept is not None else (None,) * len(weighted)
+        costs = self._term_costs.lookup(costs_key) if moved else None
+        parts = costs[0] if costs is not None else (None,) * len(weighted)
         g = 0
         for i, (term, WJt, part) in enumerate(zip(form.active_objectives, weighted, parts, strict=True)):
             if part is None:
@@ -1040,11 +1040,11 @@ class WalkingPatternGenerator:
             else:
                 R, cols = part[2:]
                 g = g - WJt @ (R @ p[cols])
-        constraints, pieces, kept = self._constraints(relax), [], without_zmp()
-        maps_of = kept.constraint_maps if kept is not None else (None,) * len(constraints)
+        constraints, pieces, without = self._constraints(relax), [], without_zmp()
+        maps_of = without.constraint_maps if without is not None else (None,) * len(constraints)
         for j, (c, part) in enumerate(zip(constraints, maps_of, strict=True)):
-            if part is None and kept is not None and kept.constraints[j] is not None:
-                C0, C1, B0, B1, cols, rows = kept.constraints[j]
+            if part is None and without is not None and without.constraints[j] is not None:
+                C0, C1, B0, B1, cols, rows = without.constraints[j]
                 hr = h[rows]
                 C = C0 + hr[:, None] * C1
                 bounds = B0 @ p[cols] + np.concatenate([hr, hr]) * (B1 @ p[cols])
