@@ -1,11 +1,9 @@
 """The multi-rate loop, independent of the plant.
 
 Every WPG period T: the plant's measurement (CoM state, wrench at the CoM) -> ``wpg.tick`` -> the plant runs
-one period under the plan (at its own control / physics rates) and returns the rows it logged. A step the plant
-measured touching down before its planned landing (``Measurement.touched_down``: the adaptive gait on MuJoCo) lands
-before the tick (``wpg.touch_down``), and so does the measured pose of a sole on the ground that moved
-(``Measurement.moved``, ``wpg.land``); the measured landings (``Measurement.feet``) replace the planned ones after
-it. Policies:
+one period under the plan (at its own control / physics rates) and returns the rows it logged. The measured pose
+of a sole on the ground that moved (``Measurement.moved``: the adaptive gait on MuJoCo) replaces its footprint before
+the tick (``wpg.land``); the measured landings (``Measurement.feet``) replace the planned ones after it. Policies:
 
 - QP failure (:class:`wpg.errors.QpError`): counted; the previous plan keeps playing (it covers N T ahead);
   when it runs out, or when the very first tick fails, the episode ends with ``fall_cause`` saying so.
@@ -186,8 +184,6 @@ class Loop:
                 m = self.plant.measure(t)
                 if switch is not None and switch.update(wpg, t, m.com_state, m.wrench):
                     outcome.switch_time = round(switch.time, 9)
-                for side, footprint in m.touched_down.items():  # (the adaptive gait on MuJoCo only)
-                    wpg.touch_down(side, footprint, t)
                 for side, footprint in m.moved.items():  # stance soles that moved (the adaptive gait on MuJoCo)
                     wpg.land(side, footprint)
                 start = time.perf_counter()
@@ -230,7 +226,7 @@ class Loop:
         finally:
             if wpg is not None:
                 outcome.steps, outcome.qp_relaxed, outcome.nonviable = wpg.steps_done, wpg.relaxations, wpg.nonviable
-                outcome.retimings, outcome.touch_downs = wpg.retimings, wpg.touch_downs
+                outcome.retimings = wpg.retimings
             if self.recorder is not None:
                 try:
                     self.recorder.flush()

@@ -118,7 +118,6 @@ class Outcome:
     qp_relaxed: int = 0  # ticks solved only without the relaxable constraints (the leg's reach)
     nonviable: int = 0  # ticks with no viable plan (WpgConfig.viability): the least-bad one played
     retimings: int = 0  # ticks that re-timed (or re-ordered, crossed over) the steps (gait.adapt)
-    touch_downs: int = 0  # steps landed early at a touch-down the sole sensors measured (gait.adapt, MuJoCo)
     wpg_tick_ms: Durations = field(default_factory=Durations)  # the WPG ticks' durations
     wall_time: float = 0.0  # [s]
     ik_ms: Durations = field(default_factory=Durations)  # the IK steps' durations
@@ -146,12 +145,10 @@ def outcome_metrics(outcome: Outcome, *, scenario: str, formulation: str, plant:
 def viability_metrics(outcome: Outcome) -> dict:
     """``nonviable``: ticks with no plan that ends capturable (``WpgConfig.viability``; the least-bad one played);
     ``retimings``: ticks whose plan took a step timing other than the one in force (``wpg.gait.adapt``: re-timed,
-    re-ordered or crossed-over steps); ``touch_downs``: steps landed before their planned time at a touch-down the
-    sole force sensors measured (``wpg.gait.adapt`` on MuJoCo). All 0 with the default (fixed) gait."""
+    re-ordered or crossed-over steps). Both 0 with the default (fixed) gait."""
     return {
         "nonviable": int(outcome.nonviable),
         "retimings": int(outcome.retimings),
-        "touch_downs": int(outcome.touch_downs),
     }
 
 

@@ -107,8 +107,8 @@ class MujocoPlant(Plant):
                 stabilizer=StabilizerGains(**gains) if enabled else None,
                 ik_weights=IKWeights(**(options.get("ik_weights") or {})),
                 sag_gain=float(options.get("sag_gain", 5.0)),
-                touch_down=run.wpg.gait.adapt,  # the adaptive gait's WPG lands a step that touched down early
-                # and plans from the soles a fast swing spun or slid (off for the fixed gait: its episodes stay)
+                # the adaptive gait's WPG plans from the soles a fast swing spun or slid (off for the fixed gait:
+                # its episodes stay)
                 sole_feedback=run.wpg.gait.adapt,
             )
         except TypeError as exc:  # an unknown gain or weight name
@@ -231,7 +231,6 @@ class MujocoPlant(Plant):
             com_state=seen.com_state,
             wrench=wrench,
             feet=seen.feet,
-            touched_down=seen.touched_down,
             moved=seen.moved,
         )
 

@@ -29,11 +29,8 @@ class Measurement:
         wrench: (6,) external wrench at the CoM ``[fx, fy, fz, nx, ny, nz]`` [N, N m], world-aligned, as the
             WPG's prediction input (a formulation that ignores the wrench discards it).
         feet: from ``start()``, the initial footprints {"left", "right"} the WPG starts from; later, the
-            footprints measured at a touch-down since the last measurement, which the loop hands to
+            footprints of the steps that landed since the last measurement, as measured, which the loop hands to
             ``wpg.land`` after the tick (they take effect from the next tick).
-        touched_down: the footprints of the steps that touched down before their planned landing since the last
-            measurement (the adaptive gait on MuJoCo: :class:`wholebody.controller.ControllerMeasurement`), which
-            the loop hands to ``wpg.touch_down`` before the tick; the ideal plant never reports one.
         moved: the measured poses (position [m], yaw [rad]) of the soles on the ground that moved from the
             footprints the WPG knows (the adaptive gait on MuJoCo: ``ControllerMeasurement.moved``), which the loop
             hands to ``wpg.land`` before the tick; the ideal plant never reports one.
@@ -43,7 +40,6 @@ class Measurement:
     com_state: np.ndarray
     wrench: np.ndarray
     feet: dict[str, Footprint] = field(default_factory=dict)
-    touched_down: dict[str, Footprint] = field(default_factory=dict)
     moved: dict[str, Footprint] = field(default_factory=dict)
 
 

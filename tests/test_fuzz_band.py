@@ -106,8 +106,7 @@ def test_fuzz_episode_18s_right_swing_re_timed_later_stays_up_and_lands_when_the
     right swing, its path 5.9 mm above the floor, to land at 2.7 s instead of 2.6 s. The sole rises again (> 3 cm at
     2.6 s), touches down at the new landing and the walk goes on. Without the re-lift the sole runs the rest of its
     path on the slowed clock, never rises again (7.5 mm at 2.505 s, descending) and touches the floor before 2.6 s,
-    while the plan has it in the air until 2.7 s (there the touch-down detector catches it, and the step lands at
-    2.6 s)."""
+    while the plan has it in the air until 2.7 s."""
     episode = _episode_18(monkeypatch)
     assert not episode.outcome.fell, episode.outcome.fall_cause
     rows = episode.rows
@@ -119,7 +118,6 @@ def test_fuzz_episode_18s_right_swing_re_timed_later_stays_up_and_lands_when_the
     assert rows.feet_z[np.argmin(np.abs(rows.t - 2.6)), 1] > 0.03
     assert right[(rows.t > 2.7 - 1e-9) & (rows.t < 2.75)].any()
     assert rows.contact[window, 0].all()  # the plan's stance sole stays down
-    assert episode.wpg.touch_downs == 0
 
     monkeypatch.undo()
     without = _episode_18(monkeypatch, relift=False)
@@ -127,6 +125,5 @@ def test_fuzz_episode_18s_right_swing_re_timed_later_stays_up_and_lands_when_the
     right = rows.contact[:, 1]
     early = (rows.t > 2.5 + 1e-9) & (rows.t < 2.6 - 1e-9)
     assert right[early].any() and rows.feet_z[early, 1].max() < 0.008  # descends from 7.5 mm; touches before 2.6 s
-    assert without.wpg.touch_downs == 1
     step = next(s for s in without.wpg.landed if s.side == "right" and abs(s.liftoff_time - 1.9) < 1e-9)
-    assert step.landing_time == pytest.approx(2.6)
+    assert step.landing_time == pytest.approx(2.7)  # (the plan had it in the air while it touched)

@@ -16,8 +16,7 @@ plant has stepped, :meth:`WalkingController.sense` reads the sensors (configurat
 
 Every WPG period (:meth:`WalkingController.measure`): the CoM state for the WPG (the playing plan's state,
 corrected by ``state_feedback`` times the measured error), the external wrench at the CoM that the wrist F/T
-sensors see (quasi-static transformation, paper IV-A), the measured poses of the soles that just landed, and
-(``touch_down``, the adaptive gait) those of the soles that touched down before their planned landing.
+sensors see (quasi-static transformation, paper IV-A) and the measured poses of the soles that just landed.
 
 Sole feedback (``ControllerOptions.sole_feedback``, the adaptive gait): a fast swing can spin the stance sole
 (0.14-0.36 rad) and slide it (2-5 cm) on one corner (measured on soles without torsional friction), where the plan
@@ -31,14 +30,6 @@ robot is the real one displaced by the slip (so are the CoM and the swing sole).
 footprint, the target moves from where it was to it at ``BLEND_SPEED`` / ``BLEND_RATE`` at most (faster when the
 sole lifts off sooner), done by the sole's next lift-off (a jump moves the stance leg's joint targets in one control
 step: a kick); a swing that lifts the sole at once starts from its last target.
-
-Early touch-down (``ControllerOptions.touch_down``; :mod:`wholebody.touchdown`): after each control step, a sole
-the plan has in the air, that has left the ground and now carries ``TOUCH_LOAD`` of the weight for ``TOUCH_STEPS``
-control steps while its planned landing is more than a WPG period away, has touched down. Its IK target is then held
-where the sole was measured (as a swing that landed short, :meth:`WalkingController._landing`) for as long as the
-plan played has that step in the air, and the next :meth:`WalkingController.measure` reports that pose
-(``ControllerMeasurement.touched_down``) for the WPG to land the step at its tick
-(:meth:`wpg.mpc.WalkingPatternGenerator.touch_down`).
 """
 
 from __future__ import annotations
@@ -60,7 +51,6 @@ from .ik import IKTargets, IKWeights, SoleTarget, WholeBodyIK
 from .model import RobotModel, fast_index
 from .stabilizer import ComZmpStabilizer, StabilizerGains
 from .swing import RetargetedSwing, swing_path
-from .touchdown import TOUCH_LOAD, TouchDownDetector
 
 SIDES = ("left", "right")
 SOLES = {"left": "left_sole", "right": "right_sole"}
@@ -110,8 +100,6 @@ class ControllerOptions:
         ik_weights: the IK's task weights.
         sag_gain: integral gain on each joint's tracking error [1/s], 0 = off.
         sag_limit: bound of that integral [rad].
-        touch_down: detect and report a swing sole that carries load before its planned landing (the module
-            docstring); for the adaptive gait (``wpg.gait.adapt``), whose WPG can land the step then.
         sole_feedback: report the soles on the ground that moved from their footprint (and a landing sole's
             measured yaw), and move the IK's target of such a stance sole to its report (the module docstring).
     """
@@ -124,7 +112,6 @@ class ControllerOptions:
     ik_weights: IKWeights = IKWeights()
     sag_gain: float = 5.0
     sag_limit: float = 0.1
-    touch_down: bool = False
     sole_feedback: bool = False
 
     def __post_init__(self):
@@ -144,9 +131,6 @@ class ControllerMeasurement:
             controller reads no hand sensor).
         feet: measured footprints of the steps that landed since the last period (the planned yaw, or with
             ``sole_feedback`` the measured one beyond ``LANDING_TURNED``).
-        touched_down: with ``ControllerOptions.touch_down``, the footprints of the steps that touched down since the
-            last period before their planned landing, the plan still having them in the air: the sole's position
-            measured at the touch-down [m] and the yaw its IK target had then [rad] (where the controller holds it).
         moved: with ``sole_feedback``, the measured pose (position [m], yaw [rad]) of each sole on the ground
             (already a known footprint of the WPG) that moved from the footprint the WPG knows, for the WPG's tick.
     """
@@ -154,7 +138,6 @@ class ControllerMeasurement:
     com_state: np.ndarray
     wrench: np.ndarray
     feet: dict[str, Footprint]
-    touched_down: dict[str, Footprint] = field(default_factory=dict)
     moved: dict[str, Footprint] = field(default_factory=dict)
 
 
@@ -222,11 +205,6 @@ class WalkingController:
         # side -> (the plan's target (2,), where the swing put the sole (2,)) [m] of a swing that landed short
         self._short: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._sole_z = 0.0
-        self._touch = None  # the early touch-down detector (options.touch_down)
-        if options.touch_down:
-            self._touch = TouchDownDetector(TOUCH_LOAD * robot.mass * -float(robot.gravity[2]))  # [N]
-        self._held: dict[tuple[int, str], tuple[np.ndarray, float]] = {}  # (index, side) -> sole (3,) [m], yaw [rad]
-        self._touched: dict[str, Footprint] = {}  # touch-downs not reported yet
         # sole_feedback: side -> the footprint the WPG knows for the sole's stance (the last one reported for it)
         self._told: dict[str, Footprint] = {}
         self._reported: dict[str, list[Footprint]] = {"left": [], "right": []}  # in the sole's stance
@@ -300,15 +278,11 @@ class WalkingController:
         self._plan = None
         self._swings.clear()
         self._short.clear()
-        self._held.clear()
-        self._touched.clear()
         self._period = ()
         self._told.clear()
         for reported in self._reported.values():
             reported.clear()
         self._blending.clear()
-        if self._touch is not None:
-            self._touch.reset()
         self._zmp_measured, self._stance, self._anchor = None, "left", None
         if self.stabilizer is not None:
             self.stabilizer.reset()
@@ -344,12 +318,10 @@ class WalkingController:
         if self.read_hands:
             w = self.hand_estimator.estimate(self._vector, com.position)
             wrench[:3], wrench[3:] = w.force, w.torque
-        touched, self._touched = self._touched, {}
         feet, moved = self._landed(t), {}
         if self.options.sole_feedback and self._plan is not None:
             moved = self._moved(t, feet)
-            self._told.update(touched)  # (the WPG lands them at its tick)
-        return ControllerMeasurement(state, wrench, feet, touched, moved)
+        return ControllerMeasurement(state, wrench, feet, moved)
 
     def _landed(self, t: float) -> dict[str, Footprint]:
         """Measured sole positions of the steps that touched down since the last period (the kinematics of the
@@ -409,8 +381,6 @@ class WalkingController:
         ``end``.
         """
         self._plan = plan
-        if self._held:  # a held sole is released once the plan no longer has its step in the air
-            self._held = {k: v for k, v in self._held.items() if any((s.index, s.side) == k for s in plan.steps)}
         n = len(times)
         states, planned_zmps = plan.sample_many(np.append(times, end))
         # where the next measure() starts from: sampled here with the rest (a lone sample costs as much as 21)
@@ -502,35 +472,7 @@ class WalkingController:
         self._zmp_measured = est.zmp if est.valid else None
         if self.hands is not None:
             self._hand_forces = self.hand_estimator.environment_forces(self._vector).tolist()
-        if self._touch is not None and self._plan is not None:
-            self._detect_touch_down(now)
         return est
-
-    def _detect_touch_down(self, now: float) -> None:
-        """Feed the detector the sole forces of the steps the plan has in the air at ``now`` [s]; a sole that
-        touched down is held where it is measured from the next control step on, and reported at the next
-        :meth:`measure`."""
-        plan = self._plan
-        for step in plan.steps:
-            if step.liftoff_time > now:
-                break
-            if now >= step.landing_time:
-                continue
-            key = (step.index, step.side)
-            force = -float(self._vector[self._sole_fz[step.side]])
-            off_ground = force < self.options.contact_force
-            if self._touch.update(key, force, off_ground, step.landing_time - now > plan.period):
-                sid = self._sole_site[step.side]
-                position = np.array([*self.robot.mj_data.site_xpos[sid][:2], self._sole_z])
-                _, soles, yaws, _ = self._period
-                j, i = SIDES.index(step.side), self._step_index
-                yaw = yaws[i][j]
-                soles[i + 1 :, j] = position
-                for row in yaws[i + 1 :]:
-                    row[j] = yaw
-                self._held[key] = (position, yaw)
-                self._touched[step.side] = Footprint(step.side, position[:2].copy(), yaw)
-                self._short.pop(step.side, None)
 
     def _swing(self, plan: Plan, step, start: tuple[np.ndarray, float] | None = None) -> RetargetedSwing:
         """The swing trajectory of a planned step: made at its first sample in the air (around the stance sole if
@@ -612,11 +554,6 @@ class WalkingController:
                 if step.side != side:
                     continue
                 if step.liftoff_time > last:
-                    break
-                held = self._held.get((step.index, side)) if self._held else None
-                if held is not None:  # touched down early: where it was measured then, to the period's end
-                    lift = bisect_left(moments, step.liftoff_time)
-                    positions[lift:, j], yaws[lift:, j] = held
                     break
                 # the steps of the period in the air and landed: slices, as the times increase
                 lift, land = bisect_left(moments, step.liftoff_time), bisect_left(moments, step.landing_time)

@@ -263,7 +263,6 @@ class WalkingPatternGenerator:
         self._sole_half_flat = cfg.feet.zmp_half_size.repeat(cfg.horizon)
         self.timeline: GaitTiming | Timeline = cfg.gait  # the step timing in force (re-timed: a Timeline)
         self.retimings = 0  # ticks whose plan needed a new step timing (gait.adapt)
-        self.touch_downs = 0  # steps landed early by a measured touch-down (touch_down, gait.adapt)
         self._motion: BoundedCache[Kinematics] = BoundedCache(cache_size)  # without the ZMP
         self._kinematics: BoundedCache[Kinematics] = BoundedCache(cache_size)
         self._zmp_base: BoundedCache[np.ndarray] = BoundedCache(cache_size)  # the ZMP's Jacobian at h = 0
@@ -310,45 +309,6 @@ class WalkingPatternGenerator:
         sole feedback a sole on the ground that slid or turned, reported before the tick)."""
         self._check_side(side)
         self.feet[side] = footprint
-
-    def touch_down(self, side: str, footprint: Footprint, t: float) -> None:
-        """The step in the air lands now, at t [s] (before the tick at t), where the ``footprint`` was measured: a
-        touch-down the sole's force sensors detected before the planned landing (``gait.adapt`` only; the fixed
-        gait lands every step at its time). The step timing in force becomes a :class:`wpg.gait.Timeline` whose
-        step a (the step in the air) lands at t, the steps after it keeping the base's single and double supports
-        from there (and the step order in force); step a is committed with ``footprint``, so the tick at t plans
-        the double support that follows on the measured sole (counted in ``touch_downs``).
-
-        Raises:
-            ConfigError: the fixed gait, an unknown side, or a footprint of the other foot.
-            ModelError: no ``side`` step in the air at t (not lifted off yet, landed, or the other foot's).
-        """
-        gait = self.config.gait
-        if not gait.adapt:
-            raise ConfigError(
-                "touch_down needs the adaptive gait (wpg.gait.adapt=true): the fixed gait lands every "
-                "step at its planned time"
-            )
-        self._check_side(side)
-        if footprint.side != side:
-            raise ConfigError(f"touch_down of the {side} foot got a footprint of the {footprint.side} foot")
-        a, timing, now = self.steps_done, self.timeline, t - self.start_time
-        step = self._planned(a)
-        in_air = (
-            (timing.steps is None or a < timing.steps)
-            and timing.swing_side(a) == side
-            and step is not None
-            and step.side == side
-            and self.start_time + timing.liftoff_time(a) < t - 1e-9
-            and t < self.start_time + timing.landing_time(a) - 1e-9
-        )
-        if not in_air:
-            raise ModelError(f"no {side} step in the air at {t:.3f} s to touch down")
-        lift = timing.liftoff_time(a)
-        self.timeline = Timeline(gait, a, lift, (now - lift,), getattr(timing, "swapped", False))
-        self._commit(dataclasses.replace(step, landing_time=t, target=footprint))
-        self.touch_downs += 1
-        self._warm = None  # the QP's step variables change meaning
 
     def _commit_landings(self, t: float) -> None:
         """Steps whose landing time has passed become known footprints (from the last plan)."""

@@ -1,7 +1,6 @@
 # @package _global_
 # Push recovery (issue 11): the adaptive gait with the settings chosen on MuJoCo (the thresholds they give on
-# both plants, and how each was chosen: README "Push recovery: cowalk gait=adaptive"). On MuJoCo the adaptive gait
-# also lands a step whose sole touches down early (wholebody/touchdown.py).
+# both plants, and how each was chosen: README "Push recovery: cowalk gait=adaptive").
 # Not the default: the feedback and the margin move every recorded episode. Any key can still be overridden,
 # e.g. cowalk gait=adaptive plant.state_feedback=0.1.
 wpg:
