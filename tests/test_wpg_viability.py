@@ -311,6 +311,26 @@ def test_a_retarget_speed_lands_a_step_later_instead_of_moving_its_target_late()
     assert step.landing_time > law.gait.landing_time(3) + 0.05
 
 
+@pytest.mark.parametrize("yaw_moment, lands_later", [(7.6, True), (7.7, False), (-7.7, False)])
+def test_the_retarget_law_lands_no_step_later_while_the_stance_sole_cannot_hold_the_yaw_moment(yaw_moment, lands_later):
+    """The 45 N push of the test above with a yaw moment at the CoM [N m] (the ideal plant has no yaw: the plans
+    are the same but the law's): with gait.retarget_torsion 0.02 m the stance sole holds 0.02 m g = 7.65 N m; below
+    it the law lands step 3 later as without the bound, beyond it (either way round) the step lands on time."""
+    gait = GaitTiming(adapt=True, retarget_speed=0.45, retarget_torsion=0.02)
+    wpg, plans, log = record(
+        WpgConfig(viability=True, gait=gait), 6.0, (0.1, 0.0, 0.0), held((45.0, 0, 0, 0, 0, yaw_moment), 3.2)
+    )
+    assert not fell(wpg, log) and wpg.nonviable == 0
+    assert wpg.retimings == int(lands_later)
+    step = next(s for s in wpg.landed if s.index == 3)
+    assert (step.landing_time > gait.landing_time(3) + 0.05) == lands_later
+    if not lands_later:
+        assert step.landing_time == gait.landing_time(3)
+    with pytest.raises(ConfigError) as err:
+        GaitTiming(adapt=True, retarget_torsion=-0.01)
+    assert str(err.value) == "gait.retarget_torsion must be a finite length >= 0 [m] or null, got -0.01"
+
+
 def test_a_retarget_speed_keeps_the_nominal_timing_without_pushes():
     law = WpgConfig(viability=True, gait=GaitTiming(adapt=True, retarget_speed=0.2))
     wpg, plans, _ = record(law, 8.0, (0.1, 0.0, 0.0), None)

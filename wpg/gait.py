@@ -87,6 +87,12 @@ class GaitTiming:
             worst -x 35 -> 55 N with ``plant.state_feedback`` 0.3 and ``feet.margin_y`` 0.01, 35 -> 40 N with the
             defaults, 55 -> 50 N with 0.3 alone (the other onsets and directions unchanged; the ideal plant's
             thresholds too).
+        retarget_torsion: with ``retarget_speed``, the soles' torsional friction [m] (MuJoCo's ``friction[1]``):
+            the law lands no step later while the yaw moment at the CoM exceeds ``retarget_torsion`` (m g - f^z),
+            what the stance sole holds in yaw (a longer single support then spins it, and the WPG's model has no
+            yaw). MuJoCo, a 30 N push backward at the right hand from 3.2 s (yaw moment 8.4 N m, the sole holds
+            7.7): the step in the air landing 0.3 s later, the stance sole slid 17 cm and turned 0.13 rad, and the
+            robot fell; the fixed gait bears 50 N there. None: no bound.
     """
 
     first_ds: float = 0.3
@@ -100,6 +106,7 @@ class GaitTiming:
     swing_speed: float | None = None
     retarget_speed: float | None = 0.4
     retarget_against: float = 1.0
+    retarget_torsion: float | None = None
 
     def __post_init__(self):
         if self.first_swing not in SIDES:
@@ -117,6 +124,12 @@ class GaitTiming:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"gait.{name} must be a finite speed > 0 [m/s] or null, got {value!r}")
+        if self.retarget_torsion is not None and not (
+            math.isfinite(self.retarget_torsion) and self.retarget_torsion >= 0.0
+        ):
+            raise ConfigError(
+                f"gait.retarget_torsion must be a finite length >= 0 [m] or null, got {self.retarget_torsion!r}"
+            )
         if not (math.isfinite(self.retarget_against) and self.retarget_against >= 1.0):
             raise ConfigError(f"gait.retarget_against must be a finite weight >= 1, got {self.retarget_against!r}")
         if self.steps is not None and (int(self.steps) != self.steps or self.steps < 0):

@@ -480,9 +480,13 @@ class WalkingPatternGenerator:
         the first later landing of that step (candidate timings, nearest first; no cross-over; the step being in the
         air, none swaps the order) whose plan ends capturable and moves it within the law, else the one that moves it
         the slowest if slower than the tick's answer: (its tick, QP, solution), else None. The timings in ``failed``
-        (infeasible at this tick, :meth:`_retimed`) are not solved again."""
+        (infeasible at this tick, :meth:`_retimed`) are not solved again. None too while the yaw moment of the
+        ``wrench`` (6,) exceeds what the stance sole holds (``GaitTiming.retarget_torsion``)."""
         excess = self._retarget(t0, tick, solution)
         if excess <= 0.0:
+            return None
+        torsion, model = self.config.gait.retarget_torsion, self.config.model
+        if torsion is not None and abs(wrench[5]) > torsion * (model.mass * model.gravity - wrench[2]):
             return None
         a, land = self.steps_done, tick.timeline.landing_time(self.steps_done)
         best = None

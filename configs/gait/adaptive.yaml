@@ -9,6 +9,9 @@ wpg:
                            # force ends capturable (sets the WPG's viability condition)
     retarget_against: 2    # a late move of the swing foot's target back against the swing counts twice in the
                            # retarget law: -x at 3.2 s lands 0.3 s later instead of 0.1 s, 35 -> 55 N
+    retarget_torsion: 0.02 # [m] the soles' torsional friction (models/hrp4like): the law lands no step later
+                           # while the yaw moment at the CoM exceeds what the stance sole holds in yaw (0.02 m
+                           # m g = 7.7 N m): a push backward at a hand from 3.2 s, 30 -> 50 N
   feet:
     margin_x: 0.01         # [m] longitudinal ZMP margin (default 0.02): the ZMP may reach 10.2 cm from the
                            # sole's centre instead of 9.2 (MuJoCo, with the soles' torsional friction and the
