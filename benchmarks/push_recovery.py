@@ -33,8 +33,8 @@ Cases (:data:`CASES`, hydra overrides; on the ideal plant the WpgConfig they com
 ``fixed`` is the default WPG (``gait=fixed``: the paper's QP; an infeasible tick is solved again without the leg's
 reach); ``viable`` sets ``WpgConfig(viability=True)`` (terminal capture point, least-bad plan instead of dropped
 bounds; ideal plant only); ``adaptive`` is the push-recovery preset ``gait=adaptive`` (configs/gait/adaptive.yaml:
-``wpg.gait.adapt`` (the next steps re-timed when no plan of the timing in force ends capturable),
-``wpg.gait.retarget_against`` 2, ``wpg.feet.margin_y`` 0.01, and on MuJoCo ``plant.state_feedback`` 0.3);
+``wpg.gait.adapt``, the next steps re-timed when no plan of the timing in force ends capturable, with the settings
+chosen on MuJoCo, each with its reason in that file; ``plant.state_feedback`` applies on MuJoCo only);
 ``adaptive_bare`` is ``wpg.gait.adapt=true`` alone. Per case and direction: worst / median / best threshold over the
 onsets [N], and the thresholds per onset, of the longest window on top; ``windows_s`` and ``by_window``, each
 window's figures (with the fall cause and time of the smallest push found to fell the robot within it, and with

@@ -175,7 +175,7 @@ class MujocoPlant(Plant):
             raise SimError(str(exc)) from None
         # The true ZMP and soles are logged from the simulator's data at the controller's sole-sensor sites: the
         # same sites, in both models, as the soles' (left, right), or the rows would be another body's.
-        soles = [self.world.site_id(SOLES[side]) for side in ("left", "right")]
+        soles = [self.world.site_id(site) for site in SOLES.values()]
         if self.controller.zmp_estimator.sites != soles:
             raise SimError(
                 f"the sole force sensors must sit at the sites {list(SOLES.values())} (ids {soles} in the simulator), "

@@ -209,7 +209,6 @@ class WalkingController:
         self._told: dict[str, Footprint] = {}
         self._reported: dict[str, list[Footprint]] = {"left": [], "right": []}  # in the sole's stance
         self._blending: set[str] = set()  # sides whose stance target is moving to its footprint
-        self._step_index = 0  # the period's control step played last
         self._plan: Plan | None = None
         self._plan_end: tuple[float, np.ndarray] = (math.nan, np.zeros((2, 3)))  # (t [s], plan's CoM state)
         self._stance = "left"
@@ -430,7 +429,6 @@ class WalkingController:
         """Joint targets (nu,) [rad] of the period's control step i: stabiliser (on the CoM estimate of the last
         :meth:`sense`), IK, the static sag fed forward and the sag integral."""
         references, soles, yaws, wrenches = self._period
-        self._step_index = i
         x, vx, y, vy, zx, zy = references[i]
         target_com = self._target_com
         target_com[0], target_com[1] = x, y
